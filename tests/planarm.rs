@@ -128,8 +128,8 @@ fn bad_kinematics_input_is_one_line_exit_2() {
     );
 }
 
-use kinoplan_plan::arm::orchard::Orchard;
 use kinoplan_plan::arm::{ArmSpace, lerp};
+use kinoplan_study::orchard::Orchard;
 
 fn orchard() -> Orchard {
     Orchard::load(&config("orchard.toml")).unwrap()
@@ -198,7 +198,7 @@ fn check_document(doc: &Value) {
                 let n = ((r.motion_bound(&w[0], &w[1]) / 0.001).ceil() as usize).max(1);
                 for k in 0..=n {
                     let q = lerp(&w[0], &w[1], k as f64 / n as f64);
-                    let c = space.env_clearance_capped(&q, f64::INFINITY);
+                    let c = space.obstacle_clearance(&q, f64::INFINITY);
                     assert!(c >= 0.0, "{id} {name}: collision ({c} m) between waypoints");
                     assert!(
                         r.self_clearance(&q).distance >= 0.0,

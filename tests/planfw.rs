@@ -198,12 +198,12 @@ fn rrtstar_with_shortcutting_on_both_scenarios() {
 /// study is `planfw plan --seed i`.
 #[test]
 fn planfw_replays_the_study_entry_point() {
-    let s = kinoplan_fixedwing::Scenario::load(&config("scenario2.toml")).unwrap();
+    let s = kinoplan_study::fw::FwScenario::load(&config("scenario2.toml")).unwrap();
     for (planner, name) in [
-        (kinoplan_plan::fw::FwPlanner::Fpp, "fpp"),
-        (kinoplan_plan::fw::FwPlanner::RrtStar, "rrtstar"),
+        (kinoplan_study::fw::FwPlanner::Fpp, "fpp"),
+        (kinoplan_study::fw::FwPlanner::RrtStar, "rrtstar"),
     ] {
-        let expected = kinoplan_plan::fw::run(&s, planner, 4, false)
+        let expected = kinoplan_study::fw::run(&s, planner, 4, false)
             .unwrap()
             .plan
             .path;

@@ -9,13 +9,17 @@ use std::path::Path;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
-use kinoplan_plan::arm::orchard::Orchard;
-use kinoplan_plan::arm::prune::{BranchStudy, Method, MethodOutcome, study_branch};
+use kinoplan_cli::text::unreachable_reason;
+use kinoplan_study::names::SceneNames;
+use kinoplan_study::orchard::Orchard;
+use kinoplan_study::paper::{Table4, table4};
+use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome, study_branch};
+use kinoplan_study::stats::{mean, median, std_dev};
 use kinoplan_ur5::Robot;
 use rayon::prelude::*;
 
 use crate::plots::histograms;
-use crate::stats::{cell, csv_num, mean, median, std_dev};
+use crate::stats::{cell, csv_num};
 
 /// One run: a branch, a seed, every method.
 pub struct ArmRun {
@@ -65,22 +69,26 @@ pub fn csv(runs: &[ArmRun]) -> String {
     out
 }
 
-/// The paper's Table 4 per branch and method (path mm, compute s, move s).
-fn paper(branch: u32, m: Method) -> &'static str {
-    match (branch, m) {
-        (2, Method::Rrt) => "390 / 19 s / 9 s",
-        (2, Method::Smooth) => "257 / 21 s / 7 s",
-        (2, Method::Optimize) => "278 / 36 s / 8 s",
-        (6, Method::Rrt) => "496 / 25 s / 14 s",
-        (6, Method::Smooth) => "382 / 29 s / 12 s",
-        (6, Method::Optimize) => "397 / 24 s / 13 s",
-        (8, Method::Rrt | Method::Smooth | Method::Optimize) => "no path",
-        _ => "",
+/// The paper's Table 4 per branch and method (path mm / compute s / move s).
+fn paper(branch: u32, m: Method) -> String {
+    match table4(branch, m) {
+        Some(Table4::Found {
+            length_mm,
+            compute_s,
+            move_s,
+            ..
+        }) => format!("{length_mm} / {compute_s} s / {move_s} s"),
+        Some(Table4::NoPath) => "no path".into(),
+        None => String::new(),
     }
 }
 
 /// The Markdown tables.
-pub fn summary(runs: &[ArmRun], scene: &Orchard) -> String {
+pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
+    let names = SceneNames {
+        robot,
+        orchard: scene,
+    };
     let mut md = String::new();
     md.push_str("| branch | method | runs | success | mean path (mm) | median path (mm) | std (mm) | cv | mean compute (ms) | median compute (ms) | mean move (s) | paper: path / compute / move |\n");
     md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -93,7 +101,7 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard) -> String {
             unreachable.push(format!(
                 "- branch {}: {}",
                 b.id,
-                r.study.reason.as_deref().unwrap_or("")
+                unreachable_reason(&r.study, &names).unwrap_or_default()
             ));
             let _ = writeln!(
                 md,

@@ -1,7 +1,7 @@
 //! The fixed-wing Monte Carlo study: the paper's Tables 1 and 2.
 //!
 //! For each scenario and planner, run `i` plans with seed `i` through
-//! `kinoplan_plan::fw::run`, the same entry point as `planfw plan`, so
+//! `kinoplan_study::fw::run`, the same entry point as `planfw plan`, so
 //! `planfw plan --config FILE --planner P --seed i` replays it exactly. Every
 //! path, raw and shortcut, goes through the validator.
 
@@ -10,12 +10,13 @@ use std::path::Path;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
-use kinoplan_fixedwing::{Scenario, validate};
-use kinoplan_plan::fw::{FwPlanner, run};
+use kinoplan_fixedwing::validate;
+use kinoplan_study::fw::{FwPlanner, FwScenario, run};
+use kinoplan_study::stats::{mean, median, variance};
 use rayon::prelude::*;
 
 use crate::plots::histograms;
-use crate::stats::{cell, csv_num, mean, median, variance};
+use crate::stats::{cell, csv_num};
 
 /// One run of the study.
 #[derive(Debug, Clone)]
@@ -58,7 +59,8 @@ pub struct FwRow {
 /// `plan_time_ms` and `shortcut_time_ms`.
 pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s";
 
-fn one(s: &Scenario, planner: FwPlanner, seed: u64) -> FwRow {
+fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
+    let s = &file.scenario;
     let mut row = FwRow {
         scenario: s.name.clone(),
         planner,
@@ -76,12 +78,12 @@ fn one(s: &Scenario, planner: FwPlanner, seed: u64) -> FwRow {
         shortcut_time_ms: f64::NAN,
         reason: String::new(),
     };
-    match run(s, planner, seed, true) {
+    match run(file, planner, seed, true) {
         Ok(out) => {
             let r = out.plan;
             let rep = validate(s, &r.path);
-            let (short, took) = out.simplified.expect("shortcutting was requested");
-            let srep = validate(s, &short);
+            let short = out.simplified.expect("shortcutting was requested");
+            let srep = validate(s, &short.path);
             row.success = true;
             row.flyable = rep.flyable() && srep.flyable();
             row.plan_time_ms = r.stats.elapsed.as_secs_f64() * 1e3;
@@ -92,7 +94,7 @@ fn one(s: &Scenario, planner: FwPlanner, seed: u64) -> FwRow {
             row.max_yaw_step_deg = rep.max_yaw_step().to_degrees();
             row.max_pitch_step_deg = rep.max_pitch_step().to_degrees();
             row.shortcut_length_m = srep.length;
-            row.shortcut_time_ms = took.as_secs_f64() * 1e3;
+            row.shortcut_time_ms = short.elapsed.as_secs_f64() * 1e3;
         }
         Err(e) => {
             if let kinoplan_plan::PlanError::NoPath { stats, .. } = &e {
@@ -109,7 +111,7 @@ fn one(s: &Scenario, planner: FwPlanner, seed: u64) -> FwRow {
 /// Run every (scenario, planner, seed 1..=runs) in the current rayon pool.
 /// Rows come back sorted by scenario order, planner order, then seed.
 pub fn study(
-    scenarios: &[Scenario],
+    scenarios: &[FwScenario],
     planners: &[FwPlanner],
     runs: u64,
     progress: &ProgressBar,
@@ -157,9 +159,9 @@ pub fn csv(rows: &[FwRow]) -> String {
 }
 
 /// The Markdown tables, one per scenario (the paper's Tables 1 and 2).
-pub fn summary(rows: &[FwRow], scenarios: &[Scenario], planners: &[FwPlanner]) -> String {
+pub fn summary(rows: &[FwRow], scenarios: &[FwScenario], planners: &[FwPlanner]) -> String {
     let mut md = String::new();
-    for (k, s) in scenarios.iter().enumerate() {
+    for (k, s) in scenarios.iter().map(|f| &f.scenario).enumerate() {
         let _ = writeln!(md, "### {} (the paper's Table {})\n", s.name, k + 1);
         md.push_str("| planner | runs | success | mean time (ms) | median time (ms) | mean L (m) | var L (m²) | mean re-runs | min clearance (m) | max yaw step (°) | flyable |\n");
         md.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -228,12 +230,12 @@ pub fn summary(rows: &[FwRow], scenarios: &[Scenario], planners: &[FwPlanner]) -
 /// Length and time histograms per scenario.
 pub fn plots(
     rows: &[FwRow],
-    scenarios: &[Scenario],
+    scenarios: &[FwScenario],
     planners: &[FwPlanner],
     out: &Path,
 ) -> Result<Vec<String>> {
     let mut files = Vec::new();
-    for s in scenarios {
+    for s in scenarios.iter().map(|f| &f.scenario) {
         let mut lengths = Vec::new();
         let mut times = Vec::new();
         for &p in planners {

@@ -19,8 +19,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use kinoplan_fixedwing::Scenario;
-use kinoplan_plan::fw::FwPlanner;
+use kinoplan_study::fw::{FwPlanner, FwScenario};
 
 #[derive(Parser)]
 #[command(name = "xtask", about = "kinoplan batch studies")]
@@ -156,15 +155,15 @@ fn montecarlo(
         } else {
             scenario
         };
-        let scenarios: Vec<Scenario> = files
+        let scenarios: Vec<FwScenario> = files
             .iter()
-            .map(|f| Scenario::load(f))
+            .map(|f| FwScenario::load(f))
             .collect::<Result<_, _>>()?;
         let planners: Vec<FwPlanner> = planners
             .iter()
             .map(|n| {
                 FwPlanner::from_name(n.trim()).with_context(|| {
-                    format!("--planners: unknown planner {n:?} (fpp, fpp-exact, rrtstar)")
+                    format!("--planners: unknown planner {n:?} ({})", FwPlanner::names())
                 })
             })
             .collect::<Result<_>>()?;
@@ -199,7 +198,7 @@ fn montecarlo(
     }
     if matches!(suite, Suite::Arm | Suite::All) {
         let scene =
-            kinoplan_plan::arm::orchard::Orchard::load(&repo_root().join("configs/orchard.toml"))?;
+            kinoplan_study::orchard::Orchard::load(&repo_root().join("configs/orchard.toml"))?;
         let robot = kinoplan_ur5::Robot::load(&repo_root().join("configs/ur5e.toml"))?;
         let total = scene.branches.len() as u64 * runs;
         let pb = progress(total, "arm");
@@ -214,7 +213,7 @@ fn montecarlo(
              std is the sample standard deviation, cv = std/mean. The paper's figures (MATLAB, 10 trials) are in the last column.\n\n",
             wall.as_secs_f64()
         );
-        md += &arm::summary(&rows, &scene);
+        md += &arm::summary(&rows, &scene, &robot);
         md.push('\n');
         csv += &arm::csv(&rows);
         figures.extend(arm::plots(&rows, &scene, &out)?);

@@ -11,13 +11,14 @@ use std::path::Path;
 use std::process::Command;
 
 use anyhow::{Context, Result, bail};
-use kinoplan_fixedwing::{Scenario, validate, yaw_pitch};
+use kinoplan_fixedwing::{validate, yaw_pitch};
 use kinoplan_geom::Shape;
-use kinoplan_plan::fw::{FwPlanner, run};
+use kinoplan_study::fw::{FwPlanner, FwScenario, run};
+use kinoplan_study::stats::{mean, median};
 use serde_json::{Value, json};
 
 use crate::repo_root;
-use crate::stats::{cell, mean, median};
+use crate::stats::cell;
 
 struct Row {
     project: &'static str,
@@ -29,7 +30,8 @@ struct Row {
 }
 
 pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
-    let s = Scenario::load(scenario)?;
+    let file = FwScenario::load(scenario)?;
+    let s = &file.scenario;
     let probe = Command::new("python3").args(["-c", "import ompl"]).output();
     match probe {
         Ok(o) if o.status.success() => {}
@@ -126,8 +128,8 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
             lengths: vec![],
         };
         for seed in 1..=runs {
-            if let Ok(o) = run(&s, planner, seed, false) {
-                if !validate(&s, &o.plan.path).flyable() {
+            if let Ok(o) = run(&file, planner, seed, false) {
+                if !validate(s, &o.plan.path).flyable() {
                     bail!(
                         "{} seed {seed}: the validator rejects the path",
                         planner.name()

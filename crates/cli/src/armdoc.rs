@@ -4,49 +4,21 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use kinoplan_plan::arm::prune::{BranchStudy, Method, MethodOutcome};
 use kinoplan_plan::arm::trajectory::round_trip;
-use kinoplan_ur5::{Joints, Robot};
+use kinoplan_study::names::SceneNames;
+use kinoplan_study::paper::{Table4, table4};
+use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome};
+use kinoplan_study::stats::Spread;
+use kinoplan_ur5::Joints;
 use serde::{Deserialize, Serialize};
+
+use crate::text::{BlockerDoc, FailureDoc, goal_block, unreachable_reason};
 
 /// Schema tag of [`PruneDoc`].
 pub const SCHEMA: &str = "kinoplan.arm.prune/1";
 
-/// Mean, standard deviation (n − 1) and coefficient of variation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Spread {
-    /// Mean.
-    pub mean: Option<f64>,
-    /// Sample standard deviation.
-    pub std: Option<f64>,
-    /// std / mean.
-    pub cv: Option<f64>,
-}
-
 fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
-}
-
-impl Spread {
-    /// Of `v` (empty: all null; one value: std and cv null).
-    pub fn of(v: &[f64]) -> Self {
-        if v.is_empty() {
-            return Self {
-                mean: None,
-                std: None,
-                cv: None,
-            };
-        }
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let std = (v.len() > 1)
-            .then(|| (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt());
-        Self {
-            mean: finite(mean),
-            std: std.and_then(finite),
-            cv: std.and_then(|s| finite(s / mean)),
-        }
-    }
 }
 
 /// Statistics of one method over the trials.
@@ -69,8 +41,11 @@ pub struct TrialStats {
 pub struct MethodDoc {
     /// Did the first trial find a path?
     pub success: bool,
-    /// Why not.
+    /// Why not, in words.
     pub reason: Option<String>,
+    /// Why not, as data.
+    #[serde(default)]
+    pub failure: Option<FailureDoc>,
     /// TCP path length home → target, mm.
     pub path_length_mm: Option<f64>,
     /// Planning time, ms (cumulative along the paper's chain).
@@ -95,8 +70,11 @@ pub struct GoalDoc {
     pub ik_branch: String,
     /// The configuration, rad.
     pub joints: Option<Joints>,
-    /// What rules it out.
+    /// What rules it out, in words.
     pub blocked: Option<String>,
+    /// What rules it out, as data.
+    #[serde(default)]
+    pub blocker: Option<BlockerDoc>,
 }
 
 /// One branch.
@@ -150,14 +128,9 @@ fn stats(outcomes: &[&MethodOutcome]) -> TrialStats {
     }
 }
 
-/// The document for `studies`.
-pub fn document(
-    robot: &Robot,
-    scene: &str,
-    seed: u64,
-    trials: usize,
-    studies: &[BranchStudy],
-) -> PruneDoc {
+/// The document for `studies`, the parts and obstacles named by `names`.
+pub fn document(names: &SceneNames, seed: u64, trials: usize, studies: &[BranchStudy]) -> PruneDoc {
+    let robot = names.robot;
     let branches = studies
         .iter()
         .map(|s| {
@@ -177,7 +150,8 @@ pub fn document(
                     first.method.name().to_string(),
                     MethodDoc {
                         success: first.success,
-                        reason: first.reason.clone(),
+                        reason: first.failure.as_ref().map(|f| f.to_string()),
+                        failure: first.failure.as_ref().map(FailureDoc::of),
                         path_length_mm: finite(first.path_length_mm),
                         compute_time_ms: first.compute_time_ms,
                         move_time_s: finite(first.move_time_s),
@@ -191,16 +165,17 @@ pub fn document(
             BranchDoc {
                 branch: s.branch,
                 reachable: s.reachable,
-                reason: s.reason.clone(),
+                reason: unreachable_reason(s, names),
                 target_mm: mm3(&s.target),
                 goal_checks: s
                     .goals
                     .checks
                     .iter()
                     .map(|c| GoalDoc {
-                        ik_branch: c.ik_branch.clone(),
+                        ik_branch: c.ik_branch.label(),
                         joints: c.joints,
-                        blocked: c.blocked.clone(),
+                        blocked: c.blocked.as_ref().map(|b| goal_block(b, names)),
+                        blocker: c.blocked.as_ref().map(|b| BlockerDoc::of(b, names)),
                     })
                     .collect(),
                 methods,
@@ -210,7 +185,7 @@ pub fn document(
     PruneDoc {
         schema: SCHEMA.into(),
         robot: robot.name.clone(),
-        scene: scene.into(),
+        scene: names.orchard.name.clone(),
         seed,
         trials,
         home: robot.home,
@@ -218,22 +193,18 @@ pub fn document(
     }
 }
 
-/// The paper's Table 4 (MATLAB, 10 trials): path length (mm), computation
-/// time (s), move time (s) for RRT, RRT with smoothing, optimisation; branch 8
-/// had no path.
-pub fn paper_figures(branch: u32, m: Method) -> Option<&'static str> {
-    match (branch, m) {
-        (2, Method::Rrt) => Some("390 mm, 19 s, 9 s (sd 26, cv 0.066)"),
-        (2, Method::Smooth) => Some("257 mm, 21 s, 7 s (sd 11, cv 0.042)"),
-        (2, Method::Optimize) => Some("278 mm, 36 s, 8 s (sd 10, cv 0.037)"),
-        (6, Method::Rrt) => Some("496 mm, 25 s, 14 s (sd 28, cv 0.058)"),
-        (6, Method::Smooth) => Some("382 mm, 29 s, 12 s (sd 15, cv 0.039)"),
-        (6, Method::Optimize) => Some("397 mm, 24 s, 13 s (sd 12, cv 0.031)"),
-        (8, Method::Rrt | Method::Smooth | Method::Optimize) => {
-            Some("no path (blocked by branch 7)")
-        }
-        _ => None,
-    }
+/// The paper's Table 4 entry for `branch` and `m`, as printed in the table.
+pub fn paper_figures(branch: u32, m: Method) -> Option<String> {
+    table4(branch, m).map(|t| match t {
+        Table4::Found {
+            length_mm,
+            compute_s,
+            move_s,
+            std_mm,
+            cv,
+        } => format!("{length_mm} mm, {compute_s} s, {move_s} s (sd {std_mm}, cv {cv})"),
+        Table4::NoPath => "no path (blocked by branch 7)".to_string(),
+    })
 }
 
 fn num(x: Option<f64>, d: usize) -> String {
@@ -299,7 +270,7 @@ pub fn table(doc: &PruneDoc) -> String {
                     format!("{}/{}", s.successes, s.runs)
                 );
             }
-            let _ = writeln!(t, "   {}", paper_figures(b.branch, m).unwrap_or(""));
+            let _ = writeln!(t, "   {}", paper_figures(b.branch, m).unwrap_or_default());
             if let (false, Some(r)) = (d.success, &d.reason) {
                 let _ = writeln!(t, "{:<7}  why: {r}", "");
             }

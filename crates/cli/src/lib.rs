@@ -9,3 +9,4 @@ pub mod fwdoc;
 pub mod io;
 pub mod svg_arm;
 pub mod svg_fw;
+pub mod text;

@@ -6,8 +6,8 @@ use std::path::Path;
 use anyhow::{Result, anyhow};
 use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::lerp;
-use kinoplan_plan::arm::orchard::Orchard;
-use kinoplan_plan::arm::prune::BranchStudy;
+use kinoplan_study::orchard::Orchard;
+use kinoplan_study::prune::BranchStudy;
 use kinoplan_ur5::Robot;
 use plotters::prelude::*;
 

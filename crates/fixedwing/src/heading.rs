@@ -79,7 +79,7 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
-        #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x6b69_6e6f), ..ProptestConfig::default() })]
+        #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
         #[test]
         fn direction_round_trips(yaw in -3.1f64..3.1, pitch in -1.5f64..1.5, len in 0.1f64..100.0) {

@@ -13,8 +13,8 @@ pub mod validate;
 pub mod vehicle;
 
 pub use heading::{TurnStep, direction, wrap_angle, yaw_pitch};
-pub use scenario::{FppConfig, RrtStarConfig, Scenario};
+pub use scenario::Scenario;
 pub use validate::{PathReport, Violation, validate};
-pub use vehicle::Vehicle;
+pub use vehicle::{ANGLE_TOLERANCE, LENGTH_TOLERANCE, Vehicle};
 
 pub use kinoplan_geom::Vec3;

@@ -1,4 +1,11 @@
-//! The fixed-wing scenario file (schema in `DESIGN.md`), read strictly.
+//! The fixed-wing planning problem of a scenario file (schema in
+//! `DESIGN.md`), read strictly.
+//!
+//! A scenario file holds the problem (`name`, `[workspace]`, `[vehicle]`,
+//! `[start]`, `[goal]`, `[[obstacles]]`) and, optionally, planner settings
+//! (`[fpp]`, `[rrtstar]`). This module reads the problem; this crate knows no
+//! planner, so the planner tables are taken out of the file by the study
+//! crate (`kinoplan-study`) before [`Scenario::from_table`] sees the rest.
 //!
 //! Unknown keys, missing required keys, non-finite numbers and impossible
 //! values are errors naming the file, the key and the problem. Semantic checks
@@ -6,9 +13,7 @@
 //! clear every obstacle by the safety radius, the initial heading must be a
 //! non-zero vector within the climb bound, radii must be positive.
 
-use std::path::Path;
-
-use kinoplan_geom::config::{Checker, ConfigError, load_toml, parse_toml};
+use kinoplan_config::{Checker, ConfigError, Table, from_table, parse_table};
 use kinoplan_geom::{
     Aabb, Capsule, Cylinder, ObstacleId, ObstacleSet, Shape, SignedDistance, Sphere, Vec3,
     WorkspaceBox,
@@ -26,8 +31,6 @@ struct File {
     vehicle: VehicleTable,
     start: StartTable,
     goal: GoalTable,
-    fpp: Option<FppConfig>,
-    rrtstar: Option<RrtStarConfig>,
     #[serde(default)]
     obstacles: Vec<ObstacleTable>,
 }
@@ -87,75 +90,6 @@ enum ObstacleTable {
     },
 }
 
-/// The `[fpp]` table: settings of the paper's planner (Algorithms 1–3).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FppConfig {
-    /// q: candidate motion points drawn per node.
-    pub motion_points: usize,
-    /// Total nodes over all restarts (bounds the run time).
-    pub max_nodes: usize,
-    /// Restarts allowed when no node is open.
-    pub max_restarts: usize,
-    /// Optional wall-clock bound, s.
-    pub time_limit_s: Option<f64>,
-    /// Treat a new node within `merge_distance_m` and `merge_heading_deg` of an
-    /// existing one as a duplicate (an improvement over the paper's exact
-    /// duplicate test, which is used when this is `false`).
-    pub node_merging: bool,
-    /// Merge distance, m (default r_s / 2).
-    pub merge_distance_m: Option<f64>,
-    /// Merge heading difference, degrees (default θ_max / 2).
-    pub merge_heading_deg: Option<f64>,
-}
-
-impl Default for FppConfig {
-    fn default() -> Self {
-        Self {
-            motion_points: 16,
-            max_nodes: 200_000,
-            max_restarts: 50,
-            time_limit_s: Some(10.0),
-            node_merging: true,
-            merge_distance_m: None,
-            merge_heading_deg: None,
-        }
-    }
-}
-
-/// The `[rrtstar]` table: settings of the turn-constrained RRT* baseline.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RrtStarConfig {
-    /// Tree nodes per attempt (the paper: 1000).
-    pub max_nodes: usize,
-    /// Probability of sampling the destination.
-    pub goal_bias: f64,
-    /// Re-runs with a fresh random stream when an attempt finds no path.
-    pub max_reruns: usize,
-    /// Neighbourhood radius for choose-parent and rewire, m (default r_s, as in
-    /// the paper).
-    pub neighbor_radius_m: Option<f64>,
-    /// Samples drawn per attempt before giving up on filling the tree
-    /// (default 20 × `max_nodes`).
-    pub max_samples: Option<usize>,
-    /// Optional wall-clock bound over all attempts, s.
-    pub time_limit_s: Option<f64>,
-}
-
-impl Default for RrtStarConfig {
-    fn default() -> Self {
-        Self {
-            max_nodes: 1000,
-            goal_bias: 0.05,
-            max_reruns: 100,
-            neighbor_radius_m: None,
-            max_samples: None,
-            time_limit_s: None,
-        }
-    }
-}
-
 /// A validated fixed-wing planning problem.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -171,24 +105,20 @@ pub struct Scenario {
     pub start_heading: Vec3,
     /// Destination, m.
     pub goal: Vec3,
-    /// Settings of the FPP planner.
-    pub fpp: FppConfig,
-    /// Settings of the RRT* planner.
-    pub rrtstar: RrtStarConfig,
     obstacles: ObstacleSet,
 }
 
 impl Scenario {
-    /// Read and validate a scenario file.
-    pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let raw: File = load_toml(path)?;
-        Self::build(&file, raw)
+    /// Parse and validate problem TOML `text` (a scenario file without
+    /// planner tables); `file` names it in errors.
+    pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
+        Self::from_table(file, parse_table(file, text)?)
     }
 
-    /// Parse and validate scenario TOML `text`; `file` names it in errors.
-    pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
-        let raw: File = parse_toml(file, text)?;
+    /// Validate the problem tables of a parsed scenario file (any planner
+    /// tables already taken out); `file` names it in errors.
+    pub fn from_table(file: &str, table: Table) -> Result<Self, ConfigError> {
+        let raw: File = from_table(file, table, "")?;
         Self::build(file, raw)
     }
 
@@ -211,8 +141,6 @@ impl Scenario {
             start,
             start_heading: start_heading.normalize(),
             goal,
-            fpp: FppConfig::default(),
-            rrtstar: RrtStarConfig::default(),
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
         s.check_geometry(&Checker::new(name), start_heading)?;
@@ -229,8 +157,8 @@ impl Scenario {
         if raw.name.trim().is_empty() {
             return Err(c.error("name", "must not be empty"));
         }
-        let min = c.vec3("workspace.min", raw.workspace.min)?;
-        let max = c.vec3("workspace.max", raw.workspace.max)?;
+        let min = vec3(&c, "workspace.min", raw.workspace.min)?;
+        let max = vec3(&c, "workspace.max", raw.workspace.max)?;
         for i in 0..3 {
             if min[i] >= max[i] {
                 return Err(c.error(
@@ -244,17 +172,13 @@ impl Scenario {
         }
         let workspace = WorkspaceBox { min, max };
         let vehicle = vehicle(&c, &raw.vehicle)?;
-        let start = c.vec3("start.position", raw.start.position)?;
-        let heading = c.vec3("start.heading", raw.start.heading)?;
-        let goal = c.vec3("goal.position", raw.goal.position)?;
+        let start = vec3(&c, "start.position", raw.start.position)?;
+        let heading = vec3(&c, "start.heading", raw.start.heading)?;
+        let goal = vec3(&c, "goal.position", raw.goal.position)?;
         let mut shapes = Vec::with_capacity(raw.obstacles.len());
         for (i, o) in raw.obstacles.iter().enumerate() {
             shapes.push(obstacle(&c, i, o)?);
         }
-        let fpp = raw.fpp.unwrap_or_default();
-        check_fpp(&c, &fpp)?;
-        let rrtstar = raw.rrtstar.unwrap_or_default();
-        check_rrtstar(&c, &rrtstar)?;
         let s = Self {
             name: raw.name,
             workspace,
@@ -266,8 +190,6 @@ impl Scenario {
                 heading
             },
             goal,
-            fpp,
-            rrtstar,
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
         s.check_geometry(&c, heading)?;
@@ -327,6 +249,10 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+    c.finite_array(key, v).map(Vec3::from)
 }
 
 fn vehicle(c: &Checker, v: &VehicleTable) -> Result<Vehicle, ConfigError> {
@@ -402,11 +328,11 @@ fn obstacle(c: &Checker, i: usize, o: &ObstacleTable) -> Result<Shape, ConfigErr
     let k = |f: &str| format!("obstacles[{i}].{f}");
     Ok(match o {
         ObstacleTable::Sphere { center, radius } => Shape::Sphere(Sphere {
-            center: c.vec3(&k("center"), *center)?,
+            center: vec3(c, &k("center"), *center)?,
             radius: c.positive(&k("radius"), *radius)?,
         }),
         ObstacleTable::Box { min, max } => {
-            let (mn, mx) = (c.vec3(&k("min"), *min)?, c.vec3(&k("max"), *max)?);
+            let (mn, mx) = (vec3(c, &k("min"), *min)?, vec3(c, &k("max"), *max)?);
             for j in 0..3 {
                 if mn[j] >= mx[j] {
                     return Err(c.error(
@@ -418,7 +344,7 @@ fn obstacle(c: &Checker, i: usize, o: &ObstacleTable) -> Result<Shape, ConfigErr
             Shape::Aabb(Aabb::new(mn, mx))
         }
         ObstacleTable::Cylinder { a, b, radius } | ObstacleTable::Capsule { a, b, radius } => {
-            let (a, b) = (c.vec3(&k("a"), *a)?, c.vec3(&k("b"), *b)?);
+            let (a, b) = (vec3(c, &k("a"), *a)?, vec3(c, &k("b"), *b)?);
             let radius = c.positive(&k("radius"), *radius)?;
             if (b - a).norm() <= 0.0 {
                 return Err(c.error(k("b"), "must differ from a (zero-length axis)"));
@@ -430,43 +356,4 @@ fn obstacle(c: &Checker, i: usize, o: &ObstacleTable) -> Result<Shape, ConfigErr
             }
         }
     })
-}
-
-fn check_fpp(c: &Checker, f: &FppConfig) -> Result<(), ConfigError> {
-    if f.motion_points == 0 {
-        return Err(c.error("fpp.motion_points", "must be ≥ 1"));
-    }
-    if f.max_nodes == 0 {
-        return Err(c.error("fpp.max_nodes", "must be ≥ 1"));
-    }
-    if let Some(t) = f.time_limit_s {
-        c.positive("fpp.time_limit_s", t)?;
-    }
-    if let Some(d) = f.merge_distance_m {
-        c.non_negative("fpp.merge_distance_m", d)?;
-    }
-    if let Some(d) = f.merge_heading_deg {
-        c.non_negative("fpp.merge_heading_deg", d)?;
-    }
-    Ok(())
-}
-
-fn check_rrtstar(c: &Checker, r: &RrtStarConfig) -> Result<(), ConfigError> {
-    if r.max_nodes < 2 {
-        return Err(c.error("rrtstar.max_nodes", "must be ≥ 2"));
-    }
-    let b = c.finite("rrtstar.goal_bias", r.goal_bias)?;
-    if !(0.0..=1.0).contains(&b) {
-        return Err(c.error("rrtstar.goal_bias", format!("must be in [0, 1], got {b}")));
-    }
-    if let Some(n) = r.neighbor_radius_m {
-        c.positive("rrtstar.neighbor_radius_m", n)?;
-    }
-    if let Some(t) = r.time_limit_s {
-        c.positive("rrtstar.time_limit_s", t)?;
-    }
-    if r.max_samples == Some(0) {
-        return Err(c.error("rrtstar.max_samples", "must be ≥ 1"));
-    }
-    Ok(())
 }

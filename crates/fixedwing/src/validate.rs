@@ -11,16 +11,16 @@
 //! * |pitch| ≤ max_climb on every segment, where a climb bound is set.
 //!
 //! Nothing is sampled: segment clearances come from the closed-form kernels of
-//! `kinoplan-geom`.
+//! `kinoplan-geom`. The turn, climb and length rules are the [`Vehicle`]'s
+//! own predicates, the same ones the planners' motion validator calls.
+//!
+//! [`Vehicle`]: crate::Vehicle
 
 use kinoplan_geom::{ObstacleId, Vec3};
 
 use crate::heading::{TurnStep, yaw_pitch};
 use crate::scenario::Scenario;
-use crate::vehicle::ANGLE_TOLERANCE;
-
-/// Tolerance on lengths and on the start/goal match, m.
-pub const LENGTH_TOLERANCE: f64 = 1e-9;
+use crate::vehicle::LENGTH_TOLERANCE;
 
 /// One segment of a checked path.
 #[derive(Debug, Clone, PartialEq)]
@@ -235,7 +235,7 @@ pub fn validate(scenario: &Scenario, waypoints: &[Vec3]) -> PathReport {
                 obstacle: describe(near.obstacle),
             });
         }
-        if i + 1 < n_seg && length < step - LENGTH_TOLERANCE {
+        if !v.length_is_admissible(length, i + 1 == n_seg) {
             report.violations.push(Violation::ShortSegment {
                 segment: i,
                 length,
@@ -243,7 +243,7 @@ pub fn validate(scenario: &Scenario, waypoints: &[Vec3]) -> PathReport {
             });
         }
         if let Some(climb) = v.max_climb
-            && pitch.abs() > climb + ANGLE_TOLERANCE
+            && !v.pitch_is_admissible(pitch)
         {
             report.violations.push(Violation::Climb {
                 segment: i,
@@ -252,14 +252,14 @@ pub fn validate(scenario: &Scenario, waypoints: &[Vec3]) -> PathReport {
             });
         }
         let t = TurnStep::between(&incoming, &d);
-        if t.yaw.abs() > v.theta_max() + ANGLE_TOLERANCE {
+        if !v.yaw_step_is_admissible(t.yaw) {
             report.violations.push(Violation::YawStep {
                 index: i,
                 deg: t.yaw.abs().to_degrees(),
                 max_deg: v.theta_max().to_degrees(),
             });
         }
-        if t.pitch.abs() > v.phi_max() + ANGLE_TOLERANCE {
+        if !v.pitch_step_is_admissible(t.pitch) {
             report.violations.push(Violation::PitchStep {
                 index: i,
                 deg: t.pitch.abs().to_degrees(),

@@ -10,6 +10,9 @@ pub const GRAVITY: f64 = 9.80665;
 /// computed from the same waypoints by different code paths differ by ~1e-15.
 pub const ANGLE_TOLERANCE: f64 = 1e-9;
 
+/// Tolerance on segment lengths against r_s and on the start/goal match, m.
+pub const LENGTH_TOLERANCE: f64 = 1e-9;
+
 /// A constant-speed fixed-wing vehicle with a bounded turn rate.
 ///
 /// Derived quantities: step r_s = v·Δt (eq. 8), horizontal turn per step
@@ -54,21 +57,62 @@ impl Vehicle {
         self.theta_max() / self.vertical_turn_divisor
     }
 
+    /// Is a yaw change of `yaw` radians per step within θ_max (to
+    /// [`ANGLE_TOLERANCE`])?
+    #[inline]
+    pub fn yaw_step_is_admissible(&self, yaw: f64) -> bool {
+        yaw.abs() <= self.theta_max() + ANGLE_TOLERANCE
+    }
+
+    /// Is a pitch change of `pitch` radians per step within φ_max (to
+    /// [`ANGLE_TOLERANCE`])?
+    #[inline]
+    pub fn pitch_step_is_admissible(&self, pitch: f64) -> bool {
+        pitch.abs() <= self.phi_max() + ANGLE_TOLERANCE
+    }
+
     /// Is the heading change from direction `from` to direction `to` within
     /// |Δψ| ≤ θ_max and |Δθ| ≤ φ_max (to [`ANGLE_TOLERANCE`])?
     #[inline]
     pub fn turn_is_admissible(&self, from: &Vec3, to: &Vec3) -> bool {
         let t = TurnStep::between(from, to);
-        t.yaw.abs() <= self.theta_max() + ANGLE_TOLERANCE
-            && t.pitch.abs() <= self.phi_max() + ANGLE_TOLERANCE
+        self.yaw_step_is_admissible(t.yaw) && self.pitch_step_is_admissible(t.pitch)
+    }
+
+    /// Is a segment of pitch `pitch` radians within the climb bound (always
+    /// true without one)?
+    #[inline]
+    pub fn pitch_is_admissible(&self, pitch: f64) -> bool {
+        self.max_climb
+            .is_none_or(|c| pitch.abs() <= c + ANGLE_TOLERANCE)
     }
 
     /// Does direction `d` respect the climb bound (always true without one)?
     #[inline]
     pub fn climb_is_admissible(&self, d: &Vec3) -> bool {
-        match self.max_climb {
-            None => true,
-            Some(c) => yaw_pitch(d).1.abs() <= c + ANGLE_TOLERANCE,
+        self.max_climb.is_none() || self.pitch_is_admissible(yaw_pitch(d).1)
+    }
+
+    /// May a segment of `length` metres be flown? Every segment but the last
+    /// (`is_last`, the one that reaches the destination) must be at least one
+    /// step r_s long (to [`LENGTH_TOLERANCE`]): the vehicle cannot turn
+    /// again before it has flown a full step.
+    #[inline]
+    pub fn length_is_admissible(&self, length: f64, is_last: bool) -> bool {
+        is_last || length >= self.step() - LENGTH_TOLERANCE
+    }
+
+    /// The paper's airframe: v·Δt = 15 m (v = 15 m/s, Δt = 1 s), R_min =
+    /// 45 m (θ_max = 1/3 rad), c = 3, safety radius 10 m, no climb bound
+    /// (`seeds/README.md`; c and the safety radius are the restored defaults).
+    pub fn paper() -> Self {
+        Self {
+            speed: 15.0,
+            sample_time: 1.0,
+            min_turn_radius: 45.0,
+            vertical_turn_divisor: 3.0,
+            max_climb: None,
+            safety_radius: 10.0,
         }
     }
 }
@@ -79,14 +123,7 @@ mod tests {
 
     #[test]
     fn paper_values() {
-        let v = Vehicle {
-            speed: 15.0,
-            sample_time: 1.0,
-            min_turn_radius: 45.0,
-            vertical_turn_divisor: 3.0,
-            max_climb: None,
-            safety_radius: 10.0,
-        };
+        let v = Vehicle::paper();
         assert_eq!(v.step(), 15.0);
         assert!((v.theta_max() - 1.0 / 3.0).abs() < 1e-15);
         assert!((v.theta_max().to_degrees() - 19.0986).abs() < 1e-3);
@@ -97,5 +134,15 @@ mod tests {
         assert!(v.turn_is_admissible(&yaw(0.0), &yaw(19.0)));
         assert!(!v.turn_is_admissible(&yaw(0.0), &yaw(19.2)));
         assert!(v.turn_is_admissible(&yaw(175.0), &yaw(-170.0)));
+        assert!(v.length_is_admissible(15.0 - 1e-10, false));
+        assert!(!v.length_is_admissible(14.9, false));
+        assert!(v.length_is_admissible(0.5, true));
+        let climbing = Vehicle {
+            max_climb: Some(20f64.to_radians()),
+            ..v
+        };
+        assert!(climbing.climb_is_admissible(&Vec3::new(1.0, 0.0, 0.36)));
+        assert!(!climbing.climb_is_admissible(&Vec3::new(1.0, 0.0, 0.37)));
+        assert!(v.climb_is_admissible(&Vec3::z()));
     }
 }

@@ -18,7 +18,6 @@
 //! and `kinoplan-ur5`.
 
 pub mod bvh;
-pub mod config;
 pub mod kernels;
 pub mod obstacles;
 pub mod shapes;

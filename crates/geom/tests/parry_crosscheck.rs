@@ -149,7 +149,7 @@ fn check_against(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0x6b69_6e6f), ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(512))]
 
     #[test]
     fn sphere_segment(c in v3(3.0), r in 0.1..2.0f64, a in v3(5.0), b in v3(5.0)) {

@@ -169,7 +169,7 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
-        #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x6b69_6e6f), ..ProptestConfig::default() })]
+        #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
         #[test]
         fn matches_linear_scan(points in prop::collection::vec((0..20i32, 0..20i32, 0..3i32), 1..300), q in (0..20i32, 0..20i32, 0..3i32), r in 0.0..8.0f64) {

@@ -1,6 +1,16 @@
-//! Wall-clock termination conditions.
+//! The wall-clock termination condition (OMPL's `PlannerTerminationCondition`).
+//!
+//! One [`Termination`] is built at the top of a run, from the user's time
+//! limit, and passed down to every planner and simplifier of that run, which
+//! poll [`Termination::expired`] in their loops (every few dozen iterations:
+//! the check reads the clock) and report [`crate::Budget::Time`] when it has.
 
 use std::time::{Duration, Instant};
+
+/// The largest time limit a configuration file may set, s (about 11.6 days):
+/// any longer is no limit in practice, and far below what a [`Duration`]
+/// holds.
+pub const MAX_TIME_LIMIT_S: f64 = 1.0e6;
 
 /// When a planner must stop, on top of its own node and iteration budgets.
 #[derive(Debug, Clone, Copy)]
@@ -26,25 +36,21 @@ impl Termination {
         }
     }
 
-    /// From an optional limit in seconds.
+    /// From an optional limit in seconds; a limit that is not a finite
+    /// number in [0, [`MAX_TIME_LIMIT_S`]] is clamped into that range (NaN:
+    /// no limit). File readers reject such values before they get here.
     pub fn from_secs(limit: Option<f64>) -> Self {
         match limit {
-            Some(s) => Self::after(Duration::from_secs_f64(s)),
-            None => Self::none(),
+            Some(s) if !s.is_nan() => {
+                Self::after(Duration::from_secs_f64(s.clamp(0.0, MAX_TIME_LIMIT_S)))
+            }
+            _ => Self::none(),
         }
     }
 
     /// The limit, if any.
     pub fn limit(&self) -> Option<Duration> {
         self.limit
-    }
-
-    /// The earlier of this condition's limit and a planner's own `limit`.
-    pub fn earliest(&self, limit: Option<Duration>) -> Option<Duration> {
-        match (limit, self.limit) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
     }
 
     /// Time since this condition was created.
@@ -55,5 +61,10 @@ impl Termination {
     /// Has the limit passed?
     pub fn expired(&self) -> bool {
         self.limit.is_some_and(|l| self.start.elapsed() >= l)
+    }
+
+    /// The budget to report when [`Self::expired`]: the time limit.
+    pub fn budget(&self) -> crate::Budget {
+        crate::Budget::Time(self.limit.unwrap_or_default())
     }
 }

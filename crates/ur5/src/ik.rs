@@ -19,7 +19,7 @@
 //! 5. θ2, θ3: frame 4's origin in frame 1, P = T01⁻¹·T06·(T45·T56)⁻¹, is a
 //!    planar two-link problem: c3 = (|P|² − a2² − a3²)/(2·a2·a3),
 //!    θ3 = ±acos(c3), θ2 = atan2(Py, Px) − atan2(a3·s3, a2 + a3·c3).
-//! 6. θ4 = atan2(R14[1,0], R14[0,0]) − θ2 − θ3.
+//! 6. θ4 = atan2(R14(1,0), R14(0,0)) − θ2 − θ3.
 //!
 //! acos arguments a hair outside [−1, 1] (|x| ≤ 1 + 1e-9) are clamped; beyond
 //! that the branch has no solution and says which condition failed. Near a
@@ -42,7 +42,7 @@ pub const VERIFY_TOLERANCE: f64 = 1e-7;
 
 /// Which of the eight closed-form branches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Branch {
+pub struct IkBranch {
     /// θ1 = … + acos(·) (true) or − acos(·) (false).
     pub shoulder_plus: bool,
     /// sin θ5 ≥ 0 (true) or ≤ 0 (false).
@@ -51,10 +51,10 @@ pub struct Branch {
     pub elbow_plus: bool,
 }
 
-impl Branch {
+impl IkBranch {
     /// The eight branches, in the order of [`IkSolutions::branches`].
-    pub fn all() -> [Branch; 8] {
-        std::array::from_fn(|i| Branch {
+    pub fn all() -> [IkBranch; 8] {
+        std::array::from_fn(|i| IkBranch {
             shoulder_plus: i & 4 == 0,
             wrist_plus: i & 2 == 0,
             elbow_plus: i & 1 == 0,
@@ -115,7 +115,7 @@ pub enum BranchFailure {
 /// The outcome of every branch for one target pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolutions {
-    /// One entry per branch of [`Branch::all`].
+    /// One entry per branch of [`IkBranch::all`].
     pub branches: [Result<Joints, BranchFailure>; 8],
     /// Was the wrist singular (θ6 taken from the preference)?
     pub wrist_singular: bool,

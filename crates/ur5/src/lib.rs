@@ -19,7 +19,7 @@ pub mod robot;
 
 pub use collision::{ArmClearance, Body, CollisionModel};
 pub use fk::{Frames, Pose};
-pub use ik::{Branch, BranchFailure, IkSolutions};
+pub use ik::{BranchFailure, IkBranch, IkSolutions};
 pub use robot::Robot;
 
 /// A joint configuration, radians, joint 1 first.

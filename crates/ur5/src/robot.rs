@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use kinoplan_geom::config::{Checker, ConfigError, load_toml, parse_toml};
+use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml};
 use kinoplan_geom::{ObstacleSet, Vec3};
 use nalgebra::{Rotation3, Translation3};
 use serde::Deserialize;
@@ -67,6 +67,10 @@ struct CapsuleTable {
 #[serde(deny_unknown_fields)]
 struct SelfTable {
     pairs: Vec<[String; 2]>,
+}
+
+fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+    c.finite_array(key, v).map(Vec3::from)
 }
 
 /// A UR-structured 6R arm with its cutter: kinematics, limits, collision model.
@@ -181,8 +185,8 @@ impl Robot {
         let max_velocity = max_velocity.map(f64::to_radians);
 
         let t = &raw.tool;
-        let xyz = c.vec3("tool.flange_to_tcp_xyz", t.flange_to_tcp_xyz)?;
-        let rpy = c.vec3("tool.flange_to_tcp_rpy_deg", t.flange_to_tcp_rpy_deg)?;
+        let xyz = vec3(&c, "tool.flange_to_tcp_xyz", t.flange_to_tcp_xyz)?;
+        let rpy = vec3(&c, "tool.flange_to_tcp_rpy_deg", t.flange_to_tcp_rpy_deg)?;
         let tcp = Pose::from_parts(
             Translation3::from(xyz),
             Rotation3::from_euler_angles(
@@ -192,11 +196,11 @@ impl Robot {
             ),
         );
         let max_tcp_speed = c.positive("tool.max_tcp_speed", t.max_tcp_speed)?;
-        let size = c.vec3("tool.box_size", t.box_size)?;
+        let size = vec3(&c, "tool.box_size", t.box_size)?;
         for i in 0..3 {
             c.positive(&format!("tool.box_size[{i}]"), size[i])?;
         }
-        let center = c.vec3("tool.box_center", t.box_center)?;
+        let center = vec3(&c, "tool.box_center", t.box_center)?;
         let jaw_depth = c.non_negative("tool.jaw_depth", t.jaw_depth)?;
         if jaw_depth > size.z {
             return Err(c.error("tool.jaw_depth", "must not exceed box_size[2]"));
@@ -225,8 +229,8 @@ impl Robot {
             capsules.push(LinkCapsule {
                 name: cap.name.clone(),
                 frame: cap.frame,
-                a: c.vec3(&k("a"), cap.a)?,
-                b: c.vec3(&k("b"), cap.b)?,
+                a: vec3(&c, &k("a"), cap.a)?,
+                b: vec3(&c, &k("b"), cap.b)?,
                 radius: c.positive(&k("radius"), cap.radius)?,
             });
         }
@@ -413,17 +417,5 @@ impl Robot {
             distal += self.reach[j] * dq[j].abs();
         }
         total
-    }
-
-    /// A point on the surface of the arm that is fixed to Body `b`'s frame —
-    /// for tests that place obstacles through a body: the midpoint of a
-    /// capsule's axis, or the centre of a box.
-    pub fn body_center(&self, q: &Joints, b: Body) -> Vec3 {
-        let g = self.geometry(q);
-        match b {
-            Body::Link(i) => (g.capsules[i].a + g.capsules[i].b) / 2.0,
-            Body::Tool => g.tool.map_or(Vec3::zeros(), |o| o.center),
-            Body::Jaws => g.jaws.map_or(Vec3::zeros(), |o| o.center),
-        }
     }
 }

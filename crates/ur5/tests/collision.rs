@@ -68,7 +68,7 @@ fn a_configuration_through_a_branch_collides_with_it() {
         assert!(!r.collision.is_clear(&g, &set, 0.0, None));
     }
     // And through the jaws: a collision, unless that branch is the target.
-    let jaw = r.body_center(&q, Body::Jaws);
+    let jaw = common::body_center(&r, &q, Body::Jaws);
     let mut shapes = tree.shapes().to_vec();
     shapes.push(Shape::Cylinder(Cylinder {
         a: jaw - Vec3::z() * 0.2,
@@ -121,7 +121,7 @@ fn pv(v: &Vec3) -> Vector {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x6b69_6e6f), ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
     /// The arm's clearance is the minimum over parts and obstacles (the BVH
     /// and bounded queries skip nothing), and the threshold query agrees.

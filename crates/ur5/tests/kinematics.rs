@@ -152,7 +152,7 @@ fn contains_mod_2pi(sols: &[Joints], q: &Joints) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x6b69_6e6f), ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(2000))]
 
     /// FK∘IK: away from singularities, IK of FK(q) contains q (mod 2π) and
     /// every solution reproduces the pose to 1e-9 m and 1e-9 rad.

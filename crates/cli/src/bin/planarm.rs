@@ -10,10 +10,11 @@ use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
 use kinoplan_cli::io::write_atomic;
-use kinoplan_plan::arm::orchard::Orchard;
-use kinoplan_plan::arm::prune::{Method, study_branch};
+use kinoplan_study::names::SceneNames;
+use kinoplan_study::orchard::Orchard;
+use kinoplan_study::prune::{Method, study_branch};
 use kinoplan_ur5::fk::{Pose, from_rotation_vector};
-use kinoplan_ur5::{Branch, Robot, Vec3};
+use kinoplan_ur5::{IkBranch, Robot, Vec3};
 use nalgebra::{Matrix3, Rotation3, Translation3};
 use serde_json::json;
 
@@ -196,7 +197,7 @@ fn ik(
     };
     let list = sols.solutions();
     if as_json {
-        let branches: Vec<_> = Branch::all()
+        let branches: Vec<_> = IkBranch::all()
             .iter()
             .zip(&sols.branches)
             .map(|(b, res)| match res {
@@ -226,7 +227,7 @@ fn ik(
                 ""
             }
         );
-        for (b, res) in Branch::all().iter().zip(&sols.branches) {
+        for (b, res) in IkBranch::all().iter().zip(&sols.branches) {
             match res {
                 Ok(q) => println!(
                     "  {:<28} [{}]",
@@ -306,7 +307,11 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         .iter()
         .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed))
         .collect();
-    let doc = armdoc::document(&robot, &scene.name, a.seed, trials, &studies);
+    let names = SceneNames {
+        robot: &robot,
+        orchard: &scene,
+    };
+    let doc = armdoc::document(&names, a.seed, trials, &studies);
     let json = serde_json::to_string_pretty(&doc)? + "\n";
     if let Some(out) = &a.output {
         write_atomic(out, json.as_bytes())?;

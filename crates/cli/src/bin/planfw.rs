@@ -7,13 +7,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::{Parser, Subcommand};
 use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
 use kinoplan_cli::io::write_atomic;
 use kinoplan_cli::svg_fw::write_figure;
-use kinoplan_fixedwing::{Scenario, validate};
+use kinoplan_fixedwing::validate;
 use kinoplan_plan::PlanError;
-use kinoplan_plan::fw::{self, FwPlanner};
+use kinoplan_study::fw::{self, FwPlanner, FwScenario};
 
 #[derive(Parser)]
 #[command(
@@ -34,24 +35,12 @@ enum Cmd {
     Check(CheckArgs),
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Planner {
-    /// The paper's planner with node merging (the default).
-    Fpp,
-    /// The paper's planner exactly: no node merging.
-    FppExact,
-    /// The paper's baseline: turn-constrained 3D RRT*.
-    Rrtstar,
-}
-
-impl Planner {
-    fn planner(self) -> FwPlanner {
-        match self {
-            Planner::Fpp => FwPlanner::Fpp,
-            Planner::FppExact => FwPlanner::FppExact,
-            Planner::Rrtstar => FwPlanner::RrtStar,
-        }
-    }
+/// `--planner`: the names and descriptions of [`FwPlanner`].
+fn planner_parser() -> impl TypedValueParser<Value = FwPlanner> {
+    PossibleValuesParser::new(
+        FwPlanner::ALL.map(|p| PossibleValue::new(p.name()).help(p.description())),
+    )
+    .map(|name| FwPlanner::from_name(&name).expect("a possible value"))
 }
 
 #[derive(clap::Args)]
@@ -60,8 +49,8 @@ struct PlanArgs {
     #[arg(long)]
     config: PathBuf,
     /// Which planner.
-    #[arg(long, value_enum, default_value = "fpp")]
-    planner: Planner,
+    #[arg(long, value_parser = planner_parser(), default_value = "fpp")]
+    planner: FwPlanner,
     /// Seed of the ChaCha8 random generator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -105,13 +94,14 @@ fn main() -> ExitCode {
 }
 
 fn plan(a: PlanArgs) -> Result<ExitCode> {
-    let s = Scenario::load(&a.config)?;
+    let file = FwScenario::load(&a.config)?;
+    let s = &file.scenario;
     kinoplan_cli::io::check_writable(&a.output, "--output")?;
     kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
         scenario: s.name.clone(),
-        planner: a.planner.planner().name().into(),
+        planner: a.planner.name().into(),
         seed: a.seed,
         success: false,
         reason: None,
@@ -127,23 +117,23 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
         simplify: None,
     };
     let mut figure = None;
-    match fw::run(&s, a.planner.planner(), a.seed, a.simplify) {
+    match fw::run(&file, a.planner, a.seed, a.simplify) {
         Ok(out) => {
             let r = out.plan;
             let path = match out.simplified {
-                Some((short, took)) => {
+                Some(short) => {
                     doc.simplify = Some(SimplifyDoc {
                         length_before_m: r.cost,
                         length_after_m: 0.0,
                         waypoints_before: r.path.len(),
-                        simplify_time_ms: took.as_secs_f64() * 1e3,
+                        simplify_time_ms: short.elapsed.as_secs_f64() * 1e3,
                     });
-                    short
+                    short.path
                 }
                 None => r.path,
             };
             // Every path goes through the validator before it is reported.
-            let report = validate(&s, &path);
+            let report = validate(s, &path);
             if !report.flyable() {
                 bail!(
                     "internal error: {} returned a path the validator rejects: {}",
@@ -181,7 +171,7 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             "{}: {} (seed {}), {:.1} m",
             s.name, doc.planner, a.seed, report.length
         );
-        write_figure(out, &s, path, report, &title)?;
+        write_figure(out, s, path, report, &title)?;
     }
     if a.json {
         print!("{json}");
@@ -231,7 +221,8 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
 }
 
 fn check(a: CheckArgs) -> Result<ExitCode> {
-    let s = Scenario::load(&a.config)?;
+    let scenario = FwScenario::load(&a.config)?.scenario;
+    let s = &scenario;
     let file = a.path.display().to_string();
     let text = std::fs::read_to_string(&a.path).with_context(|| format!("{file}: cannot read"))?;
     let doc: FwPlanDoc =
@@ -247,7 +238,7 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     }
     let points = doc.points();
-    let report = validate(&s, &points);
+    let report = validate(s, &points);
     let mut problems: Vec<String> = report.violations.iter().map(|v| v.to_string()).collect();
     // The document's own claims must match what is measured.
     let claims = [

@@ -23,12 +23,20 @@
 //! The result is accepted only when the clearance constraint holds at every
 //! interior waypoint when re-measured and every motion of the path is proved
 //! collision-free with the contact margin; otherwise the failure says which.
+//!
+//! The caller's [`Termination`] is polled at every objective evaluation; when
+//! it expires the solver is abandoned at once (the `cobyla` crate has no stop
+//! callback, so the evaluation unwinds out of it with a private payload,
+//! without the panic hook) and the failure reports the time limit.
+
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 
 use cobyla::{Func, RhoBeg, StopTols, minimize};
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
 
 use crate::arm::{ArmSpace, lerp};
+use crate::{Budget, Termination};
 
 /// Settings of [`optimize`].
 #[derive(Debug, Clone, PartialEq)]
@@ -76,9 +84,30 @@ pub enum OptimizeFailure {
         edge: usize,
     },
     /// COBYLA failed outright.
-    #[error("COBYLA failed: {0}")]
-    Solver(String),
+    #[error("COBYLA failed: {0:?}")]
+    Solver(SolverFailure),
+    /// A budget (the time limit) ran out.
+    #[error("{0}")]
+    Budget(Budget),
 }
+
+/// How COBYLA failed (its own status, by name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverFailure {
+    /// Generic failure.
+    Failure,
+    /// Invalid arguments.
+    InvalidArgs,
+    /// Out of memory.
+    OutOfMemory,
+    /// Stopped by request.
+    ForcedStop,
+    /// Any other status.
+    UnexpectedError,
+}
+
+/// The unwinding payload that abandons COBYLA when the time limit expires.
+struct Expired;
 
 /// An optimised path.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,6 +159,7 @@ pub fn optimize(
     path: &[Joints],
     approach: Option<Joints>,
     settings: &OptimizeSettings,
+    term: &Termination,
 ) -> Result<Optimized, OptimizeFailure> {
     let home = path[0];
     let tail: Vec<Joints> = match approach {
@@ -163,6 +193,9 @@ pub fn optimize(
     };
     let evals = std::cell::Cell::new(0usize);
     let objective = |x: &[f64], _: &mut ()| -> f64 {
+        if term.expired() {
+            resume_unwind(Box::new(Expired));
+        }
         evals.set(evals.get() + 1);
         let p = unpack(x);
         p.windows(2)
@@ -180,7 +213,7 @@ pub fn optimize(
     let mut constraints: Vec<Box<dyn Func<()> + '_>> = Vec::new();
     for i in 1..=n {
         constraints.push(Box::new(move |x: &[f64], _: &mut ()| {
-            space.env_clearance_capped(&free(x, i), cap) - aim
+            space.obstacle_clearance(&free(x, i), cap) - aim
         }));
     }
     for s in 0..=n {
@@ -190,7 +223,7 @@ pub fn optimize(
         }));
         constraints.push(Box::new(move |x: &[f64], _: &mut ()| {
             let m = lerp(&free(x, s), &free(x, s + 1), 0.5);
-            space.clearance_capped(&m, mid_aim + 0.01) - mid_aim
+            space.certificate_value(&m, mid_aim + 0.01) - mid_aim
         }));
     }
     let cons: Vec<&dyn Func<()>> = constraints.iter().map(|c| c.as_ref()).collect();
@@ -198,24 +231,39 @@ pub fn optimize(
         ftol_rel: 1e-6,
         ..StopTols::default()
     };
-    let x = match minimize(
-        objective,
-        &x0,
-        &bounds,
-        &cons,
-        (),
-        settings.max_evals,
-        RhoBeg::All(0.03),
-        Some(stop),
-    ) {
-        Ok((_, x, _)) => x,
-        Err((cobyla::FailStatus::RoundoffLimited, x, _)) => x,
-        Err((status, _, _)) => return Err(OptimizeFailure::Solver(format!("{status:?}"))),
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        minimize(
+            objective,
+            &x0,
+            &bounds,
+            &cons,
+            (),
+            settings.max_evals,
+            RhoBeg::All(0.03),
+            Some(stop),
+        )
+    }));
+    let x = match run {
+        Err(payload) if payload.is::<Expired>() => {
+            return Err(OptimizeFailure::Budget(term.budget()));
+        }
+        Err(payload) => resume_unwind(payload),
+        Ok(Ok((_, x, _))) => x,
+        Ok(Err((cobyla::FailStatus::RoundoffLimited, x, _))) => x,
+        Ok(Err((status, _, _))) => {
+            return Err(OptimizeFailure::Solver(match status {
+                cobyla::FailStatus::Failure => SolverFailure::Failure,
+                cobyla::FailStatus::InvalidArgs => SolverFailure::InvalidArgs,
+                cobyla::FailStatus::OutOfMemory => SolverFailure::OutOfMemory,
+                cobyla::FailStatus::ForcedStop => SolverFailure::ForcedStop,
+                _ => SolverFailure::UnexpectedError,
+            }));
+        }
     };
     let out = unpack(&x);
     let mut min_clear = f64::INFINITY;
     for (i, q) in out[1..=n].iter().enumerate() {
-        let c = space.env_clearance_capped(q, f64::INFINITY);
+        let c = space.obstacle_clearance(q, f64::INFINITY);
         min_clear = min_clear.min(c);
         if c < settings.clearance || !space.robot.within_limits(q) {
             return Err(OptimizeFailure::ClearanceUnmet {

@@ -17,8 +17,10 @@ use kinoplan_ur5::{Joints, Pose};
 use nalgebra::{Rotation3, Translation3};
 use rand::{Rng, RngExt};
 
-use crate::arm::{ArmSpace, Cert};
+use crate::arm::{ArmSpace, Certificate};
 use crate::nn::KdTree;
+use crate::sampling::uniform_in_box;
+use crate::tree::to_root;
 use crate::{Budget, PlanError, PlanResult, PlanStats, Termination};
 
 /// Settings of [`solve`].
@@ -39,7 +41,7 @@ pub struct RrtSettings {
 struct Node {
     tcp: Vec3,
     q: Joints,
-    cert: Cert,
+    cert: Certificate,
     parent: Option<usize>,
 }
 
@@ -86,8 +88,9 @@ pub fn solve<R: Rng + ?Sized>(
     while stats.iterations < settings.max_iterations {
         if stats.iterations % 32 == 0 && term.expired() {
             stats.elapsed = term.elapsed();
+            stats.nodes = nodes.len();
             return Err(PlanError::NoPath {
-                budget: Budget::Time(term.limit().unwrap_or_default()),
+                budget: term.budget(),
                 stats,
             });
         }
@@ -95,11 +98,7 @@ pub fn solve<R: Rng + ?Sized>(
         let x = if rng.random::<f64>() < settings.goal_bias {
             *target
         } else {
-            Vec3::new(
-                b.min.x + rng.random::<f64>() * (b.max.x - b.min.x),
-                b.min.y + rng.random::<f64>() * (b.max.y - b.min.y),
-                b.min.z + rng.random::<f64>() * (b.max.z - b.min.z),
-            )
+            uniform_in_box(b, rng)
         };
         let Some((near, _)) = kd.nearest(&x.into()) else {
             break;
@@ -120,9 +119,8 @@ pub fn solve<R: Rng + ?Sized>(
             continue;
         };
         let bound = robot.motion_bound(&parent_q, &q);
-        let c = space.certify(&q, bound + space.margin);
-        if c.clearance < space.margin
-            || !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c)
+        let c = space.certificate(&q, bound + space.margin);
+        if c.value < space.margin || !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c)
         {
             continue;
         }
@@ -157,13 +155,12 @@ fn finish(
     mut stats: PlanStats,
     term: &Termination,
 ) -> PlanResult<Joints> {
-    let mut path = vec![goal];
-    let mut i = Some(last);
-    while let Some(k) = i {
-        path.push(nodes[k].q);
-        i = nodes[k].parent;
-    }
-    path.reverse();
+    let mut path: Vec<Joints> = to_root(last, |k| nodes[k].parent)
+        .into_iter()
+        .rev()
+        .map(|k| nodes[k].q)
+        .collect();
+    path.push(goal);
     stats.nodes = nodes.len();
     stats.elapsed = term.elapsed();
     PlanResult {

@@ -11,10 +11,12 @@
 
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
-use rand::{Rng, RngExt};
+use rand::Rng;
 
-use crate::arm::{ArmSpace, Cert, lerp};
+use crate::arm::{ArmSpace, Certificate, lerp};
 use crate::nn::KdTree;
+use crate::sampling::uniform_in_joint_box;
+use crate::tree::to_root;
 use crate::{Budget, PlanError, PlanResult, PlanStats, Termination};
 
 /// Settings of [`solve`].
@@ -40,7 +42,7 @@ impl Default for RrtConnectSettings {
 
 struct Tree {
     q: Vec<Joints>,
-    cert: Vec<Cert>,
+    cert: Vec<Certificate>,
     parent: Vec<Option<usize>>,
     kd: KdTree<6>,
 }
@@ -54,7 +56,7 @@ impl Tree {
             kd: KdTree::new(),
         }
     }
-    fn add(&mut self, q: Joints, c: Cert, parent: Option<usize>) -> usize {
+    fn add(&mut self, q: Joints, c: Certificate, parent: Option<usize>) -> usize {
         let i = self.q.len();
         self.q.push(q);
         self.cert.push(c);
@@ -62,13 +64,12 @@ impl Tree {
         self.kd.insert(q, i as u32);
         i
     }
-    fn branch(&self, mut i: usize) -> Vec<Joints> {
-        let mut out = vec![self.q[i]];
-        while let Some(p) = self.parent[i] {
-            out.push(self.q[p]);
-            i = p;
-        }
-        out
+    /// The configurations from node `i` back to this tree's root.
+    fn to_root(&self, i: usize) -> Vec<Joints> {
+        to_root(i, |k| self.parent[k])
+            .into_iter()
+            .map(|k| self.q[k])
+            .collect()
     }
 }
 
@@ -91,8 +92,8 @@ fn extend(space: &ArmSpace, t: &mut Tree, target: &Joints, step: f64) -> Step {
         (lerp(&from, target, step / d), false)
     };
     let bound = space.robot.motion_bound(&from, &q);
-    let c = space.certify(&q, bound + space.margin);
-    if c.clearance < space.margin || !space.edge_is_valid_from(&from, &q, &t.cert[near], &c) {
+    let c = space.certificate(&q, bound + space.margin);
+    if c.value < space.margin || !space.edge_is_valid_from(&from, &q, &t.cert[near], &c) {
         return Step::Trapped;
     }
     let i = t.add(q, c, Some(near));
@@ -117,7 +118,7 @@ pub fn solve<R: Rng + ?Sized>(
     start.add(*home, home_cert, None);
     let mut goal = Tree::new();
     for g in goals {
-        goal.add(*g, space.certify(g, f64::INFINITY), None);
+        goal.add(*g, space.certificate(g, f64::INFINITY), None);
     }
     let limits = &space.robot.limits;
     let (mut lo, mut hi) = (*home, *home);
@@ -138,7 +139,7 @@ pub fn solve<R: Rng + ?Sized>(
             break;
         }
         stats.iterations += 1;
-        let sample: Joints = std::array::from_fn(|j| lo[j] + rng.random::<f64>() * (hi[j] - lo[j]));
+        let sample: Joints = uniform_in_joint_box(&lo, &hi, rng);
         let (a, b) = if forward {
             (&mut start, &mut goal)
         } else {
@@ -152,8 +153,14 @@ pub fn solve<R: Rng + ?Sized>(
             Step::Reached(i) | Step::Advanced(i) => i,
         };
         let target = a.q[new];
-        // Connect: extend b towards the new node until reached or trapped.
+        // Connect: extend b towards the new node until reached or trapped
+        // (or out of time: a connect with a small step can be long).
+        let mut steps = 0usize;
         let joined = loop {
+            steps += 1;
+            if steps.is_multiple_of(32) && term.expired() {
+                break None;
+            }
             match extend(space, b, &target, settings.step) {
                 Step::Reached(i) => break Some(i),
                 Step::Advanced(_) => continue,
@@ -162,9 +169,9 @@ pub fn solve<R: Rng + ?Sized>(
         };
         if let Some(j) = joined {
             let (s_end, g_end) = if forward { (new, j) } else { (j, new) };
-            let mut path = start.branch(s_end);
+            let mut path = start.to_root(s_end);
             path.reverse();
-            let tail = goal.branch(g_end);
+            let tail = goal.to_root(g_end);
             path.extend(tail.into_iter().skip(1));
             stats.nodes = start.q.len() + goal.q.len();
             stats.elapsed = term.elapsed();
@@ -180,7 +187,7 @@ pub fn solve<R: Rng + ?Sized>(
     stats.elapsed = term.elapsed();
     Err(PlanError::NoPath {
         budget: if term.expired() {
-            Budget::Time(term.limit().unwrap_or_default())
+            term.budget()
         } else {
             Budget::Iterations(settings.max_iterations)
         },

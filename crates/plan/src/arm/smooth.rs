@@ -10,21 +10,43 @@
 //! * [`shortcut`]: OMPL-style random shortcutting (seeded): join two random
 //!   waypoints when that motion is valid and shortens the TCP path.
 //!
-//! Neither lengthens the path's TCP curve.
+//! Neither lengthens the path's TCP curve. Both honour the caller's
+//! [`Termination`]: when it expires they stop and report the time limit (the
+//! study counts an unfinished simplification as a failure of its method).
 
 use kinoplan_ur5::Joints;
 use rand::{Rng, RngExt};
 
 use crate::arm::ArmSpace;
+use crate::{PlanError, PlanStats, Termination};
+
+fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError {
+    PlanError::NoPath {
+        budget: term.budget(),
+        stats: PlanStats {
+            iterations,
+            nodes,
+            restarts: 0,
+            elapsed: term.elapsed(),
+        },
+    }
+}
 
 /// The paper's node elimination, one pass.
-pub fn node_elimination(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
+pub fn node_elimination(
+    space: &ArmSpace,
+    path: &[Joints],
+    term: &Termination,
+) -> Result<Vec<Joints>, PlanError> {
     if path.len() < 3 {
-        return path.to_vec();
+        return Ok(path.to_vec());
     }
     let mut out = vec![path[0]];
     let mut k = 1;
     while k + 1 < path.len() {
+        if term.expired() {
+            return Err(interrupted(term, k - 1, path.len()));
+        }
         let n = *out.last().expect("non-empty");
         let (a, b) = (path[k], path[k + 1]);
         let direct = space.tcp_edge_length(&n, &b);
@@ -37,7 +59,7 @@ pub fn node_elimination(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
         k += 1;
     }
     out.push(path[path.len() - 1]);
-    out
+    Ok(out)
 }
 
 /// Random shortcutting (OMPL's `shortcutPath` idea): the path is first
@@ -51,11 +73,15 @@ pub fn shortcut<R: Rng + ?Sized>(
     path: &[Joints],
     attempts: usize,
     rng: &mut R,
-) -> Vec<Joints> {
+    term: &Termination,
+) -> Result<Vec<Joints>, PlanError> {
     let mut p = densify(path, 0.1);
-    for _ in 0..attempts {
+    for attempt in 0..attempts {
         if p.len() < 3 {
             break;
+        }
+        if term.expired() {
+            return Err(interrupted(term, attempt, p.len()));
         }
         let i = rng.random_range(0..p.len() - 2);
         let j = rng.random_range(i + 2..p.len());
@@ -67,7 +93,7 @@ pub fn shortcut<R: Rng + ?Sized>(
             p.drain(i + 1..j);
         }
     }
-    node_elimination(space, &p)
+    node_elimination(space, &p, term)
 }
 
 /// `path` with waypoints inserted on its motions so that no joint changes by

@@ -33,15 +33,13 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
-use std::time::Duration;
 
-use kinoplan_fixedwing::{FppConfig, Scenario, Vec3, direction, yaw_pitch};
+use kinoplan_fixedwing::{Scenario, Vec3, direction, yaw_pitch};
 use rand::{Rng, RngExt};
 
+use crate::fw::space::FwSpace;
+use crate::tree::to_root;
 use crate::{Budget, PlanError, PlanResult, PlanStats, Termination};
-
-/// Pitch bound used when the vehicle has no climb bound, radians (85°).
-pub const DEFAULT_PITCH_CAP: f64 = 85.0 * std::f64::consts::PI / 180.0;
 
 /// Node merging: a duplicate is a node within `distance` of an existing node
 /// whose incoming direction is within `heading` of that node's.
@@ -62,8 +60,6 @@ pub struct FppSettings {
     pub max_nodes: usize,
     /// Restarts allowed after the first attempt.
     pub max_restarts: usize,
-    /// Wall-clock limit (also see [`Termination`]).
-    pub time_limit: Option<Duration>,
     /// Node merging, or `None` for the paper's exact duplicate test.
     pub merge: Option<Merge>,
 }
@@ -76,7 +72,6 @@ impl Default for FppSettings {
             motion_points: 16,
             max_nodes: 200_000,
             max_restarts: 50,
-            time_limit: Some(Duration::from_secs(10)),
             merge: Some(Merge {
                 distance: 7.5,
                 heading: 1.0 / 6.0,
@@ -91,26 +86,6 @@ impl FppSettings {
         self.merge = None;
         self
     }
-
-    /// From a scenario's `[fpp]` table; merge defaults are r_s / 2 and θ_max / 2.
-    pub fn from_scenario(s: &Scenario) -> Self {
-        Self::from_config(&s.fpp, s.vehicle.step(), s.vehicle.theta_max())
-    }
-
-    /// From an `[fpp]` table for a vehicle with step `r_s` and turn `theta_max`.
-    pub fn from_config(c: &FppConfig, r_s: f64, theta_max: f64) -> Self {
-        let merge = c.node_merging.then(|| Merge {
-            distance: c.merge_distance_m.unwrap_or(r_s / 2.0),
-            heading: c.merge_heading_deg.map_or(theta_max / 2.0, f64::to_radians),
-        });
-        Self {
-            motion_points: c.motion_points,
-            max_nodes: c.max_nodes,
-            max_restarts: c.max_restarts,
-            time_limit: c.time_limit_s.map(Duration::from_secs_f64),
-            merge: merge.filter(|m| m.distance > 0.0),
-        }
-    }
 }
 
 struct Node {
@@ -122,19 +97,27 @@ struct Node {
     candidates: Vec<Vec3>,
 }
 
-/// Open-list entry: a node and its distance to D, smallest first.
+/// Open-list entry: a node with motion points left, ordered nearest to D
+/// first (ties broken by the lower node index).
 #[derive(PartialEq)]
-struct Open(f64, u32);
-impl Eq for Open {}
-impl PartialOrd for Open {
+struct OpenNode {
+    /// Distance from the node to D, m.
+    to_goal: f64,
+    /// The node's index.
+    node: u32,
+}
+impl Eq for OpenNode {}
+impl PartialOrd for OpenNode {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
         Some(self.cmp(o))
     }
 }
-impl Ord for Open {
+impl Ord for OpenNode {
     fn cmp(&self, o: &Self) -> Ordering {
-        // Reversed: BinaryHeap is a max-heap. Ties broken by node index.
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+        // Reversed: BinaryHeap is a max-heap.
+        o.to_goal
+            .total_cmp(&self.to_goal)
+            .then(o.node.cmp(&self.node))
     }
 }
 
@@ -262,15 +245,16 @@ impl Duplicates {
 /// popped); every candidate returned is at distance r_s and within the turn
 /// and climb limits.
 pub fn motion_points<R: Rng + ?Sized>(
-    s: &Scenario,
+    space: &FwSpace,
     pos: &Vec3,
     incoming: &Vec3,
     q: usize,
     rng: &mut R,
 ) -> Vec<Vec3> {
+    let s = space.scenario();
     let v = &s.vehicle;
     let (yaw, pitch) = yaw_pitch(incoming);
-    let cap = v.max_climb.unwrap_or(DEFAULT_PITCH_CAP);
+    let cap = space.pitch_cap();
     let (theta_max, phi_max, r_s) = (v.theta_max(), v.phi_max(), v.step());
     let lo = (pitch - phi_max).max(-cap);
     let hi = (pitch + phi_max).min(cap);
@@ -288,60 +272,44 @@ pub fn motion_points<R: Rng + ?Sized>(
     out.into_iter().map(|(_, p)| p).collect()
 }
 
-/// Can a vehicle at `pos` with incoming direction `incoming` fly straight to
-/// the destination (Algorithm 3's stopping test)?
-pub fn can_connect(s: &Scenario, pos: &Vec3, incoming: &Vec3) -> bool {
-    let to_goal = s.goal - pos;
-    s.vehicle.turn_is_admissible(incoming, &to_goal)
-        && s.vehicle.climb_is_admissible(&to_goal)
-        && s.obstacles()
-            .segment_is_clear(pos, &s.goal, s.vehicle.safety_radius)
-}
-
 /// Plan a flyable path from the scenario's start to its destination.
 ///
 /// Returns the waypoints (start, the nodes, destination), their length and the
 /// search statistics; or [`PlanError::NoPath`] naming the budget that ran out
-/// (`max_nodes`, `max_restarts`, or the time limit of `settings` or `term`,
-/// whichever is first).
+/// (`max_nodes`, `max_restarts`, or `term`'s time limit, whichever is first).
 pub fn solve<R: Rng + ?Sized>(
     s: &Scenario,
     settings: &FppSettings,
     rng: &mut R,
     term: &Termination,
 ) -> Result<PlanResult<Vec3>, PlanError> {
-    let v = &s.vehicle;
-    let r = v.safety_radius;
-    let obstacles = s.obstacles();
-    let start_clear = obstacles.point_clearance(&s.start).distance;
-    if start_clear < r {
+    let space = FwSpace::new(s);
+    let r = s.vehicle.safety_radius;
+    if !space.state_is_valid(&s.start) {
         return Err(PlanError::InvalidStart {
-            clearance: start_clear,
+            clearance: space.clearance(&s.start),
             required: r,
         });
     }
-    let goal_clear = obstacles.point_clearance(&s.goal).distance;
-    if goal_clear < r {
+    if !space.state_is_valid(&s.goal) {
         return Err(PlanError::InvalidGoal {
-            clearance: goal_clear,
+            clearance: space.clearance(&s.goal),
             required: r,
         });
     }
-    let time_limit = term.earliest(settings.time_limit);
     let q = settings.motion_points;
     let mut stats = PlanStats::default();
     let mut nodes: Vec<Node> = Vec::new();
-    let mut open: BinaryHeap<Open> = BinaryHeap::new();
+    let mut open: BinaryHeap<OpenNode> = BinaryHeap::new();
     let mut dups = Duplicates::new(settings.merge);
 
     let finish = |nodes: &[Node], last: u32, stats: PlanStats| {
-        let mut path = vec![s.goal];
-        let mut i = Some(last);
-        while let Some(k) = i {
-            path.push(nodes[k as usize].pos);
-            i = nodes[k as usize].parent;
-        }
-        path.reverse();
+        let mut path: Vec<Vec3> = to_root(last as usize, |k| nodes[k].parent.map(|p| p as usize))
+            .into_iter()
+            .rev()
+            .map(|k| nodes[k].pos)
+            .collect();
+        path.push(s.goal);
         let cost = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         PlanResult {
             path,
@@ -362,15 +330,18 @@ pub fn solve<R: Rng + ?Sized>(
             pos: s.start,
             incoming: s.start_heading,
             parent: None,
-            candidates: motion_points(s, &s.start, &s.start_heading, q, rng),
+            candidates: motion_points(&space, &s.start, &s.start_heading, q, rng),
         };
         dups.insert(&root.pos, 0);
         nodes.push(root);
         stats.nodes += 1;
-        if can_connect(s, &s.start, &s.start_heading) {
+        if space.reaches_goal(&s.start, &s.start_heading) {
             return Ok(finish(&nodes, 0, stats));
         }
-        open.push(Open((s.start - s.goal).norm(), 0));
+        open.push(OpenNode {
+            to_goal: (s.start - s.goal).norm(),
+            node: 0,
+        });
 
         loop {
             if stats.nodes >= settings.max_nodes {
@@ -380,19 +351,16 @@ pub fn solve<R: Rng + ?Sized>(
                     stats,
                 });
             }
-            if let Some(limit) = time_limit
-                && stats.iterations % 64 == 0
-                && term.elapsed() >= limit
-            {
+            if stats.iterations % 64 == 0 && term.expired() {
                 stats.elapsed = term.elapsed();
                 return Err(PlanError::NoPath {
-                    budget: Budget::Time(limit),
+                    budget: term.budget(),
                     stats,
                 });
             }
             // Algorithm 2: the open node nearest to D and its nearest safe
             // motion point.
-            let Some(&Open(_, best)) = open.peek() else {
+            let Some(&OpenNode { node: best, .. }) = open.peek() else {
                 if stats.restarts >= settings.max_restarts {
                     stats.elapsed = term.elapsed();
                     return Err(PlanError::NoPath {
@@ -408,7 +376,7 @@ pub fn solve<R: Rng + ?Sized>(
             let from = parent.pos;
             let mut next = None;
             while let Some(c) = parent.candidates.pop() {
-                if obstacles.segment_is_clear(&from, &c, r) {
+                if space.segment_is_clear(&from, &c) {
                     next = Some(c);
                     break;
                 }
@@ -422,7 +390,7 @@ pub fn solve<R: Rng + ?Sized>(
                 continue;
             }
             let idx = nodes.len() as u32;
-            let candidates = motion_points(s, &p, &incoming, q, rng);
+            let candidates = motion_points(&space, &p, &incoming, q, rng);
             nodes.push(Node {
                 pos: p,
                 incoming,
@@ -431,10 +399,13 @@ pub fn solve<R: Rng + ?Sized>(
             });
             dups.insert(&p, idx);
             stats.nodes += 1;
-            if can_connect(s, &p, &incoming) {
+            if space.reaches_goal(&p, &incoming) {
                 return Ok(finish(&nodes, idx, stats));
             }
-            open.push(Open((p - s.goal).norm(), idx));
+            open.push(OpenNode {
+                to_goal: (p - s.goal).norm(),
+                node: idx,
+            });
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Turn-constrained 3D RRT*, the fixed-wing paper's baseline (its reference [21]).
+//! Turn-constrained 3D RRT*, the fixed-wing paper's baseline (its reference \[21\]).
 //!
 //! Tree nodes carry a position, the unit direction they were entered with, and
 //! their cost (path length from the start). One iteration:
@@ -23,13 +23,14 @@
 //! re-run from scratch with the generator's continuing stream, up to
 //! `max_reruns` times, as the paper does.
 
-use std::time::Duration;
-
-use kinoplan_fixedwing::{RrtStarConfig, Scenario, Vec3, direction, wrap_angle, yaw_pitch};
+use kinoplan_fixedwing::{Scenario, Vec3, direction, wrap_angle, yaw_pitch};
+use kinoplan_geom::Aabb;
 use rand::{Rng, RngExt};
 
-use crate::fw::fpp::{DEFAULT_PITCH_CAP, can_connect};
+use crate::fw::space::FwSpace;
 use crate::nn::KdTree;
+use crate::sampling::uniform_in_box;
+use crate::tree::to_root;
 use crate::{Budget, PlanError, PlanResult, PlanStats, Termination};
 
 /// Settings of [`solve`].
@@ -45,32 +46,19 @@ pub struct RrtStarSettings {
     pub neighbor_radius: f64,
     /// Samples per attempt before the attempt gives up filling its tree.
     pub max_samples: usize,
-    /// Wall-clock limit over all attempts.
-    pub time_limit: Option<Duration>,
 }
 
 impl Default for RrtStarSettings {
-    /// The `[rrtstar]` defaults for the paper's vehicle (r_s = 15 m).
+    /// The paper's baseline for the paper's vehicle (r_s = 15 m): 1 000
+    /// nodes, 5 % goal bias, up to 100 re-runs, neighbours within r_s, at
+    /// most 20 samples per node.
     fn default() -> Self {
-        Self::from_config(&RrtStarConfig::default(), 15.0)
-    }
-}
-
-impl RrtStarSettings {
-    /// From a scenario's `[rrtstar]` table.
-    pub fn from_scenario(s: &Scenario) -> Self {
-        Self::from_config(&s.rrtstar, s.vehicle.step())
-    }
-
-    /// From an `[rrtstar]` table for a vehicle with step `r_s`.
-    pub fn from_config(c: &RrtStarConfig, r_s: f64) -> Self {
         Self {
-            max_nodes: c.max_nodes,
-            goal_bias: c.goal_bias,
-            max_reruns: c.max_reruns,
-            neighbor_radius: c.neighbor_radius_m.unwrap_or(r_s),
-            max_samples: c.max_samples.unwrap_or(20 * c.max_nodes),
-            time_limit: c.time_limit_s.map(Duration::from_secs_f64),
+            max_nodes: 1000,
+            goal_bias: 0.05,
+            max_reruns: 100,
+            neighbor_radius: 15.0,
+            max_samples: 20_000,
         }
     }
 }
@@ -93,14 +81,11 @@ pub struct TreeNode {
 /// A turn-constrained RRT* tree in a scenario.
 #[derive(Debug, Clone)]
 pub struct Tree<'a> {
-    s: &'a Scenario,
+    space: FwSpace<'a>,
     nodes: Vec<TreeNode>,
     kd: KdTree<3>,
     scratch: Vec<u32>,
 }
-
-/// Tolerance on edge lengths against r_s, m.
-const LEN_TOL: f64 = 1e-9;
 
 impl<'a> Tree<'a> {
     /// A tree holding only the start, entered with the initial heading.
@@ -108,7 +93,7 @@ impl<'a> Tree<'a> {
         let mut kd = KdTree::with_capacity(capacity);
         kd.insert(s.start.into(), 0);
         Self {
-            s,
+            space: FwSpace::new(s),
             nodes: vec![TreeNode {
                 pos: s.start,
                 incoming: s.start_heading,
@@ -126,29 +111,19 @@ impl<'a> Tree<'a> {
         &self.nodes
     }
 
-    /// Can the edge `from → to` be flown after arriving at `from` with unit
-    /// direction `incoming`? Length ≥ r_s (unless `allow_short`), turn and climb
-    /// admissible, segment clear by the safety radius.
-    fn edge_ok(&self, incoming: &Vec3, from: &Vec3, to: &Vec3) -> bool {
-        let v = &self.s.vehicle;
-        let d = to - from;
-        d.norm() >= v.step() - LEN_TOL
-            && v.turn_is_admissible(incoming, &d)
-            && v.climb_is_admissible(&d)
-            && self
-                .s
-                .obstacles()
-                .segment_is_clear(from, to, v.safety_radius)
+    /// The space the tree grows in.
+    pub fn space(&self) -> &FwSpace<'a> {
+        &self.space
     }
 
     /// One step of r_s from node `near` towards `target`, the heading change
     /// clipped to the turn limits and the pitch to the climb bound.
     pub fn steer(&self, near: u32, target: &Vec3) -> Vec3 {
-        let v = &self.s.vehicle;
+        let v = self.space.vehicle();
         let n = &self.nodes[near as usize];
         let (yaw0, pitch0) = yaw_pitch(&n.incoming);
         let (yaw_t, pitch_t) = yaw_pitch(&(target - n.pos));
-        let cap = v.max_climb.unwrap_or(DEFAULT_PITCH_CAP);
+        let cap = self.space.pitch_cap();
         let yaw = yaw0 + wrap_angle(yaw_t - yaw0).clamp(-v.theta_max(), v.theta_max());
         let pitch = pitch_t
             .clamp(pitch0 - v.phi_max(), pitch0 + v.phi_max())
@@ -172,7 +147,11 @@ impl<'a> Tree<'a> {
             }
             let cn = &self.nodes[c as usize];
             let through = cn.cost + (pos - cn.pos).norm();
-            if through < cost && self.edge_ok(&cn.incoming, &cn.pos, &pos) {
+            if through < cost
+                && self
+                    .space
+                    .motion_is_valid(&cn.incoming, &cn.pos, &pos, false)
+            {
                 parent = c;
                 cost = through;
             }
@@ -209,13 +188,15 @@ impl<'a> Tree<'a> {
             return false;
         }
         // `via` cannot be a descendant of m: its cost would exceed m's.
-        let v = &self.s.vehicle;
-        if !self.edge_ok(&vn.incoming, &vn.pos, &mn.pos) {
+        if !self
+            .space
+            .motion_is_valid(&vn.incoming, &vn.pos, &mn.pos, false)
+        {
             return false;
         }
         for &k in &mn.children {
             let to_child = self.nodes[k as usize].pos - mn.pos;
-            if !v.turn_is_admissible(&d, &to_child) {
+            if !self.space.turn_is_admissible(&d, &to_child) {
                 return false;
             }
         }
@@ -239,41 +220,26 @@ impl<'a> Tree<'a> {
     /// The cheapest path start → node → destination over the nodes that can
     /// fly straight to the destination, if any.
     pub fn best_path(&self) -> Option<(Vec<Vec3>, f64)> {
+        let s = self.space.scenario();
         let mut order: Vec<(f64, u32)> = self
             .nodes
             .iter()
             .enumerate()
-            .map(|(i, n)| (n.cost + (self.s.goal - n.pos).norm(), i as u32))
+            .map(|(i, n)| (n.cost + (s.goal - n.pos).norm(), i as u32))
             .collect();
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let (total, last) = order.into_iter().find(|&(_, i)| {
             let n = &self.nodes[i as usize];
-            can_connect(self.s, &n.pos, &n.incoming)
+            self.space.reaches_goal(&n.pos, &n.incoming)
         })?;
-        let mut path = vec![self.s.goal];
-        let mut i = Some(last);
-        while let Some(k) = i {
-            path.push(self.nodes[k as usize].pos);
-            i = self.nodes[k as usize].parent;
-        }
-        path.reverse();
+        let mut path: Vec<Vec3> =
+            to_root(last as usize, |k| self.nodes[k].parent.map(|p| p as usize))
+                .into_iter()
+                .rev()
+                .map(|k| self.nodes[k].pos)
+                .collect();
+        path.push(s.goal);
         Some((path, total))
-    }
-
-    /// Check that every edge of the tree is flyable: clear, at least r_s long,
-    /// with admissible turn and climb at its parent. Returns the first broken
-    /// edge's child index.
-    pub fn check_edges(&self) -> Result<(), u32> {
-        for (i, n) in self.nodes.iter().enumerate().skip(1) {
-            let p = &self.nodes[n.parent.unwrap() as usize];
-            if !self.edge_ok(&p.incoming, &p.pos, &n.pos) {
-                return Err(i as u32);
-            }
-            if ((n.pos - p.pos).normalize() - n.incoming).norm() > 1e-9 {
-                return Err(i as u32);
-            }
-        }
-        Ok(())
     }
 }
 
@@ -282,34 +248,25 @@ fn sample<R: Rng + ?Sized>(s: &Scenario, goal_bias: f64, rng: &mut R) -> Vec3 {
         return s.goal;
     }
     let r = s.vehicle.safety_radius;
-    let (lo, hi) = (
+    let free = Aabb::new(
         s.workspace.min.add_scalar(r),
         s.workspace.max.add_scalar(-r),
     );
-    Vec3::new(
-        lo.x + rng.random::<f64>() * (hi.x - lo.x),
-        lo.y + rng.random::<f64>() * (hi.y - lo.y),
-        lo.z + rng.random::<f64>() * (hi.z - lo.z),
-    )
+    uniform_in_box(&free, rng)
 }
 
 /// Grow one tree of up to `max_nodes` nodes (one attempt). Returns the tree
-/// and the number of samples drawn; stops early when `deadline` passes.
+/// and the number of samples drawn; stops early when `term` expires.
 pub fn grow<'a, R: Rng + ?Sized>(
     s: &'a Scenario,
     settings: &RrtStarSettings,
     rng: &mut R,
     term: &Termination,
-    deadline: Option<Duration>,
 ) -> (Tree<'a>, usize) {
     let mut tree = Tree::new(s, settings.max_nodes);
-    let r = s.vehicle.safety_radius;
     let mut samples = 0;
     while tree.nodes.len() < settings.max_nodes && samples < settings.max_samples {
-        if samples % 64 == 0
-            && let Some(d) = deadline
-            && term.elapsed() >= d
-        {
+        if samples % 64 == 0 && term.expired() {
             break;
         }
         samples += 1;
@@ -318,9 +275,9 @@ pub fn grow<'a, R: Rng + ?Sized>(
             break;
         };
         let pos = tree.steer(near, &x);
-        if !s
-            .obstacles()
-            .segment_is_clear(&tree.nodes[near as usize].pos, &pos, r)
+        if !tree
+            .space
+            .segment_is_clear(&tree.nodes[near as usize].pos, &pos)
         {
             continue;
         }
@@ -337,10 +294,9 @@ pub fn solve<R: Rng + ?Sized>(
     rng: &mut R,
     term: &Termination,
 ) -> Result<PlanResult<Vec3>, PlanError> {
-    let deadline = term.earliest(settings.time_limit);
     let mut stats = PlanStats::default();
     for attempt in 0..=settings.max_reruns {
-        let (tree, samples) = grow(s, settings, rng, term, deadline);
+        let (tree, samples) = grow(s, settings, rng, term);
         stats.iterations += samples;
         stats.nodes += tree.nodes.len();
         stats.restarts = attempt;
@@ -348,12 +304,10 @@ pub fn solve<R: Rng + ?Sized>(
             stats.elapsed = term.elapsed();
             return Ok(PlanResult { path, cost, stats });
         }
-        if let Some(d) = deadline
-            && term.elapsed() >= d
-        {
+        if term.expired() {
             stats.elapsed = term.elapsed();
             return Err(PlanError::NoPath {
-                budget: Budget::Time(d),
+                budget: term.budget(),
                 stats,
             });
         }
@@ -379,12 +333,8 @@ mod tests {
                 max: Vec3::new(1000.0, 1000.0, 200.0),
             },
             Vehicle {
-                speed: 15.0,
-                sample_time: 1.0,
-                min_turn_radius: 45.0,
-                vertical_turn_divisor: 3.0,
                 max_climb: Some(20f64.to_radians()),
-                safety_radius: 10.0,
+                ..Vehicle::paper()
             },
             Vec3::new(100.0, 100.0, 100.0),
             Vec3::x(),
@@ -415,7 +365,13 @@ mod tests {
         // B: 18° left of A's heading (θ_max ≈ 19.1°).
         let b = a + yawed(18.0) * r_s;
         let ib = t.extend(ia, b, 0.0);
-        assert!(t.check_edges().is_ok());
+        for k in [i1, ia, ib] {
+            let (n, p) = (
+                &t.nodes[k as usize],
+                &t.nodes[t.nodes[k as usize].parent.unwrap() as usize],
+            );
+            assert!(t.space.motion_is_valid(&p.incoming, &p.pos, &n.pos, false));
+        }
         // N: placed so that N → A is 15 m and heads 10° to the right, and
         // N is cheaper to reach (a direct node from the root, costing less).
         let n_pos = a - yawed(-10.0) * r_s;
@@ -433,7 +389,7 @@ mod tests {
         };
         let before = t.nodes.clone();
         // The edge N → A itself is admissible, and cheaper...
-        assert!(t.edge_ok(&yawed(-10.0), &n_pos, &a));
+        assert!(t.space.motion_is_valid(&yawed(-10.0), &n_pos, &a, false));
         assert!(t.nodes[n as usize].cost + r_s < t.nodes[ia as usize].cost);
         // ...but A's heading would change by −10°, making the turn into B 28°.
         assert!(!t.try_rewire(ia, n));

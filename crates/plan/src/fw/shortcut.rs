@@ -8,13 +8,19 @@
 //! turn at `p_j` (into the following segment) are within θ_max / φ_max. A
 //! shortcut never lengthens the path (triangle inequality).
 //!
-//! OMPL's `shortcutPath` ignores turn limits; this one cannot break them. It
-//! runs a greedy pass (from each waypoint, the farthest acceptable `j` within
-//! `max_span`), then random attempts, repeating until a pass gains nothing or
-//! `max_passes` is reached. Randomness comes from the caller's generator.
+//! OMPL's `shortcutPath` ignores turn limits; this one cannot break them: a
+//! shortcut is one motion of the [`FwSpace`] motion validator, plus the turn
+//! out of its end. It runs a greedy pass (from each waypoint, the farthest
+//! acceptable `j` within `max_span`), then random attempts, repeating until a
+//! pass gains nothing, `max_passes` is reached or the termination condition
+//! expires (the path so far is returned: every pass keeps it flyable).
+//! Randomness comes from the caller's generator.
 
 use kinoplan_fixedwing::{Scenario, Vec3};
 use rand::{Rng, RngExt};
+
+use crate::Termination;
+use crate::fw::space::FwSpace;
 
 /// Settings of [`shortcut`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,29 +49,18 @@ fn length(path: &[Vec3]) -> f64 {
 
 /// May the segment `a → b` replace what lies between them? `prev` is the
 /// waypoint before `a` (`None` at the start: the initial heading applies),
-/// `next` the waypoint after `b` (`None` when `b` is the destination).
-fn can_join(s: &Scenario, prev: Option<&Vec3>, a: &Vec3, b: &Vec3, next: Option<&Vec3>) -> bool {
-    let v = &s.vehicle;
-    let d = b - a;
-    if next.is_some() && d.norm() < v.step() - 1e-9 {
-        return false;
-    }
-    let incoming = prev.map_or(s.start_heading, |p| a - p);
-    if !v.turn_is_admissible(&incoming, &d) || !v.climb_is_admissible(&d) {
-        return false;
-    }
-    if let Some(n) = next
-        && !v.turn_is_admissible(&d, &(n - b))
-    {
-        return false;
-    }
-    s.obstacles().segment_is_clear(a, b, v.safety_radius)
+/// `next` the waypoint after `b` (`None` when `b` is the destination): the
+/// motion must be valid and the turn out of `b` still admissible.
+fn can_join(space: &FwSpace, prev: Option<&Vec3>, a: &Vec3, b: &Vec3, next: Option<&Vec3>) -> bool {
+    let incoming = prev.map_or(space.scenario().start_heading, |p| a - p);
+    next.is_none_or(|n| space.turn_is_admissible(&(b - a), &(n - b)))
+        && space.motion_is_valid(&incoming, a, b, next.is_none())
 }
 
 /// May waypoints `i+1 .. j-1` of `path` be dropped?
-fn can_shortcut(s: &Scenario, path: &[Vec3], i: usize, j: usize) -> bool {
+fn can_shortcut(space: &FwSpace, path: &[Vec3], i: usize, j: usize) -> bool {
     let prev = i.checked_sub(1).map(|k| &path[k]);
-    can_join(s, prev, &path[i], &path[j], path.get(j + 1))
+    can_join(space, prev, &path[i], &path[j], path.get(j + 1))
 }
 
 /// Shorten a flyable `path` (start to destination) by turn-feasible shortcuts.
@@ -75,10 +70,12 @@ pub fn shortcut<R: Rng + ?Sized>(
     path: &[Vec3],
     settings: &ShortcutSettings,
     rng: &mut R,
+    term: &Termination,
 ) -> Vec<Vec3> {
+    let space = FwSpace::new(s);
     let mut p = path.to_vec();
     for _ in 0..settings.max_passes {
-        if p.len() < 3 {
+        if p.len() < 3 || term.expired() {
             break;
         }
         let before = length(&p);
@@ -91,7 +88,7 @@ pub fn shortcut<R: Rng + ?Sized>(
             let prev = out.len().checked_sub(2).map(|k| out[k]);
             let next = (i + 2..=far)
                 .rev()
-                .find(|&j| can_join(s, prev.as_ref(), &p[i], &p[j], p.get(j + 1)))
+                .find(|&j| can_join(&space, prev.as_ref(), &p[i], &p[j], p.get(j + 1)))
                 .unwrap_or(i + 1);
             out.push(p[next]);
             i = next;
@@ -104,7 +101,7 @@ pub fn shortcut<R: Rng + ?Sized>(
             }
             let i = rng.random_range(0..p.len() - 2);
             let j = rng.random_range(i + 2..p.len().min(i + settings.max_span + 1));
-            if can_shortcut(s, &p, i, j) {
+            if can_shortcut(&space, &p, i, j) {
                 p.drain(i + 1..j);
             }
         }

@@ -8,12 +8,8 @@ use proptest::prelude::*;
 /// The paper's airframe with a 20° climb bound.
 pub fn paper_vehicle() -> Vehicle {
     Vehicle {
-        speed: 15.0,
-        sample_time: 1.0,
-        min_turn_radius: 45.0,
-        vertical_turn_divisor: 3.0,
         max_climb: Some(20f64.to_radians()),
-        safety_radius: 10.0,
+        ..Vehicle::paper()
     }
 }
 

@@ -1,6 +1,20 @@
 //! The pruning paper's tree as obstacles, shared by the tests and benches.
 
 use kinoplan_geom::{Cylinder, ObstacleSet, Shape, Vec3};
+use kinoplan_ur5::{Body, Joints, Robot};
+
+/// A point fixed to body `b` of the arm at `q`, inside it: the midpoint of a
+/// capsule's axis, or the centre of a box (for tests that place obstacles
+/// through a body).
+#[allow(dead_code)]
+pub fn body_center(r: &Robot, q: &Joints, b: Body) -> Vec3 {
+    let g = r.geometry(q);
+    match b {
+        Body::Link(i) => (g.capsules[i].a + g.capsules[i].b) / 2.0,
+        Body::Tool => g.tool.map_or(Vec3::zeros(), |o| o.center),
+        Body::Jaws => g.jaws.map_or(Vec3::zeros(), |o| o.center),
+    }
+}
 
 /// The 13 obstacles of the pruning paper's Table 2 (mm → m): the trunk (axis
 /// near (−352, 406) mm from z = 500 to 1100 mm, Ø 50 mm) and the 12 branches.

@@ -1,14 +1,33 @@
-//! Strict reading of TOML configuration files with one-line errors.
+//! Strict reading of kinoplan's TOML files with one-line errors.
 //!
 //! Every error names the file, the key (a dotted path such as
 //! `vehicle.speed` or `obstacles[2].radius`) and the problem, on one line:
 //! `configs/x.toml: vehicle.speed: must be > 0, got 0`.
+//!
+//! Architecture invariant: this crate knows no geometry, no aircraft, no arm
+//! and no planner. It turns text into typed values or a [`ConfigError`]; the
+//! domain crates (`kinoplan-fixedwing`, `kinoplan-ur5`) and the study crate
+//! check what the values mean with a [`Checker`].
+//!
+//! ```
+//! use kinoplan_config::{Checker, parse_toml};
+//!
+//! #[derive(Debug, serde::Deserialize)]
+//! #[serde(deny_unknown_fields)]
+//! struct Vehicle { speed: f64 }
+//!
+//! let v: Vehicle = parse_toml("plane.toml", "speed = 15.0").unwrap();
+//! assert_eq!(Checker::new("plane.toml").positive("speed", v.speed).unwrap(), 15.0);
+//! let e = parse_toml::<Vehicle>("plane.toml", "speed = 15.0\nwings = 2").unwrap_err();
+//! assert_eq!(e.to_string(), "plane.toml: wings: unknown field `wings`, expected `speed`");
+//! ```
 
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
 
-use crate::Vec3;
+/// A parsed TOML document (a table of keys).
+pub use toml::Table;
 
 /// A configuration error: which file, which key, what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -26,23 +45,33 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// Read a TOML file as text, naming `path` in the error.
+pub fn read_text(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|e| ConfigError {
+        file: path.display().to_string(),
+        key: "(file)".into(),
+        problem: format!("cannot read: {}", one_line(&e.to_string())),
+    })
+}
+
 /// Read and deserialize a TOML file into `T`.
 ///
 /// Distinguishes a missing or unreadable file, an empty file, a TOML syntax
 /// error (with its line), and a schema error (with its key path). Use
 /// `#[serde(deny_unknown_fields)]` on `T`'s structs to reject unknown keys.
 pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
-        file: file.clone(),
-        key: "(file)".into(),
-        problem: format!("cannot read: {}", one_line(&e.to_string())),
-    })?;
-    parse_toml(&file, &text)
+    let text = read_text(path)?;
+    parse_toml(&path.display().to_string(), &text)
 }
 
 /// Deserialize TOML `text` (from `file`, for messages) into `T`.
 pub fn parse_toml<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, ConfigError> {
+    from_table(file, parse_table(file, text)?, "")
+}
+
+/// Parse TOML `text` (from `file`, for messages) into a table, without
+/// interpreting it: for files whose tables are read by different crates.
+pub fn parse_table(file: &str, text: &str) -> Result<Table, ConfigError> {
     let err = |key: String, problem: String| ConfigError {
         file: file.to_string(),
         key,
@@ -51,22 +80,60 @@ pub fn parse_toml<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, Conf
     if text.trim().is_empty() {
         return Err(err("(file)".into(), "file is empty".into()));
     }
-    let table: toml::Table = toml::from_str(text).map_err(|e| {
+    toml::from_str(text).map_err(|e| {
         let line = e
             .span()
             .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
         let key = line.map_or("(syntax)".to_string(), |l| format!("line {l}"));
         err(key, format!("TOML syntax error: {}", one_line(e.message())))
-    })?;
+    })
+}
+
+/// Deserialize a table (or the value of one key of a file, `prefix` naming
+/// that key, `""` for the whole file) into `T`; errors name the full key path.
+pub fn from_table<T: DeserializeOwned>(
+    file: &str,
+    table: Table,
+    prefix: &str,
+) -> Result<T, ConfigError> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
-        let key = if path == "." || path.is_empty() {
-            "(top level)".to_string()
+        let inner = if path == "." || path.is_empty() {
+            String::new()
         } else {
             path
         };
-        err(key, one_line(&e.inner().to_string()))
+        let key = match (prefix.is_empty(), inner.is_empty()) {
+            (true, true) => "(top level)".to_string(),
+            (true, false) => inner,
+            (false, true) => prefix.to_string(),
+            (false, false) if inner.starts_with('[') => format!("{prefix}{inner}"),
+            (false, false) => format!("{prefix}.{inner}"),
+        };
+        ConfigError {
+            file: file.to_string(),
+            key,
+            problem: one_line(&e.inner().to_string()),
+        }
     })
+}
+
+/// Remove the table `key` from `table` and deserialize it into `T` (`None`
+/// when the key is absent); errors name `key.…`.
+pub fn take_table<T: DeserializeOwned>(
+    file: &str,
+    table: &mut Table,
+    key: &str,
+) -> Result<Option<T>, ConfigError> {
+    match table.remove(key) {
+        None => Ok(None),
+        Some(toml::Value::Table(t)) => from_table(file, t, key).map(Some),
+        Some(other) => Err(ConfigError {
+            file: file.to_string(),
+            key: key.to_string(),
+            problem: format!("invalid type: {}, expected a table", other.type_str()),
+        }),
+    }
 }
 
 /// Semantic checks on deserialized values, producing [`ConfigError`]s for one file.
@@ -120,8 +187,12 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// Every component finite.
-    pub fn vec3(&self, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+    /// Every component finite; errors name the component (`key[i]`).
+    pub fn finite_array<const N: usize>(
+        &self,
+        key: &str,
+        v: [f64; N],
+    ) -> Result<[f64; N], ConfigError> {
         for (i, c) in v.iter().enumerate() {
             if !c.is_finite() {
                 return Err(self.error(
@@ -130,7 +201,7 @@ impl<'a> Checker<'a> {
                 ));
             }
         }
-        Ok(Vec3::new(v[0], v[1], v[2]))
+        Ok(v)
     }
 }
 
@@ -167,6 +238,27 @@ mod tests {
         assert!(!e.to_string().contains('\n'));
         let e = parse_toml::<Doc>("f.toml", "  \n").unwrap_err();
         assert_eq!(e.problem, "file is empty");
+    }
+
+    #[test]
+    fn taken_tables_keep_their_key_path() {
+        let mut t = parse_table("f.toml", "[inner]\nx = 1\ny = 2\n[other]\nx = 3\n").unwrap();
+        let e = take_table::<Inner>("f.toml", &mut t, "inner").unwrap_err();
+        assert_eq!(e.key, "inner.y");
+        let other: Option<Inner> = take_table("f.toml", &mut t, "other").unwrap();
+        assert_eq!(other.unwrap().x, 3.0);
+        assert!(t.is_empty());
+        assert!(
+            take_table::<Inner>("f.toml", &mut t, "absent")
+                .unwrap()
+                .is_none()
+        );
+        let mut t = parse_table("f.toml", "inner = 3\n").unwrap();
+        let e = take_table::<Inner>("f.toml", &mut t, "inner").unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.problem.as_str()),
+            ("inner", "invalid type: integer, expected a table")
+        );
     }
 
     #[test]

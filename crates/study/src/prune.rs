@@ -4,23 +4,26 @@
 //! `planarm prune` and `cargo xtask montecarlo --suite arm` both call
 //! [`study_branch`], so any run of the study is replayed by `planarm prune
 //! --seed`.
+//!
+//! Each method of each trial runs under its own [`Termination`](kinoplan_plan::Termination) built from
+//! the scene's `[planner] time_limit_s` (the paper's chain RRT → smoothing →
+//! optimisation shares one, as its computation time is cumulative).
 
 use std::time::Instant;
 
 use kinoplan_geom::Vec3;
+use kinoplan_plan::PlanError;
+use kinoplan_plan::arm::optimize::{OptimizeFailure, optimize};
+use kinoplan_plan::arm::rrt;
+use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
+use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
+use kinoplan_plan::arm::space::{ArmSpace, Blocker};
+use kinoplan_plan::arm::trajectory::{Timing, time_path};
 use kinoplan_ur5::ik::{displacement, nearest_representative};
-use kinoplan_ur5::{Branch as IkBranch, Joints, Robot};
-use rand_chacha::ChaCha8Rng;
+use kinoplan_ur5::{BranchFailure, IkBranch, Joints, Pose, Robot};
 
-use crate::Termination;
-use crate::arm::ArmSpace;
-use crate::arm::optimize::{OptimizeSettings, optimize};
-use crate::arm::orchard::Orchard;
-use crate::arm::rrt::{self, RrtSettings};
-use crate::arm::rrtconnect::{self, RrtConnectSettings};
-use crate::arm::smooth::{node_elimination, shortcut};
-use crate::arm::trajectory::{Timing, time_path};
-use crate::fw::rng_for;
+use crate::orchard::Orchard;
+use crate::streams::{Stream, rng_for};
 
 /// The methods of the study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -60,15 +63,24 @@ impl Method {
     }
 }
 
+/// What rules an IK solution of the cutting pose out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GoalBlock {
+    /// Inverse kinematics has no solution on this branch.
+    Ik(BranchFailure),
+    /// The solution is not a valid configuration.
+    Config(Blocker),
+}
+
 /// One IK solution of the cutting pose and what, if anything, rules it out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GoalCheck {
     /// The IK branch (shoulder ± wrist ± elbow ±).
-    pub ik_branch: String,
+    pub ik_branch: IkBranch,
     /// The configuration, if IK gave one.
     pub joints: Option<Joints>,
-    /// Why it cannot be used (IK failure, joint limit or collision).
-    pub blocked: Option<String>,
+    /// Why it cannot be used.
+    pub blocked: Option<GoalBlock>,
 }
 
 /// The goal configurations of one target.
@@ -84,42 +96,53 @@ pub struct Goals {
 /// representative nearest to home, checked for limits, self-collision and
 /// collision (the jaws may touch the target branch, nothing else may come
 /// within the contact margin).
-pub fn goal_configurations(
-    space: &ArmSpace,
-    orchard: &Orchard,
-    home: &Joints,
-    pose: &kinoplan_ur5::Pose,
-) -> Goals {
+pub fn goal_configurations(space: &ArmSpace, home: &Joints, pose: &Pose) -> Goals {
     let robot = space.robot;
     let ik = robot.ik_tcp(pose, home[5]);
-    let name = |i: usize| orchard.obstacle_name(i);
     let mut goals = Goals {
         valid: Vec::new(),
         checks: Vec::new(),
     };
-    for (b, res) in IkBranch::all().iter().zip(&ik.branches) {
+    for (b, res) in IkBranch::all().into_iter().zip(&ik.branches) {
         let (joints, blocked) = match res {
-            Err(e) => (None, Some(e.to_string())),
+            Err(e) => (None, Some(GoalBlock::Ik(*e))),
             Ok(q) => {
                 let q = nearest_representative(q, home, &robot.limits).unwrap_or(*q);
-                (Some(q), space.blocker(&q, &name))
+                (Some(q), space.blocker(&q).map(GoalBlock::Config))
             }
         };
         if let (Some(q), None) = (joints, &blocked)
-            && !goals
-                .valid
-                .iter()
-                .any(|g| kinoplan_ur5::ik::displacement(g, &q) < 1e-9)
+            && !goals.valid.iter().any(|g| displacement(g, &q) < 1e-9)
         {
             goals.valid.push(q);
         }
         goals.checks.push(GoalCheck {
-            ik_branch: b.label(),
+            ik_branch: b,
             joints,
             blocked,
         });
     }
     goals
+}
+
+/// Why a method produced no path in a trial.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MethodFailure {
+    /// The branch has no valid goal configuration.
+    #[error("the branch is unreachable in the ideal cutting pose")]
+    Unreachable,
+    /// The paper's RRT found no path (smoothing and optimisation need one).
+    #[error("RRT: {0}")]
+    Rrt(PlanError),
+    /// Node elimination did not finish.
+    #[error("smoothing: {0}")]
+    Smooth(PlanError),
+    /// The optimiser produced no acceptable path.
+    #[error("{0}")]
+    Optimize(OptimizeFailure),
+    /// RRT-Connect (or its shortcutting) found no path.
+    #[error("RRT-Connect: {0}")]
+    RrtConnect(PlanError),
 }
 
 /// One method's result in one trial.
@@ -130,7 +153,7 @@ pub struct MethodOutcome {
     /// Did it produce a valid path?
     pub success: bool,
     /// Why not.
-    pub reason: Option<String>,
+    pub failure: Option<MethodFailure>,
     /// home → goal configuration (empty on failure).
     pub path: Vec<Joints>,
     /// Length of the TCP curve home → target, mm.
@@ -147,11 +170,11 @@ pub struct MethodOutcome {
 }
 
 impl MethodOutcome {
-    fn failed(method: Method, reason: String, compute_time_ms: f64) -> Self {
+    fn failed(method: Method, failure: MethodFailure, compute_time_ms: f64) -> Self {
         Self {
             method,
             success: false,
-            reason: Some(reason),
+            failure: Some(failure),
             path: Vec::new(),
             path_length_mm: f64::NAN,
             compute_time_ms,
@@ -171,9 +194,8 @@ pub struct BranchStudy {
     pub target: Vec3,
     /// Is there at least one usable goal configuration?
     pub reachable: bool,
-    /// Why not, when not.
-    pub reason: Option<String>,
-    /// The goal configurations and the checks of every IK branch.
+    /// The goal configurations and the checks of every IK branch (when the
+    /// branch is unreachable, every check says what blocks it).
     pub goals: Goals,
     /// Per trial (seed, seed + 1, …), per requested method.
     pub trials: Vec<Vec<MethodOutcome>>,
@@ -192,43 +214,17 @@ pub fn study_branch(
         .branch(id)
         .expect("the caller checks branch numbers");
     let target_index = orchard.obstacle_index(id).expect("branch exists");
-    let cfg = &orchard.planner;
     let space = ArmSpace::new(
         robot,
         orchard.obstacles(),
         Some(target_index),
-        cfg.contact_margin_mm / 1000.0,
+        orchard.planner.contact_margin,
     );
     let pose = orchard.cutting_pose(b);
     let t0 = Instant::now();
-    let goals = goal_configurations(&space, orchard, &robot.home, &pose);
+    let goals = goal_configurations(&space, &robot.home, &pose);
     let goal_ms = t0.elapsed().as_secs_f64() * 1e3;
     let reachable = !goals.valid.is_empty();
-    let reason = (!reachable).then(|| {
-        // Distinct blockers, each with the IK branches it rules out.
-        let mut parts: Vec<(String, Vec<&str>)> = Vec::new();
-        for c in &goals.checks {
-            let why = c.blocked.clone().unwrap_or_else(|| "?".into());
-            match parts.iter_mut().find(|(w, _)| *w == why) {
-                Some((_, v)) => v.push(&c.ik_branch),
-                None => parts.push((why, vec![&c.ik_branch])),
-            }
-        }
-        let text: Vec<String> = parts
-            .iter()
-            .map(|(why, v)| {
-                if v.len() == 1 {
-                    format!("{} ({})", why, v[0])
-                } else {
-                    format!("{} ({} IK solutions)", why, v.len())
-                }
-            })
-            .collect();
-        format!(
-            "no collision-free configuration reaches the ideal cutting pose: {}",
-            text.join("; ")
-        )
-    });
     let trials = (0..trials as u64)
         .map(|t| {
             if reachable {
@@ -245,13 +241,7 @@ pub fn study_branch(
             } else {
                 methods
                     .iter()
-                    .map(|&m| {
-                        MethodOutcome::failed(
-                            m,
-                            "the branch is unreachable in the ideal cutting pose".into(),
-                            goal_ms,
-                        )
-                    })
+                    .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, goal_ms))
                     .collect()
             }
         })
@@ -260,7 +250,6 @@ pub fn study_branch(
         branch: id,
         target: b.target,
         reachable,
-        reason,
         goals,
         trials,
     }
@@ -269,17 +258,12 @@ pub fn study_branch(
 /// The cutting pose backed off by `distance` along the approach (tool −z),
 /// as the IK solution nearest to the goal configuration, if that
 /// configuration and the motion from it to the goal are valid.
-pub fn pre_cut(
-    space: &ArmSpace,
-    pose: &kinoplan_ur5::Pose,
-    goal: &Joints,
-    distance: f64,
-) -> Option<Joints> {
+pub fn pre_cut(space: &ArmSpace, pose: &Pose, goal: &Joints, distance: f64) -> Option<Joints> {
     if distance <= 0.0 {
         return None;
     }
     let back = pose.rotation.matrix().column(2) * -distance;
-    let p = kinoplan_ur5::Pose::from_parts(
+    let p = Pose::from_parts(
         nalgebra::Translation3::from(pose.translation.vector + back),
         pose.rotation,
     );
@@ -294,7 +278,7 @@ pub fn pre_cut(
 fn run_methods(
     orchard: &Orchard,
     space: &ArmSpace,
-    pose: &kinoplan_ur5::Pose,
+    pose: &Pose,
     target: Vec3,
     goals: &[Joints],
     methods: &[Method],
@@ -302,24 +286,14 @@ fn run_methods(
     goal_ms: f64,
 ) -> Vec<MethodOutcome> {
     let cfg = &orchard.planner;
-    let robot = space.robot;
-    let home = robot.home;
-    let home_tcp = space.tcp(&home);
-    let grow = cfg.sample_margin_mm / 1000.0;
-    let rrt_settings = RrtSettings {
-        step: cfg.step_mm / 1000.0,
-        goal_threshold: cfg.goal_threshold_mm / 1000.0,
-        goal_bias: cfg.goal_bias,
-        max_iterations: cfg.max_iterations,
-        sample_box: kinoplan_geom::Aabb::new(home_tcp.inf(&target), home_tcp.sup(&target))
-            .expanded(grow),
-    };
+    let home = space.robot.home;
+    let rrt_settings = cfg.rrt(&space.tcp(&home), &target);
     let finish = |m: Method, path: Vec<Joints>, ms: f64| -> MethodOutcome {
         let timing = time_path(space, &path, orchard.dwell);
         MethodOutcome {
             method: m,
             success: true,
-            reason: None,
+            failure: None,
             path_length_mm: space.tcp_length(&path) * 1000.0,
             compute_time_ms: ms,
             move_time_s: timing.total,
@@ -332,7 +306,8 @@ fn run_methods(
     let mut out = Vec::new();
     // The paper's chain: RRT → node elimination → optimisation.
     if wants(Method::Rrt) || wants(Method::Smooth) || wants(Method::Optimize) {
-        let mut rng: ChaCha8Rng = rng_for(seed, 10);
+        let mut rng = rng_for(seed, Stream::ArmPaperChain);
+        let term = cfg.termination();
         let t = Instant::now();
         let found = rrt::solve(
             space,
@@ -342,14 +317,18 @@ fn run_methods(
             goals,
             &rrt_settings,
             &mut rng,
-            &Termination::none(),
+            &term,
         );
         let rrt_ms = goal_ms + t.elapsed().as_secs_f64() * 1e3;
         match found {
             Err(e) => {
                 for m in [Method::Rrt, Method::Smooth, Method::Optimize] {
                     if wants(m) {
-                        out.push(MethodOutcome::failed(m, format!("RRT: {e}"), rrt_ms));
+                        out.push(MethodOutcome::failed(
+                            m,
+                            MethodFailure::Rrt(e.clone()),
+                            rrt_ms,
+                        ));
                     }
                 }
             }
@@ -360,45 +339,55 @@ fn run_methods(
                 let t = Instant::now();
                 // Smoothing only when a method needs it.
                 let smoothed = if wants(Method::Smooth) || wants(Method::Optimize) {
-                    node_elimination(space, &r.path)
+                    node_elimination(space, &r.path, &term)
                 } else {
-                    Vec::new()
+                    Ok(Vec::new())
                 };
                 let smooth_ms = rrt_ms + t.elapsed().as_secs_f64() * 1e3;
-                if wants(Method::Smooth) {
-                    out.push(finish(Method::Smooth, smoothed.clone(), smooth_ms));
-                }
-                if wants(Method::Optimize) {
-                    let t = Instant::now();
-                    let settings = OptimizeSettings {
-                        clearance: cfg.clearance_mm / 1000.0,
-                        waypoints: cfg.optimize_waypoints,
-                        max_evals: cfg.optimize_max_evals,
-                        ..OptimizeSettings::default()
-                    };
-                    let approach = pre_cut(
-                        space,
-                        pose,
-                        smoothed.last().expect("a goal"),
-                        cfg.approach_mm / 1000.0,
-                    );
-                    let res = optimize(space, &smoothed, approach, &settings);
-                    let ms = smooth_ms + t.elapsed().as_secs_f64() * 1e3;
-                    out.push(match res {
-                        Ok(o) => finish(Method::Optimize, o.path, ms),
-                        Err(e) => MethodOutcome::failed(Method::Optimize, e.to_string(), ms),
-                    });
+                match smoothed {
+                    Err(e) => {
+                        for m in [Method::Smooth, Method::Optimize] {
+                            if wants(m) {
+                                out.push(MethodOutcome::failed(
+                                    m,
+                                    MethodFailure::Smooth(e.clone()),
+                                    smooth_ms,
+                                ));
+                            }
+                        }
+                    }
+                    Ok(smoothed) => {
+                        if wants(Method::Smooth) {
+                            out.push(finish(Method::Smooth, smoothed.clone(), smooth_ms));
+                        }
+                        if wants(Method::Optimize) {
+                            let t = Instant::now();
+                            let approach = pre_cut(
+                                space,
+                                pose,
+                                smoothed.last().expect("a goal"),
+                                cfg.approach,
+                            );
+                            let res = optimize(space, &smoothed, approach, &cfg.optimize(), &term);
+                            let ms = smooth_ms + t.elapsed().as_secs_f64() * 1e3;
+                            out.push(match res {
+                                Ok(o) => finish(Method::Optimize, o.path, ms),
+                                Err(e) => MethodOutcome::failed(
+                                    Method::Optimize,
+                                    MethodFailure::Optimize(e),
+                                    ms,
+                                ),
+                            });
+                        }
+                    }
                 }
             }
         }
     }
     if wants(Method::RrtConnect) {
-        let settings = RrtConnectSettings {
-            step: cfg.connect_step_rad,
-            max_iterations: cfg.max_iterations,
-            ..RrtConnectSettings::default()
-        };
-        let mut rng: ChaCha8Rng = rng_for(seed, 11);
+        let settings = cfg.rrt_connect();
+        let mut rng = rng_for(seed, Stream::ArmRrtConnect);
+        let term = cfg.termination();
         let t = Instant::now();
         // First towards the goal configuration nearest home (a short route
         // when there is one) with half the budget, then towards all of them.
@@ -416,20 +405,13 @@ fn run_methods(
             max_iterations: settings.max_iterations - first.max_iterations,
             ..settings.clone()
         };
-        let res = rrtconnect::solve(
-            space,
-            &home,
-            &[nearest],
-            &first,
-            &mut rng,
-            &Termination::none(),
-        )
-        .or_else(|_| rrtconnect::solve(space, &home, goals, &rest, &mut rng, &Termination::none()))
-        .map(|r| shortcut(space, &r.path, cfg.shortcut_attempts, &mut rng));
+        let res = rrtconnect::solve(space, &home, &[nearest], &first, &mut rng, &term)
+            .or_else(|_| rrtconnect::solve(space, &home, goals, &rest, &mut rng, &term))
+            .and_then(|r| shortcut(space, &r.path, cfg.shortcut_attempts, &mut rng, &term));
         let ms = goal_ms + t.elapsed().as_secs_f64() * 1e3;
         out.push(match res {
             Ok(path) => finish(Method::RrtConnect, path, ms),
-            Err(e) => MethodOutcome::failed(Method::RrtConnect, format!("RRT-Connect: {e}"), ms),
+            Err(e) => MethodOutcome::failed(Method::RrtConnect, MethodFailure::RrtConnect(e), ms),
         });
     }
     out.sort_by_key(|o| methods.iter().position(|m| *m == o.method));

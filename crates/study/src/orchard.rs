@@ -2,13 +2,20 @@
 //! the cutting-pose rule, planner and trajectory settings.
 //!
 //! The file is in millimetres (the paper's tables are); everything here is
-//! converted to metres. Obstacle 0 of [`Orchard::obstacles`] is the trunk,
-//! obstacle i (i ≥ 1) the i-th branch of the file.
+//! converted to metres once, when the file is read. Obstacle 0 of
+//! [`Orchard::obstacles`] is the trunk, obstacle i (i ≥ 1) the i-th branch of
+//! the file.
 
 use std::path::Path;
+use std::time::Duration;
 
-use kinoplan_geom::config::{Checker, ConfigError, load_toml, parse_toml};
-use kinoplan_geom::{Cylinder, ObstacleSet, Shape, SignedDistance, Vec3};
+use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml};
+use kinoplan_geom::{Aabb, Cylinder, ObstacleSet, Shape, SignedDistance, Vec3};
+use kinoplan_plan::Termination;
+use kinoplan_plan::arm::optimize::OptimizeSettings;
+use kinoplan_plan::arm::rrt::RrtSettings;
+use kinoplan_plan::arm::rrtconnect::RrtConnectSettings;
+use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
 use kinoplan_ur5::Pose;
 use nalgebra::{Matrix3, Rotation3, Translation3, Unit};
 use serde::Deserialize;
@@ -20,7 +27,7 @@ struct File {
     target_offset_mm: f64,
     trunk: TrunkTable,
     cutting_pose: PoseTable,
-    planner: PlannerConfig,
+    planner: PlannerTable,
     trajectory: TrajectoryTable,
     branches: Vec<BranchTable>,
 }
@@ -54,37 +61,166 @@ struct BranchTable {
     end_mm: [f64; 3],
 }
 
-/// The `[planner]` table, in the file's units.
+/// The `[planner]` table, in the file's units (mm).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct PlannerTable {
+    step_mm: f64,
+    goal_threshold_mm: f64,
+    goal_bias: f64,
+    max_iterations: usize,
+    sample_margin_mm: f64,
+    contact_margin_mm: f64,
+    clearance_mm: f64,
+    optimize_waypoints: usize,
+    approach_mm: f64,
+    optimize_max_evals: usize,
+    connect_step_rad: f64,
+    shortcut_attempts: usize,
+    trials: usize,
+    #[serde(default = "default_time_limit_s")]
+    time_limit_s: f64,
+}
+
+/// The default of `[planner] time_limit_s`, s.
+pub const DEFAULT_TIME_LIMIT_S: f64 = 10.0;
+
+fn default_time_limit_s() -> f64 {
+    DEFAULT_TIME_LIMIT_S
+}
+
+/// The planner settings of a scene, in SI units (converted once from the
+/// file's millimetres). The methods give each planner its settings struct.
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlannerConfig {
-    /// ρ: the RRT's TCP step, mm.
-    pub step_mm: f64,
-    /// RRT: distance to the target at which a node tries to connect, mm.
-    pub goal_threshold_mm: f64,
-    /// Probability of sampling the target (RRT) or a goal (RRT-Connect does not use it).
+    /// ρ: the RRT's TCP step, m.
+    pub step: f64,
+    /// RRT: distance to the target at which a node tries to connect, m.
+    pub goal_threshold: f64,
+    /// Probability of sampling the target (the RRT).
     pub goal_bias: f64,
     /// Iteration budget per method and trial.
     pub max_iterations: usize,
-    /// The RRT samples TCP positions in the box spanning home and target, grown by this, mm.
-    pub sample_margin_mm: f64,
-    /// Clearance every configuration and edge keeps from every obstacle, mm.
-    pub contact_margin_mm: f64,
-    /// The optimizer's minimum clearance at the path's waypoints, mm.
-    pub clearance_mm: f64,
+    /// The RRT samples TCP positions in the box spanning home and target,
+    /// grown by this, m.
+    pub sample_margin: f64,
+    /// Clearance every configuration and edge keeps from every obstacle, m.
+    pub contact_margin: f64,
+    /// The optimizer's minimum clearance at the path's waypoints, m.
+    pub clearance: f64,
     /// Interior waypoints the optimizer moves.
     pub optimize_waypoints: usize,
     /// The optimizer's pre-cut pose: the cutting pose backed off this far
-    /// along the approach, mm (0: none).
-    pub approach_mm: f64,
+    /// along the approach, m (0: none).
+    pub approach: f64,
     /// COBYLA's evaluation budget.
     pub optimize_max_evals: usize,
     /// RRT-Connect's joint-space step, rad.
-    pub connect_step_rad: f64,
+    pub connect_step: f64,
     /// Random shortcut attempts after RRT-Connect.
     pub shortcut_attempts: usize,
     /// Default number of trials.
     pub trials: usize,
+    /// Wall-clock limit of each method in each trial (cumulative along the
+    /// paper's chain RRT → smoothing → optimisation).
+    pub time_limit: Duration,
+}
+
+impl PlannerConfig {
+    fn from_table(c: &Checker, p: &PlannerTable) -> Result<Self, ConfigError> {
+        for (key, v) in [
+            ("planner.step_mm", p.step_mm),
+            ("planner.goal_threshold_mm", p.goal_threshold_mm),
+            ("planner.clearance_mm", p.clearance_mm),
+            ("planner.connect_step_rad", p.connect_step_rad),
+        ] {
+            c.positive(key, v)?;
+        }
+        for (key, v) in [
+            ("planner.sample_margin_mm", p.sample_margin_mm),
+            ("planner.contact_margin_mm", p.contact_margin_mm),
+            ("planner.approach_mm", p.approach_mm),
+        ] {
+            c.non_negative(key, v)?;
+        }
+        if !(0.0..=1.0).contains(&c.finite("planner.goal_bias", p.goal_bias)?) {
+            return Err(c.error(
+                "planner.goal_bias",
+                format!("must be in [0, 1], got {}", p.goal_bias),
+            ));
+        }
+        for (key, v) in [
+            ("planner.max_iterations", p.max_iterations),
+            ("planner.optimize_waypoints", p.optimize_waypoints),
+            ("planner.optimize_max_evals", p.optimize_max_evals),
+            ("planner.trials", p.trials),
+        ] {
+            if v == 0 {
+                return Err(c.error(key, "must be ≥ 1"));
+            }
+        }
+        let limit = c.positive("planner.time_limit_s", p.time_limit_s)?;
+        if limit > MAX_TIME_LIMIT_S {
+            return Err(c.error(
+                "planner.time_limit_s",
+                format!("must be at most {MAX_TIME_LIMIT_S} s, got {limit}"),
+            ));
+        }
+        Ok(Self {
+            step: p.step_mm / 1000.0,
+            goal_threshold: p.goal_threshold_mm / 1000.0,
+            goal_bias: p.goal_bias,
+            max_iterations: p.max_iterations,
+            sample_margin: p.sample_margin_mm / 1000.0,
+            contact_margin: p.contact_margin_mm / 1000.0,
+            clearance: p.clearance_mm / 1000.0,
+            optimize_waypoints: p.optimize_waypoints,
+            approach: p.approach_mm / 1000.0,
+            optimize_max_evals: p.optimize_max_evals,
+            connect_step: p.connect_step_rad,
+            shortcut_attempts: p.shortcut_attempts,
+            trials: p.trials,
+            time_limit: Duration::from_secs_f64(limit),
+        })
+    }
+
+    /// The paper's RRT from a home TCP position `home_tcp` to `target`: TCP
+    /// positions sampled in the box spanning both, grown by the sample margin.
+    pub fn rrt(&self, home_tcp: &Vec3, target: &Vec3) -> RrtSettings {
+        RrtSettings {
+            step: self.step,
+            goal_threshold: self.goal_threshold,
+            goal_bias: self.goal_bias,
+            max_iterations: self.max_iterations,
+            sample_box: Aabb::new(home_tcp.inf(target), home_tcp.sup(target))
+                .expanded(self.sample_margin),
+        }
+    }
+
+    /// RRT-Connect's settings (the iteration budget is shared by its two
+    /// attempts, see the study).
+    pub fn rrt_connect(&self) -> RrtConnectSettings {
+        RrtConnectSettings {
+            step: self.connect_step,
+            max_iterations: self.max_iterations,
+            ..RrtConnectSettings::default()
+        }
+    }
+
+    /// The optimiser's settings.
+    pub fn optimize(&self) -> OptimizeSettings {
+        OptimizeSettings {
+            clearance: self.clearance,
+            waypoints: self.optimize_waypoints,
+            max_evals: self.optimize_max_evals,
+            ..OptimizeSettings::default()
+        }
+    }
+
+    /// A termination condition starting now with this scene's time limit.
+    pub fn termination(&self) -> Termination {
+        Termination::after(self.time_limit)
+    }
 }
 
 /// One branch of the tree.
@@ -138,8 +274,8 @@ impl Orchard {
         let c = Checker::new(file);
         let cylinder =
             |key: &str, s: [f64; 3], e: [f64; 3], dia: f64| -> Result<Cylinder, ConfigError> {
-                let a = mm(c.vec3(&format!("{key}.start_mm"), s)?);
-                let b = mm(c.vec3(&format!("{key}.end_mm"), e)?);
+                let a = mm(Vec3::from(c.finite_array(&format!("{key}.start_mm"), s)?));
+                let b = mm(Vec3::from(c.finite_array(&format!("{key}.end_mm"), e)?));
                 let d = c.positive(&format!("{key}.diameter_mm"), dia)?;
                 if (b - a).norm() <= 0.0 {
                     return Err(
@@ -194,38 +330,7 @@ impl Orchard {
         let roll = c
             .finite("cutting_pose.roll_deg", raw.cutting_pose.roll_deg)?
             .to_radians();
-        let p = &raw.planner;
-        for (key, v) in [
-            ("planner.step_mm", p.step_mm),
-            ("planner.goal_threshold_mm", p.goal_threshold_mm),
-            ("planner.clearance_mm", p.clearance_mm),
-            ("planner.connect_step_rad", p.connect_step_rad),
-        ] {
-            c.positive(key, v)?;
-        }
-        for (key, v) in [
-            ("planner.sample_margin_mm", p.sample_margin_mm),
-            ("planner.contact_margin_mm", p.contact_margin_mm),
-            ("planner.approach_mm", p.approach_mm),
-        ] {
-            c.non_negative(key, v)?;
-        }
-        if !(0.0..=1.0).contains(&c.finite("planner.goal_bias", p.goal_bias)?) {
-            return Err(c.error(
-                "planner.goal_bias",
-                format!("must be in [0, 1], got {}", p.goal_bias),
-            ));
-        }
-        for (key, v) in [
-            ("planner.max_iterations", p.max_iterations),
-            ("planner.optimize_waypoints", p.optimize_waypoints),
-            ("planner.optimize_max_evals", p.optimize_max_evals),
-            ("planner.trials", p.trials),
-        ] {
-            if v == 0 {
-                return Err(c.error(key, "must be ≥ 1"));
-            }
-        }
+        let planner = PlannerConfig::from_table(&c, &raw.planner)?;
         let dwell = c.non_negative("trajectory.dwell_s", raw.trajectory.dwell_s)?;
         let mut shapes = vec![Shape::Cylinder(trunk)];
         shapes.extend(branches.iter().map(|b| Shape::Cylinder(b.cylinder)));
@@ -235,7 +340,7 @@ impl Orchard {
             branches,
             target_offset,
             roll,
-            planner: raw.planner,
+            planner,
             dwell,
             obstacles: ObstacleSet::new(shapes, None),
         })
@@ -321,8 +426,7 @@ mod tests {
     use super::*;
 
     fn scene() -> Orchard {
-        Orchard::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/orchard.toml"))
-            .unwrap()
+        Orchard::load(&kinoplan_testkit::config("orchard.toml")).unwrap()
     }
 
     #[test]

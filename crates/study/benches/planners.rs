@@ -1,55 +1,48 @@
-//! Planner benchmarks on the shipped scenarios.
+//! Planner benchmarks on the shipped scenarios and the shipped tree.
 //!
-//! Run: `cargo bench -p kinoplan-plan --bench planners`. Each iteration plans
-//! with the next seed of 1..=100, so the figure is the mean over seeds.
+//! Run: `cargo bench -p kinoplan-study --bench planners`. Each iteration plans
+//! with the next seed of 1..=100 (the arm: 1..=50), so the figure is the mean
+//! over seeds.
 
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use kinoplan_fixedwing::Scenario;
 use kinoplan_plan::Termination;
-use kinoplan_plan::fw::fpp::{self, FppSettings};
-use kinoplan_plan::fw::rrtstar::{self, RrtStarSettings};
+use kinoplan_plan::fw::fpp;
+use kinoplan_plan::fw::rrtstar;
 use kinoplan_plan::fw::shortcut::{ShortcutSettings, shortcut};
+use kinoplan_study::fw::FwScenario;
+use kinoplan_testkit::config;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../configs")
-            .join(name),
-    )
-    .unwrap()
-}
-
 fn bench(c: &mut Criterion) {
     for name in ["scenario1.toml", "scenario2.toml"] {
-        let s = scenario(name);
+        let file = FwScenario::load(&config(name)).unwrap();
+        let s = &file.scenario;
+        let fpp_settings = file.fpp.settings(&s.vehicle);
         let mut g = c.benchmark_group(name.trim_end_matches(".toml"));
         for (label, set) in [
-            ("fpp", FppSettings::from_scenario(&s)),
-            ("fpp_exact", FppSettings::from_scenario(&s).paper_exact()),
+            ("fpp", fpp_settings.clone()),
+            ("fpp_exact", fpp_settings.clone().paper_exact()),
         ] {
             let mut seed = 0u64;
             g.bench_function(label, |b| {
                 b.iter(|| {
                     seed = seed % 100 + 1;
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                    fpp::solve(black_box(&s), &set, &mut rng, &Termination::none()).map(|r| r.cost)
+                    fpp::solve(black_box(s), &set, &mut rng, &Termination::none()).map(|r| r.cost)
                 })
             });
         }
         // One RRT* attempt: grow the 1 000-node tree and extract the best path.
-        let set = RrtStarSettings::from_scenario(&s);
+        let set = file.rrtstar.settings(&s.vehicle);
         let mut seed = 0u64;
         g.bench_function("rrtstar_attempt_1000_nodes", |b| {
             b.iter(|| {
                 seed = seed % 100 + 1;
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                let (tree, _) =
-                    rrtstar::grow(black_box(&s), &set, &mut rng, &Termination::none(), None);
+                let (tree, _) = rrtstar::grow(black_box(s), &set, &mut rng, &Termination::none());
                 tree.best_path().map(|(_, c)| c)
             })
         });
@@ -57,14 +50,9 @@ fn bench(c: &mut Criterion) {
         let paths: Vec<_> = (1..=20)
             .map(|seed| {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                fpp::solve(
-                    &s,
-                    &FppSettings::from_scenario(&s),
-                    &mut rng,
-                    &Termination::none(),
-                )
-                .unwrap()
-                .path
+                fpp::solve(s, &fpp_settings, &mut rng, &Termination::none())
+                    .unwrap()
+                    .path
             })
             .collect();
         let mut k = 0usize;
@@ -73,10 +61,11 @@ fn bench(c: &mut Criterion) {
                 k = (k + 1) % paths.len();
                 let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
                 shortcut(
-                    black_box(&s),
+                    black_box(s),
                     &paths[k],
                     &ShortcutSettings::default(),
                     &mut rng,
+                    &Termination::none(),
                 )
                 .len()
             })
@@ -90,15 +79,14 @@ criterion_main!(benches, arm_benches);
 
 mod arm {
     use super::*;
-    use kinoplan_plan::arm::orchard::Orchard;
-    use kinoplan_plan::arm::prune::{Method, study_branch};
+    use kinoplan_study::orchard::Orchard;
+    use kinoplan_study::prune::{Method, study_branch};
     use kinoplan_ur5::Robot;
 
     /// The pruning study, one trial per iteration, seeds cycling 1..=50.
     pub fn bench(c: &mut Criterion) {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
-        let scene = Orchard::load(&root.join("orchard.toml")).unwrap();
-        let robot = Robot::load(&root.join("ur5e.toml")).unwrap();
+        let scene = Orchard::load(&config("orchard.toml")).unwrap();
+        let robot = Robot::load(&config("ur5e.toml")).unwrap();
         let mut g = c.benchmark_group("arm");
         g.sample_size(20);
         for (label, methods) in [

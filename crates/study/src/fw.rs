@@ -1,0 +1,323 @@
+//! Fixed-wing runs: the scenario file with its planner tables, the planners
+//! by name, and [`run`], the one entry point `planfw plan` and the Monte
+//! Carlo study share (so that a study's run `i` is replayed by `planfw plan
+//! --seed i`).
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use kinoplan_config::{Checker, ConfigError, parse_table, read_text, take_table};
+use kinoplan_fixedwing::{Scenario, Vec3, Vehicle};
+use kinoplan_plan::fw::fpp::{self, FppSettings, Merge};
+use kinoplan_plan::fw::rrtstar::{self, RrtStarSettings};
+use kinoplan_plan::fw::shortcut::{self, ShortcutSettings};
+use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
+use kinoplan_plan::{PlanError, PlanResult, Termination};
+use serde::Deserialize;
+
+use crate::streams::{Stream, rng_for};
+
+/// The `[fpp]` table: settings of the paper's planner (Algorithms 1–3).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FppConfig {
+    /// q: candidate motion points drawn per node.
+    pub motion_points: usize,
+    /// Total nodes over all restarts (bounds the run time).
+    pub max_nodes: usize,
+    /// Restarts allowed when no node is open.
+    pub max_restarts: usize,
+    /// Optional wall-clock bound, s.
+    pub time_limit_s: Option<f64>,
+    /// Treat a new node within `merge_distance_m` and `merge_heading_deg` of an
+    /// existing one as a duplicate (an improvement over the paper's exact
+    /// duplicate test, which is used when this is `false`).
+    pub node_merging: bool,
+    /// Merge distance, m (default r_s / 2).
+    pub merge_distance_m: Option<f64>,
+    /// Merge heading difference, degrees (default θ_max / 2).
+    pub merge_heading_deg: Option<f64>,
+}
+
+impl Default for FppConfig {
+    fn default() -> Self {
+        Self {
+            motion_points: 16,
+            max_nodes: 200_000,
+            max_restarts: 50,
+            time_limit_s: Some(10.0),
+            node_merging: true,
+            merge_distance_m: None,
+            merge_heading_deg: None,
+        }
+    }
+}
+
+impl FppConfig {
+    /// The planner's settings for vehicle `v`; merge defaults are r_s / 2 and
+    /// θ_max / 2.
+    pub fn settings(&self, v: &Vehicle) -> FppSettings {
+        let merge = self.node_merging.then(|| Merge {
+            distance: self.merge_distance_m.unwrap_or(v.step() / 2.0),
+            heading: self
+                .merge_heading_deg
+                .map_or(v.theta_max() / 2.0, f64::to_radians),
+        });
+        FppSettings {
+            motion_points: self.motion_points,
+            max_nodes: self.max_nodes,
+            max_restarts: self.max_restarts,
+            merge: merge.filter(|m| m.distance > 0.0),
+        }
+    }
+
+    fn check(&self, c: &Checker) -> Result<(), ConfigError> {
+        if self.motion_points == 0 {
+            return Err(c.error("fpp.motion_points", "must be ≥ 1"));
+        }
+        if self.max_nodes == 0 {
+            return Err(c.error("fpp.max_nodes", "must be ≥ 1"));
+        }
+        check_time_limit(c, "fpp.time_limit_s", self.time_limit_s)?;
+        if let Some(d) = self.merge_distance_m {
+            c.non_negative("fpp.merge_distance_m", d)?;
+        }
+        if let Some(d) = self.merge_heading_deg {
+            c.non_negative("fpp.merge_heading_deg", d)?;
+        }
+        Ok(())
+    }
+}
+
+/// The `[rrtstar]` table: settings of the turn-constrained RRT* baseline.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RrtStarConfig {
+    /// Tree nodes per attempt (the paper: 1000).
+    pub max_nodes: usize,
+    /// Probability of sampling the destination.
+    pub goal_bias: f64,
+    /// Re-runs with a fresh random stream when an attempt finds no path.
+    pub max_reruns: usize,
+    /// Neighbourhood radius for choose-parent and rewire, m (default r_s, as in
+    /// the paper).
+    pub neighbor_radius_m: Option<f64>,
+    /// Samples drawn per attempt before giving up on filling the tree
+    /// (default 20 × `max_nodes`).
+    pub max_samples: Option<usize>,
+    /// Optional wall-clock bound over all attempts, s.
+    pub time_limit_s: Option<f64>,
+}
+
+impl Default for RrtStarConfig {
+    fn default() -> Self {
+        Self {
+            max_nodes: 1000,
+            goal_bias: 0.05,
+            max_reruns: 100,
+            neighbor_radius_m: None,
+            max_samples: None,
+            time_limit_s: None,
+        }
+    }
+}
+
+impl RrtStarConfig {
+    /// The planner's settings for vehicle `v` (neighbour radius default r_s).
+    pub fn settings(&self, v: &Vehicle) -> RrtStarSettings {
+        RrtStarSettings {
+            max_nodes: self.max_nodes,
+            goal_bias: self.goal_bias,
+            max_reruns: self.max_reruns,
+            neighbor_radius: self.neighbor_radius_m.unwrap_or(v.step()),
+            max_samples: self.max_samples.unwrap_or(20 * self.max_nodes),
+        }
+    }
+
+    fn check(&self, c: &Checker) -> Result<(), ConfigError> {
+        if self.max_nodes < 2 {
+            return Err(c.error("rrtstar.max_nodes", "must be ≥ 2"));
+        }
+        let b = c.finite("rrtstar.goal_bias", self.goal_bias)?;
+        if !(0.0..=1.0).contains(&b) {
+            return Err(c.error("rrtstar.goal_bias", format!("must be in [0, 1], got {b}")));
+        }
+        if let Some(n) = self.neighbor_radius_m {
+            c.positive("rrtstar.neighbor_radius_m", n)?;
+        }
+        check_time_limit(c, "rrtstar.time_limit_s", self.time_limit_s)?;
+        if self.max_samples == Some(0) {
+            return Err(c.error("rrtstar.max_samples", "must be ≥ 1"));
+        }
+        Ok(())
+    }
+}
+
+fn check_time_limit(c: &Checker, key: &str, limit: Option<f64>) -> Result<(), ConfigError> {
+    if let Some(t) = limit {
+        let t = c.positive(key, t)?;
+        if t > MAX_TIME_LIMIT_S {
+            return Err(c.error(
+                key,
+                format!("must be at most {MAX_TIME_LIMIT_S} s, got {t}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A scenario file: the planning problem and the planners' settings.
+#[derive(Debug, Clone)]
+pub struct FwScenario {
+    /// The problem.
+    pub scenario: Scenario,
+    /// The `[fpp]` table (defaults when absent).
+    pub fpp: FppConfig,
+    /// The `[rrtstar]` table (defaults when absent).
+    pub rrtstar: RrtStarConfig,
+}
+
+impl FwScenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::from_toml_str(&path.display().to_string(), &read_text(path)?)
+    }
+
+    /// Parse and validate scenario TOML `text`; `file` names it in errors.
+    pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
+        let mut table = parse_table(file, text)?;
+        let fpp: FppConfig = take_table(file, &mut table, "fpp")?.unwrap_or_default();
+        let rrtstar: RrtStarConfig = take_table(file, &mut table, "rrtstar")?.unwrap_or_default();
+        let scenario = Scenario::from_table(file, table)?;
+        let c = Checker::new(file);
+        fpp.check(&c)?;
+        rrtstar.check(&c)?;
+        Ok(Self {
+            scenario,
+            fpp,
+            rrtstar,
+        })
+    }
+
+    /// A problem with the default planner settings.
+    pub fn with_defaults(scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            fpp: FppConfig::default(),
+            rrtstar: RrtStarConfig::default(),
+        }
+    }
+}
+
+/// The fixed-wing planners by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FwPlanner {
+    /// FPP with node merging.
+    Fpp,
+    /// FPP exactly as published (no merging).
+    FppExact,
+    /// Turn-constrained RRT*.
+    RrtStar,
+}
+
+impl FwPlanner {
+    /// Every planner.
+    pub const ALL: [FwPlanner; 3] = [FwPlanner::Fpp, FwPlanner::FppExact, FwPlanner::RrtStar];
+
+    /// The name used on command lines and in documents.
+    pub fn name(self) -> &'static str {
+        match self {
+            FwPlanner::Fpp => "fpp",
+            FwPlanner::FppExact => "fpp-exact",
+            FwPlanner::RrtStar => "rrtstar",
+        }
+    }
+
+    /// What the planner is, in a line (for `--help`).
+    pub fn description(self) -> &'static str {
+        match self {
+            FwPlanner::Fpp => "the paper's planner with node merging (the default)",
+            FwPlanner::FppExact => "the paper's planner exactly: no node merging",
+            FwPlanner::RrtStar => "the paper's baseline: turn-constrained 3D RRT*",
+        }
+    }
+
+    /// Parse a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The names of every planner, comma-separated.
+    pub fn names() -> String {
+        Self::ALL.map(FwPlanner::name).join(", ")
+    }
+
+    /// The wall-clock limit this planner takes from the file, s.
+    fn time_limit_s(self, f: &FwScenario) -> Option<f64> {
+        match self {
+            FwPlanner::Fpp | FwPlanner::FppExact => f.fpp.time_limit_s,
+            FwPlanner::RrtStar => f.rrtstar.time_limit_s,
+        }
+    }
+}
+
+/// A shortcut path and the time shortcutting took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simplified {
+    /// The shortcut waypoints, start to destination.
+    pub path: Vec<Vec3>,
+    /// Wall-clock time spent shortcutting.
+    pub elapsed: Duration,
+}
+
+/// A planned and optionally shortcut path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FwOutcome {
+    /// The planner's result.
+    pub plan: PlanResult<Vec3>,
+    /// The shortcut path, when requested.
+    pub simplified: Option<Simplified>,
+}
+
+/// Plan `f`'s problem with `planner` and the file's settings, seeded with
+/// `seed` (the planner draws from [`Stream::FwPlanner`], the shortcutter
+/// from [`Stream::FwSimplifier`]); shortcut the result when `simplify` is
+/// set. The planner's `time_limit_s` bounds planning, and separately
+/// shortcutting.
+pub fn run(
+    f: &FwScenario,
+    planner: FwPlanner,
+    seed: u64,
+    simplify: bool,
+) -> Result<FwOutcome, PlanError> {
+    let s = &f.scenario;
+    let mut rng = rng_for(seed, Stream::FwPlanner);
+    let limit = planner.time_limit_s(f);
+    let term = Termination::from_secs(limit);
+    let plan = match planner {
+        FwPlanner::Fpp => fpp::solve(s, &f.fpp.settings(&s.vehicle), &mut rng, &term),
+        FwPlanner::FppExact => fpp::solve(
+            s,
+            &f.fpp.settings(&s.vehicle).paper_exact(),
+            &mut rng,
+            &term,
+        ),
+        FwPlanner::RrtStar => rrtstar::solve(s, &f.rrtstar.settings(&s.vehicle), &mut rng, &term),
+    }?;
+    let simplified = simplify.then(|| {
+        let t = Instant::now();
+        let mut rng = rng_for(seed, Stream::FwSimplifier);
+        let path = shortcut::shortcut(
+            s,
+            &plan.path,
+            &ShortcutSettings::default(),
+            &mut rng,
+            &Termination::from_secs(limit),
+        );
+        Simplified {
+            path,
+            elapsed: t.elapsed(),
+        }
+    });
+    Ok(FwOutcome { plan, simplified })
+}

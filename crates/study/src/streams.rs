@@ -1,0 +1,41 @@
+//! The named random streams of a run.
+//!
+//! Every random choice of a run comes from ChaCha8 seeded with the run's seed
+//! on one of these streams, each used by one consumer, so that adding a
+//! consumer (shortcutting a path, say) never changes what another one draws.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Which consumer a random stream belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stream {
+    /// A fixed-wing planner (FPP or RRT*).
+    FwPlanner,
+    /// The fixed-wing shortcutter.
+    FwSimplifier,
+    /// The pruning paper's chain: RRT (node elimination and the optimiser
+    /// draw nothing).
+    ArmPaperChain,
+    /// RRT-Connect and its random shortcuts.
+    ArmRrtConnect,
+}
+
+impl Stream {
+    /// The ChaCha8 stream number (fixed: documents depend on it).
+    pub const fn id(self) -> u64 {
+        match self {
+            Stream::FwPlanner => 0,
+            Stream::FwSimplifier => 1,
+            Stream::ArmPaperChain => 10,
+            Stream::ArmRrtConnect => 11,
+        }
+    }
+}
+
+/// The generator of run `seed` for `stream`.
+pub fn rng_for(seed: u64, stream: Stream) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream.id());
+    rng
+}

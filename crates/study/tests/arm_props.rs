@@ -1,0 +1,221 @@
+//! Property tests of the arm simplifiers, the optimiser and the timing, on
+//! the shipped tree, over random seeds.
+
+use kinoplan_plan::Termination;
+use kinoplan_plan::arm::optimize::{OptimizeSettings, optimize};
+use kinoplan_plan::arm::rrt;
+use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
+use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
+use kinoplan_plan::arm::trajectory::{state_at, time_path};
+use kinoplan_plan::arm::{ArmSpace, lerp};
+use kinoplan_study::orchard::Orchard;
+use kinoplan_study::prune::{goal_configurations, pre_cut};
+use kinoplan_testkit::{check_counting, config};
+use kinoplan_ur5::{Joints, Robot};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+struct World {
+    robot: Robot,
+    scene: Orchard,
+}
+
+fn world() -> World {
+    World {
+        robot: Robot::load(&config("ur5e.toml")).unwrap(),
+        scene: Orchard::load(&config("orchard.toml")).unwrap(),
+    }
+}
+
+/// A raw path to branch `id` from the paper's RRT or from RRT-Connect.
+fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> Option<Vec<Joints>> {
+    let b = w.scene.branch(id).unwrap();
+    let pose = w.scene.cutting_pose(b);
+    let goals = goal_configurations(space, &w.robot.home, &pose).valid;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let term = Termination::none();
+    if connect {
+        rrtconnect::solve(
+            space,
+            &w.robot.home,
+            &goals,
+            &RrtConnectSettings::default(),
+            &mut rng,
+            &term,
+        )
+        .ok()
+        .map(|r| r.path)
+    } else {
+        let settings = rrt::RrtSettings {
+            max_iterations: 3000,
+            ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
+        };
+        rrt::solve(
+            space,
+            &w.robot.home,
+            &pose.rotation,
+            &b.target,
+            &goals,
+            &settings,
+            &mut rng,
+            &term,
+        )
+        .ok()
+        .map(|r| r.path)
+    }
+}
+
+/// Dense re-check: states every ≤ 1 mm of arm motion keep the margin.
+fn densely_clear(space: &ArmSpace, path: &[Joints], margin: f64) -> bool {
+    path.windows(2).all(|w| {
+        let n = ((space.robot.motion_bound(&w[0], &w[1]) / 0.001).ceil() as usize).max(1);
+        (0..=n).all(|k| {
+            space.certificate_value(&lerp(&w[0], &w[1], k as f64 / n as f64), f64::INFINITY)
+                >= margin
+        })
+    })
+}
+
+/// Node elimination and shortcutting never lengthen a path and never make
+/// it collide; their output starts and ends where the input does.
+#[test]
+fn simplifiers_never_lengthen_or_collide() {
+    let w = world();
+    let cases = 24;
+    let planned = check_counting(
+        file!(),
+        cases,
+        (
+            0u64..10_000,
+            prop::sample::select(vec![3u32, 4, 7, 8]),
+            any::<bool>(),
+        ),
+        |(seed, id, connect)| {
+            let target = w.scene.obstacle_index(id);
+            let space = ArmSpace::new(&w.robot, w.scene.obstacles(), target, 0.005);
+            // The paper's RRT cannot reach branches 3 and 4 (the README).
+            let Some(path) = raw_path(&w, &space, id, seed, connect) else {
+                return Ok(false);
+            };
+            prop_assert!(space.path_is_valid(&path));
+            let before = space.tcp_length(&path);
+            let term = Termination::none();
+            let smoothed = node_elimination(&space, &path, &term).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+            let short = shortcut(&space, &path, 100, &mut rng, &term).unwrap();
+            for p in [&smoothed, &short] {
+                prop_assert_eq!(p.first(), path.first());
+                prop_assert_eq!(p.last(), path.last());
+                prop_assert!(
+                    space.tcp_length(p) <= before + 1e-9,
+                    "{} > {}",
+                    space.tcp_length(p),
+                    before
+                );
+                prop_assert!(space.path_is_valid(p));
+                prop_assert!(densely_clear(&space, p, space.margin));
+            }
+            Ok(true)
+        },
+    );
+    assert!(planned >= 16, "only {planned} of {cases} planned");
+}
+
+/// Wherever the optimiser claims success, every interior waypoint keeps
+/// the 60 mm clearance and every motion is collision-free.
+#[test]
+fn optimizer_meets_the_clearance_when_it_succeeds() {
+    let w = world();
+    let cases = 24;
+    let optimized = check_counting(
+        file!(),
+        cases,
+        (0u64..10_000, prop::sample::select(vec![7u32, 8])),
+        |(seed, id)| {
+            let space = ArmSpace::new(
+                &w.robot,
+                w.scene.obstacles(),
+                w.scene.obstacle_index(id),
+                0.005,
+            );
+            let Some(path) = raw_path(&w, &space, id, seed, false) else {
+                return Ok(false);
+            };
+            let term = Termination::none();
+            let smoothed = node_elimination(&space, &path, &term).unwrap();
+            let pose = w.scene.cutting_pose(w.scene.branch(id).unwrap());
+            let approach = pre_cut(&space, &pose, smoothed.last().unwrap(), 0.1);
+            let settings = OptimizeSettings {
+                max_evals: 800,
+                waypoints: 3,
+                ..OptimizeSettings::default()
+            };
+            let Ok(o) = optimize(&space, &smoothed, approach, &settings, &term) else {
+                return Ok(false);
+            };
+            let interior = &o.path[1..=settings.waypoints];
+            for q in interior {
+                prop_assert!(space.obstacle_clearance(q, f64::INFINITY) >= 0.06);
+            }
+            prop_assert!(o.min_waypoint_clearance >= 0.06);
+            prop_assert!(space.path_is_valid(&o.path));
+            prop_assert!(densely_clear(&space, &o.path, space.margin));
+            prop_assert_eq!(o.path.first(), smoothed.first());
+            prop_assert_eq!(o.path.last(), smoothed.last());
+            Ok(true)
+        },
+    );
+    assert!(optimized >= 8, "only {optimized} of {cases} optimised");
+}
+
+/// The timed trajectory respects the joint and tool speed limits and every
+/// sample of it is collision-free.
+#[test]
+fn timed_trajectory_is_within_limits_and_clear() {
+    let w = world();
+    let cases = 24;
+    let timed = check_counting(file!(), cases, 0u64..10_000, |seed| {
+        let space = ArmSpace::new(
+            &w.robot,
+            w.scene.obstacles(),
+            w.scene.obstacle_index(8),
+            0.005,
+        );
+        let Some(path) = raw_path(&w, &space, 8, seed, true) else {
+            return Ok(false);
+        };
+        let timing = time_path(&space, &path, 2.0);
+        prop_assert!((timing.total - (2.0 * timing.out + 2.0)).abs() < 1e-12);
+        let dt = 0.002;
+        let steps = (timing.total / dt).ceil() as usize;
+        let mut prev = state_at(&path, &timing, 0.0);
+        prop_assert_eq!(prev, w.robot.home);
+        let mut prev_tcp = space.tcp(&prev);
+        for k in 1..=steps {
+            let t = (k as f64 * dt).min(timing.total);
+            let q = state_at(&path, &timing, t);
+            let h = t - (k - 1) as f64 * dt;
+            for j in 0..6 {
+                prop_assert!(
+                    (q[j] - prev[j]).abs() / h <= w.robot.max_velocity[j] * 1.001,
+                    "joint {j} too fast at t = {t}"
+                );
+            }
+            let p = space.tcp(&q);
+            prop_assert!(
+                (p - prev_tcp).norm() / h <= w.robot.max_tcp_speed * 1.001,
+                "tool too fast at t = {t}"
+            );
+            prop_assert!(
+                space.certificate_value(&q, f64::INFINITY) >= 0.0,
+                "collision at t = {t}"
+            );
+            prev = q;
+            prev_tcp = p;
+        }
+        prop_assert_eq!(prev, w.robot.home);
+        Ok(true)
+    });
+    assert!(timed >= 22, "only {timed} of {cases} planned");
+}
