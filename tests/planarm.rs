@@ -285,16 +285,26 @@ fn prune_is_deterministic_apart_from_timing() {
     assert_eq!(a, b);
 }
 
+/// The shipped scene with `from` replaced by `to`, written to a temporary
+/// file named after `tag`.
+fn edited_scene(tag: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(config("orchard.toml")).unwrap();
+    assert!(text.contains(from), "{tag}: {from:?}");
+    let dir = std::env::temp_dir().join(format!("kinoplan-planarm-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join(format!("{tag}.toml"));
+    std::fs::write(&scene, text.replace(from, to)).unwrap();
+    scene
+}
+
 #[test]
 fn a_swallowed_target_is_unreachable_with_a_reason() {
     // Branch 7 made 300 mm thick: branch 8's cut now lies inside it.
-    let text = std::fs::read_to_string(config("orchard.toml")).unwrap();
-    let marker = "id = 7\ndiameter_mm = 17.0";
-    assert!(text.contains(marker));
-    let dir = std::env::temp_dir().join(format!("kinoplan-planarm-swallow-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, text.replace(marker, "id = 7\ndiameter_mm = 300.0")).unwrap();
+    let scene = edited_scene(
+        "swallow",
+        "id = 7\ndiameter_mm = 17.0",
+        "id = 7\ndiameter_mm = 300.0",
+    );
     let o = run(planarm()
         .args(["prune", "--branches", "8", "--json", "--scene"])
         .arg(&scene));
@@ -307,6 +317,42 @@ fn a_swallowed_target_is_unreachable_with_a_reason() {
         "{}",
         b["reason"]
     );
+}
+
+/// A scene whose time limit has passed before any method starts: every
+/// method reports the time limit, and the run exits 1.
+#[test]
+fn a_tiny_time_limit_ends_every_method_with_its_reason() {
+    let scene = edited_scene(
+        "limit",
+        "trials = 10",
+        "trials = 10\ntime_limit_s = 0.000001",
+    );
+    let o = run(planarm()
+        .args([
+            "prune",
+            "--branches",
+            "7,8",
+            "--json",
+            "--trials",
+            "1",
+            "--scene",
+        ])
+        .arg(&scene));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for b in doc["branches"].as_array().unwrap() {
+        assert_eq!(b["reachable"], true);
+        for (name, m) in b["methods"].as_object().unwrap() {
+            assert_eq!(m["success"], false, "{name}");
+            let reason = m["reason"].as_str().unwrap();
+            assert!(
+                reason.contains("time limit of 0.000 s reached"),
+                "{name}: {reason}"
+            );
+            assert_eq!(m["failure"]["cause"]["budget"], "time", "{name}");
+        }
+    }
 }
 
 #[test]
@@ -324,9 +370,6 @@ fn bad_prune_input_is_one_line_exit_2() {
         &["prune", "--branches", "8", "--method", "rrt,astar"],
         "--method",
     );
-    let text = std::fs::read_to_string(config("orchard.toml")).unwrap();
-    let dir = std::env::temp_dir().join(format!("kinoplan-planarm-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     for (tag, from, to, key) in [
         (
             "zero",
@@ -347,10 +390,7 @@ fn bad_prune_input_is_one_line_exit_2() {
             "planner.turbo",
         ),
     ] {
-        assert!(text.contains(from), "{tag}");
-        let p = dir.join(format!("{tag}.toml"));
-        std::fs::write(&p, text.replace(from, to)).unwrap();
-        let scene = p.display().to_string();
+        let scene = edited_scene(tag, from, to).display().to_string();
         expect_bad(&["prune", "--branches", "8", "--scene", &scene], key);
     }
 }

@@ -254,11 +254,20 @@ fn check_rejects_a_tampered_document() {
     );
 }
 
-const GOOD: &str = r#"
-name = "t"
+/// A scenario file: the paper's vehicle in a workspace `[0, max]`, from
+/// `start` heading +x to `goal`, then `extra` (tables, obstacles).
+fn scenario_text(
+    name: &str,
+    max: [f64; 3],
+    start: [f64; 3],
+    goal: [f64; 3],
+    extra: &str,
+) -> String {
+    format!(
+        r#"name = "{name}"
 [workspace]
 min = [0.0, 0.0, 0.0]
-max = [1000.0, 1000.0, 200.0]
+max = {max:?}
 [vehicle]
 speed = 15.0
 sample_time = 1.0
@@ -266,15 +275,24 @@ min_turn_radius = 45.0
 vertical_turn_divisor = 3.0
 safety_radius = 10.0
 [start]
-position = [30.0, 30.0, 30.0]
+position = {start:?}
 heading = [1.0, 0.0, 0.0]
 [goal]
-position = [900.0, 900.0, 30.0]
-[[obstacles]]
-kind = "sphere"
-center = [500.0, 500.0, 30.0]
-radius = 80.0
-"#;
+position = {goal:?}
+{extra}"#
+    )
+}
+
+/// A valid scenario with one sphere, for the bad-input mutations.
+fn good() -> String {
+    scenario_text(
+        "t",
+        [1000.0, 1000.0, 200.0],
+        [30.0, 30.0, 30.0],
+        [900.0, 900.0, 30.0],
+        "[[obstacles]]\nkind = \"sphere\"\ncenter = [500.0, 500.0, 30.0]\nradius = 80.0\n",
+    )
+}
 
 /// Run `plan` on `text`; expect exit 2, one stderr line naming the file and
 /// `key`, no output file.
@@ -317,7 +335,7 @@ fn bad_input_is_one_line_exit_2() {
         run(planfw().args(["plan", "--config"]).arg({
             let d = tmpdir("good");
             let p = d.join("good.toml");
-            std::fs::write(&p, GOOD).unwrap();
+            std::fs::write(&p, good()).unwrap();
             p
         }))
         .status
@@ -327,37 +345,37 @@ fn bad_input_is_one_line_exit_2() {
     expect_bad("syntax", Some("name = \"t\"\n[workspace\n"), "line 2");
     expect_bad(
         "unknown",
-        Some(&GOOD.replace(
+        Some(&good().replace(
             "safety_radius = 10.0",
             "safety_radius = 10.0\nwingspan = 3.0",
         )),
         "vehicle.wingspan",
     );
-    let no_goal = GOOD.replace("[goal]\nposition = [900.0, 900.0, 30.0]\n", "");
+    let no_goal = good().replace("[goal]\nposition = [900.0, 900.0, 30.0]\n", "");
     expect_bad("nogoal", Some(&no_goal), "goal");
     expect_bad(
         "nan",
-        Some(&GOOD.replace("speed = 15.0", "speed = nan")),
+        Some(&good().replace("speed = 15.0", "speed = nan")),
         "vehicle.speed",
     );
     expect_bad(
         "inf",
-        Some(&GOOD.replace("[900.0, 900.0, 30.0]", "[900.0, inf, 30.0]")),
+        Some(&good().replace("[900.0, 900.0, 30.0]", "[900.0, inf, 30.0]")),
         "goal.position[1]",
     );
     expect_bad(
         "negradius",
-        Some(&GOOD.replace("radius = 80.0", "radius = -5.0")),
+        Some(&good().replace("radius = 80.0", "radius = -5.0")),
         "obstacles[0].radius",
     );
     expect_bad(
         "zerospeed",
-        Some(&GOOD.replace("speed = 15.0", "speed = 0.0")),
+        Some(&good().replace("speed = 15.0", "speed = 0.0")),
         "vehicle.speed",
     );
     expect_bad(
         "startinside",
-        Some(&GOOD.replace(
+        Some(&good().replace(
             "center = [500.0, 500.0, 30.0]",
             "center = [40.0, 40.0, 30.0]",
         )),
@@ -365,20 +383,49 @@ fn bad_input_is_one_line_exit_2() {
     );
     expect_bad(
         "goaloutside",
-        Some(&GOOD.replace("[900.0, 900.0, 30.0]", "[1900.0, 900.0, 30.0]")),
+        Some(&good().replace("[900.0, 900.0, 30.0]", "[1900.0, 900.0, 30.0]")),
         "goal.position",
     );
     expect_bad(
         "zeroheading",
-        Some(&GOOD.replace("heading = [1.0, 0.0, 0.0]", "heading = [0.0, 0.0, 0.0]")),
+        Some(&good().replace("heading = [1.0, 0.0, 0.0]", "heading = [0.0, 0.0, 0.0]")),
         "start.heading",
     );
     expect_bad("missing", None, "cannot read");
     expect_bad(
         "wrongtype",
-        Some(&GOOD.replace("speed = 15.0", "speed = \"fast\"")),
+        Some(&good().replace("speed = 15.0", "speed = \"fast\"")),
         "vehicle.speed",
     );
+}
+
+/// A limit that has passed before the first check ends each planner with
+/// the time limit as its reason (exit 1).
+#[test]
+fn a_tiny_time_limit_ends_each_planner_with_its_reason() {
+    let text = std::fs::read_to_string(config("scenario2.toml")).unwrap();
+    let text = text
+        .replace("time_limit_s = 10.0", "time_limit_s = 0.000001")
+        .replace(
+            "max_reruns = 100",
+            "max_reruns = 100\ntime_limit_s = 0.000001",
+        );
+    let dir = tmpdir("limit");
+    let cfg = dir.join("limit.toml");
+    std::fs::write(&cfg, text).unwrap();
+    for planner in ["fpp", "fpp-exact", "rrtstar"] {
+        let o = run(planfw()
+            .args(["plan", "--json", "--planner", planner, "--config"])
+            .arg(&cfg));
+        assert_eq!(o.status.code(), Some(1), "{planner}: {}", stderr(&o));
+        let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(doc["success"], false);
+        let reason = doc["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("time limit of 0.000 s reached"),
+            "{planner}: {reason}"
+        );
+    }
 }
 
 #[test]
@@ -395,25 +442,12 @@ fn unwritable_output_is_bad_input() {
 /// planner must stop at its node budget with exit 1 and a reason.
 #[test]
 fn enclosed_destination_fails_within_budget() {
-    let mut text = String::from(
-        r#"name = "enclosed"
-[workspace]
-min = [0.0, 0.0, 0.0]
-max = [800.0, 800.0, 400.0]
-[vehicle]
-speed = 15.0
-sample_time = 1.0
-min_turn_radius = 45.0
-vertical_turn_divisor = 3.0
-safety_radius = 10.0
-[start]
-position = [40.0, 40.0, 200.0]
-heading = [1.0, 0.0, 0.0]
-[goal]
-position = [500.0, 500.0, 200.0]
-[fpp]
-max_nodes = 20000
-"#,
+    let mut text = scenario_text(
+        "enclosed",
+        [800.0, 800.0, 400.0],
+        [40.0, 40.0, 200.0],
+        [500.0, 500.0, 200.0],
+        "[fpp]\nmax_nodes = 20000\n",
     );
     // 150 spheres of radius 30 on a Fibonacci lattice of radius 90 around the goal:
     // neighbours are about 26 m apart, so the shell is closed.

@@ -14,8 +14,24 @@
 //! returned is a *certified lower bound* within 1e-9 of the exact minimum, so
 //! clearance is never over-estimated.
 //!
-//! The crate knows no aircraft and no arm: it is used by `kinoplan-fixedwing`
-//! and `kinoplan-ur5`.
+//! Architecture invariant: this crate is geometry only. It knows no
+//! aircraft, no arm, no planner and no file format; `kinoplan-fixedwing` and
+//! `kinoplan-ur5` build their models on it. Every kernel is cross-checked
+//! against parry3d-f64 and against dense sampling in the tests, and none may
+//! over-estimate a clearance.
+//!
+//! ```
+//! use kinoplan_geom::{ObstacleSet, Shape, Sphere, Vec3};
+//!
+//! let set = ObstacleSet::new(
+//!     vec![Shape::Sphere(Sphere { center: Vec3::new(5.0, 1.0, 0.0), radius: 0.5 })],
+//!     None,
+//! );
+//! // The segment passes 1 m from the centre: 0.5 m from the boundary, exactly.
+//! let n = set.segment_clearance(&Vec3::zeros(), &Vec3::new(10.0, 0.0, 0.0));
+//! assert!((n.distance - 0.5).abs() < 1e-15);
+//! assert!(set.segment_is_clear(&Vec3::zeros(), &Vec3::new(10.0, 0.0, 0.0), 0.4));
+//! ```
 
 pub mod bvh;
 pub mod kernels;

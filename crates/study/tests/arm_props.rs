@@ -1,69 +1,47 @@
 //! Property tests of the arm simplifiers, the optimiser and the timing, on
 //! the shipped tree, over random seeds.
 
+mod common;
+
+use common::World;
 use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::{OptimizeSettings, optimize};
 use kinoplan_plan::arm::rrt;
-use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
 use kinoplan_plan::arm::{ArmSpace, lerp};
-use kinoplan_study::orchard::Orchard;
-use kinoplan_study::prune::{goal_configurations, pre_cut};
-use kinoplan_testkit::{check_counting, config};
-use kinoplan_ur5::{Joints, Robot};
+use kinoplan_study::prune::pre_cut;
+use kinoplan_testkit::check_counting;
+use kinoplan_ur5::Joints;
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-struct World {
-    robot: Robot,
-    scene: Orchard,
-}
-
-fn world() -> World {
-    World {
-        robot: Robot::load(&config("ur5e.toml")).unwrap(),
-        scene: Orchard::load(&config("orchard.toml")).unwrap(),
-    }
-}
-
 /// A raw path to branch `id` from the paper's RRT or from RRT-Connect.
 fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> Option<Vec<Joints>> {
+    if connect {
+        return w.connect(space, id, seed);
+    }
     let b = w.scene.branch(id).unwrap();
     let pose = w.scene.cutting_pose(b);
-    let goals = goal_configurations(space, &w.robot.home, &pose).valid;
+    let goals = w.goals(space, id);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let term = Termination::none();
-    if connect {
-        rrtconnect::solve(
-            space,
-            &w.robot.home,
-            &goals,
-            &RrtConnectSettings::default(),
-            &mut rng,
-            &term,
-        )
-        .ok()
-        .map(|r| r.path)
-    } else {
-        let settings = rrt::RrtSettings {
-            max_iterations: 3000,
-            ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
-        };
-        rrt::solve(
-            space,
-            &w.robot.home,
-            &pose.rotation,
-            &b.target,
-            &goals,
-            &settings,
-            &mut rng,
-            &term,
-        )
-        .ok()
-        .map(|r| r.path)
-    }
+    let settings = rrt::RrtSettings {
+        max_iterations: 3000,
+        ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
+    };
+    rrt::solve(
+        space,
+        &w.robot.home,
+        &pose.rotation,
+        &b.target,
+        &goals,
+        &settings,
+        &mut rng,
+        &Termination::none(),
+    )
+    .ok()
+    .map(|r| r.path)
 }
 
 /// Dense re-check: states every ≤ 1 mm of arm motion keep the margin.
@@ -81,7 +59,7 @@ fn densely_clear(space: &ArmSpace, path: &[Joints], margin: f64) -> bool {
 /// it collide; their output starts and ends where the input does.
 #[test]
 fn simplifiers_never_lengthen_or_collide() {
-    let w = world();
+    let w = World::new();
     let cases = 24;
     let planned = check_counting(
         file!(),
@@ -126,7 +104,7 @@ fn simplifiers_never_lengthen_or_collide() {
 /// the 60 mm clearance and every motion is collision-free.
 #[test]
 fn optimizer_meets_the_clearance_when_it_succeeds() {
-    let w = world();
+    let w = World::new();
     let cases = 24;
     let optimized = check_counting(
         file!(),
@@ -173,7 +151,7 @@ fn optimizer_meets_the_clearance_when_it_succeeds() {
 /// sample of it is collision-free.
 #[test]
 fn timed_trajectory_is_within_limits_and_clear() {
-    let w = world();
+    let w = World::new();
     let cases = 24;
     let timed = check_counting(file!(), cases, 0u64..10_000, |seed| {
         let space = ArmSpace::new(

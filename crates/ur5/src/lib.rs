@@ -11,6 +11,30 @@
 //!
 //! Frames: the robot base at the origin, z up; lengths in metres, angles in
 //! radians. A configuration is `[f64; 6]`, joint 1 (base) first.
+//!
+//! Architecture invariant: this crate is the arm's model only: kinematics,
+//! limits and the collision model. It knows no planner, scene file or task;
+//! the motion validator and the planners live in `kinoplan-plan`, the
+//! pruning scene in `kinoplan-study`. IK never returns a solution it has not
+//! been able to verify by FK near a singularity, and it says why a branch has
+//! none.
+//!
+//! ```
+//! use kinoplan_ur5::Robot;
+//! use kinoplan_ur5::fk::pose_error;
+//!
+//! let robot = Robot::load(std::path::Path::new(concat!(
+//!     env!("CARGO_MANIFEST_DIR"),
+//!     "/../../configs/ur5e.toml"
+//! )))
+//! .unwrap();
+//! let q = [0.3, -1.2, 1.4, -0.9, 1.1, 0.2];
+//! let target = robot.tcp_pose(&q);
+//! for solution in robot.ik_tcp(&target, 0.0).solutions() {
+//!     let (dp, dr) = pose_error(&robot.tcp_pose(&solution), &target);
+//!     assert!(dp < 1e-9 && dr < 1e-9);
+//! }
+//! ```
 
 pub mod collision;
 pub mod fk;

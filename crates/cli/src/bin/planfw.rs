@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
 use kinoplan_cli::io::write_atomic;
 use kinoplan_cli::svg_fw::write_figure;
-use kinoplan_fixedwing::validate;
+use kinoplan_fixedwing::{PathReport, Vehicle, validate};
 use kinoplan_plan::PlanError;
 use kinoplan_study::fw::{self, FwPlanner, FwScenario};
 
@@ -91,6 +91,20 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The path's clearance and turns against the vehicle's limits, in words,
+/// with `d` decimals.
+fn against_limits(report: &PathReport, v: &Vehicle, d: usize) -> String {
+    format!(
+        "min clearance {:.d$} m (≥ {} m required), max yaw step {:.d$}° (≤ θ_max {:.d$}°), max pitch step {:.d$}° (≤ φ_max {:.d$}°)",
+        report.min_clearance(),
+        v.safety_radius,
+        report.max_yaw_step().to_degrees(),
+        v.theta_max().to_degrees(),
+        report.max_pitch_step().to_degrees(),
+        v.phi_max().to_degrees()
+    )
 }
 
 fn plan(a: PlanArgs) -> Result<ExitCode> {
@@ -198,15 +212,7 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 sd.simplify_time_ms
             );
         }
-        println!(
-            "flyable: min clearance {:.2} m (safety radius {} m), max yaw step {:.2}° (θ_max {:.2}°), max pitch step {:.2}° (φ_max {:.2}°)",
-            report.min_clearance(),
-            s.vehicle.safety_radius,
-            report.max_yaw_step().to_degrees(),
-            s.vehicle.theta_max().to_degrees(),
-            report.max_pitch_step().to_degrees(),
-            s.vehicle.phi_max().to_degrees()
-        );
+        println!("flyable: {}", against_limits(report, &s.vehicle, 2));
     }
     if doc.success {
         Ok(ExitCode::SUCCESS)
@@ -269,15 +275,10 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
         }
     }
     println!(
-        "{file}: {} waypoints, length {:.3} m, min clearance {:.4} m (≥ {} required), max yaw step {:.4}° (≤ {:.4}°), max pitch step {:.4}° (≤ {:.4}°)",
+        "{file}: {} waypoints, length {:.3} m, {}",
         points.len(),
         report.length,
-        report.min_clearance(),
-        s.vehicle.safety_radius,
-        report.max_yaw_step().to_degrees(),
-        s.vehicle.theta_max().to_degrees(),
-        report.max_pitch_step().to_degrees(),
-        s.vehicle.phi_max().to_degrees()
+        against_limits(&report, &s.vehicle, 4)
     );
     if problems.is_empty() {
         println!("flyable: yes");

@@ -51,7 +51,13 @@ fn length(path: &[Vec3]) -> f64 {
 /// waypoint before `a` (`None` at the start: the initial heading applies),
 /// `next` the waypoint after `b` (`None` when `b` is the destination): the
 /// motion must be valid and the turn out of `b` still admissible.
-fn can_join(space: &FwSpace, prev: Option<&Vec3>, a: &Vec3, b: &Vec3, next: Option<&Vec3>) -> bool {
+fn shortcut_is_valid(
+    space: &FwSpace,
+    prev: Option<&Vec3>,
+    a: &Vec3,
+    b: &Vec3,
+    next: Option<&Vec3>,
+) -> bool {
     let incoming = prev.map_or(space.scenario().start_heading, |p| a - p);
     next.is_none_or(|n| space.turn_is_admissible(&(b - a), &(n - b)))
         && space.motion_is_valid(&incoming, a, b, next.is_none())
@@ -60,7 +66,7 @@ fn can_join(space: &FwSpace, prev: Option<&Vec3>, a: &Vec3, b: &Vec3, next: Opti
 /// May waypoints `i+1 .. j-1` of `path` be dropped?
 fn can_shortcut(space: &FwSpace, path: &[Vec3], i: usize, j: usize) -> bool {
     let prev = i.checked_sub(1).map(|k| &path[k]);
-    can_join(space, prev, &path[i], &path[j], path.get(j + 1))
+    shortcut_is_valid(space, prev, &path[i], &path[j], path.get(j + 1))
 }
 
 /// Shorten a flyable `path` (start to destination) by turn-feasible shortcuts.
@@ -88,7 +94,7 @@ pub fn shortcut<R: Rng + ?Sized>(
             let prev = out.len().checked_sub(2).map(|k| out[k]);
             let next = (i + 2..=far)
                 .rev()
-                .find(|&j| can_join(&space, prev.as_ref(), &p[i], &p[j], p.get(j + 1)))
+                .find(|&j| shortcut_is_valid(&space, prev.as_ref(), &p[i], &p[j], p.get(j + 1)))
                 .unwrap_or(i + 1);
             out.push(p[next]);
             i = next;

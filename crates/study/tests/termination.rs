@@ -1,0 +1,168 @@
+//! Every arm planner and simplifier honours the termination condition: on a
+//! case that would run far longer (budgets of a billion), a 250 ms limit ends
+//! it within twice the limit, with the time limit as its reason.
+
+use std::time::{Duration, Instant};
+
+mod common;
+
+use common::World;
+use kinoplan_plan::arm::optimize::{OptimizeFailure, OptimizeSettings, optimize};
+use kinoplan_plan::arm::rrt;
+use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
+use kinoplan_plan::arm::smooth::{densify, node_elimination, shortcut};
+use kinoplan_plan::{Budget, PlanError, Termination};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const LIMIT: Duration = Duration::from_millis(250);
+
+/// Run `f` under a fresh 250 ms termination; check it ended within twice
+/// that, and return its result.
+fn timed<T>(what: &str, f: impl FnOnce(&Termination) -> T) -> T {
+    let term = Termination::after(LIMIT);
+    let t = Instant::now();
+    let out = f(&term);
+    let took = t.elapsed();
+    assert!(took < 2 * LIMIT, "{what} ran {took:?} on a {LIMIT:?} limit");
+    out
+}
+
+fn assert_time_limit(what: &str, e: &PlanError) {
+    match e {
+        PlanError::NoPath {
+            budget: Budget::Time(d),
+            ..
+        } => assert_eq!(*d, LIMIT, "{what}"),
+        other => panic!("{what}: expected the time limit, got {other}"),
+    }
+    assert!(e.to_string().contains("time limit"), "{what}: {e}");
+}
+
+#[test]
+fn rrt_stops_at_the_time_limit() {
+    let w = World::new();
+    // The paper's RRT, orientation held from home, cannot reach branch 3.
+    let space = w.space(3);
+    let goals = w.goals(&space, 3);
+    let b = w.scene.branch(3).unwrap();
+    let settings = rrt::RrtSettings {
+        max_iterations: 1_000_000_000,
+        ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
+    };
+    let pose = w.scene.cutting_pose(b);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let r = timed("rrt", |term| {
+        rrt::solve(
+            &space,
+            &w.robot.home,
+            &pose.rotation,
+            &b.target,
+            &goals,
+            &settings,
+            &mut rng,
+            term,
+        )
+    });
+    assert_time_limit("rrt", &r.unwrap_err());
+}
+
+#[test]
+fn rrtconnect_stops_at_the_time_limit() {
+    let w = World::new();
+    let space = w.space(8);
+    let goals = w.goals(&space, 8);
+    // A tiny step: each connect crawls, and the budget is a billion.
+    let settings = RrtConnectSettings {
+        step: 1e-5,
+        max_iterations: 1_000_000_000,
+        ..RrtConnectSettings::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let r = timed("rrtconnect", |term| {
+        rrtconnect::solve(&space, &w.robot.home, &goals, &settings, &mut rng, term)
+    });
+    assert_time_limit("rrtconnect", &r.unwrap_err());
+}
+
+#[test]
+fn simplifiers_stop_at_the_time_limit() {
+    let w = World::new();
+    let space = w.space(8);
+    // Node elimination over a path cut into 10 µrad steps: hundreds of
+    // thousands of triples.
+    let long = densify(&w.connect(&space, 8, 1).unwrap(), 1e-5);
+    assert!(long.len() > 100_000, "{}", long.len());
+    let r = timed("node elimination", |term| {
+        node_elimination(&space, &long, term)
+    });
+    assert_time_limit("node elimination", &r.unwrap_err());
+    // A billion random shortcut attempts.
+    let path = w.connect(&space, 8, 1).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let r = timed("shortcut", |term| {
+        shortcut(&space, &path, 1_000_000_000, &mut rng, term)
+    });
+    assert_time_limit("shortcut", &r.unwrap_err());
+}
+
+#[test]
+fn optimizer_stops_at_the_time_limit() {
+    let w = World::new();
+    let space = w.space(8);
+    let path = w.connect(&space, 8, 1).unwrap();
+    // 40 waypoints (240 variables) and ten million evaluations.
+    let settings = OptimizeSettings {
+        waypoints: 40,
+        max_evals: 10_000_000,
+        ..OptimizeSettings::default()
+    };
+    let r = timed("optimize", |term| {
+        optimize(&space, &path, None, &settings, term)
+    });
+    match r {
+        Err(OptimizeFailure::Budget(Budget::Time(d))) => assert_eq!(d, LIMIT),
+        other => panic!("optimize: expected the time limit, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_expired_termination_stops_everything_at_once() {
+    let w = World::new();
+    let space = w.space(8);
+    let path = w.connect(&space, 8, 1).unwrap();
+    let term = Termination::after(Duration::ZERO);
+    assert!(term.expired());
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    assert_time_limit_zero(node_elimination(&space, &path, &term).unwrap_err());
+    assert_time_limit_zero(shortcut(&space, &path, 10, &mut rng, &term).unwrap_err());
+    let goals = w.goals(&space, 8);
+    assert_time_limit_zero(
+        rrtconnect::solve(
+            &space,
+            &w.robot.home,
+            &goals,
+            &RrtConnectSettings::default(),
+            &mut rng,
+            &term,
+        )
+        .unwrap_err(),
+    );
+    assert!(matches!(
+        optimize(&space, &path, None, &OptimizeSettings::default(), &term),
+        Err(OptimizeFailure::Budget(Budget::Time(_)))
+    ));
+}
+
+fn assert_time_limit_zero(e: PlanError) {
+    assert!(
+        matches!(
+            e,
+            PlanError::NoPath {
+                budget: Budget::Time(Duration::ZERO),
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
