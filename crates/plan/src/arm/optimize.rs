@@ -122,7 +122,7 @@ pub struct Optimized {
 
 /// `n` configurations spread evenly (by joint-space arc length) strictly
 /// inside `path`.
-pub fn resample(path: &[Joints], n: usize) -> Vec<Joints> {
+pub(crate) fn resample(path: &[Joints], n: usize) -> Vec<Joints> {
     let lengths: Vec<f64> = path
         .windows(2)
         .map(|w| displacement(&w[0], &w[1]))

@@ -87,7 +87,7 @@ impl<'a> ArmSpace<'a> {
 
     /// The common preconditions of a planning query: `home` valid and at least
     /// one goal. Returns home's certificate.
-    pub fn check_query(
+    pub(crate) fn check_query(
         &self,
         home: &Joints,
         goals: &[Joints],
@@ -160,7 +160,7 @@ impl<'a> ArmSpace<'a> {
 
     /// [`Self::edge_is_valid`] with what is known at the ends (certificates no
     /// larger than the true ones, e.g. capped).
-    pub fn edge_is_valid_from(
+    pub(crate) fn edge_is_valid_from(
         &self,
         a: &Joints,
         b: &Joints,

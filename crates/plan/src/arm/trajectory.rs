@@ -26,7 +26,7 @@ pub struct Timing {
 }
 
 /// Smallest cubic duration of the motion `a → b`, s.
-pub fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
+pub(crate) fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
     let r = space.robot;
     let joint = (0..6)
         .map(|j| 1.5 * (b[j] - a[j]).abs() / r.max_velocity[j])

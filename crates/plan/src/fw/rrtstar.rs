@@ -118,7 +118,7 @@ impl<'a> Tree<'a> {
 
     /// One step of r_s from node `near` towards `target`, the heading change
     /// clipped to the turn limits and the pitch to the climb bound.
-    pub fn steer(&self, near: u32, target: &Vec3) -> Vec3 {
+    pub(crate) fn steer(&self, near: u32, target: &Vec3) -> Vec3 {
         let v = self.space.vehicle();
         let n = &self.nodes[near as usize];
         let (yaw0, pitch0) = yaw_pitch(&n.incoming);
@@ -134,7 +134,7 @@ impl<'a> Tree<'a> {
     /// Add a node at `pos` reached from `near` (already checked), choosing the
     /// cheapest admissible parent among the neighbours, then rewire. Returns
     /// the new node's index.
-    pub fn extend(&mut self, near: u32, pos: Vec3, radius: f64) -> u32 {
+    pub(crate) fn extend(&mut self, near: u32, pos: Vec3, radius: f64) -> u32 {
         let mut neighbors = std::mem::take(&mut self.scratch);
         neighbors.clear();
         self.kd.within(&pos.into(), radius, &mut neighbors);
@@ -179,7 +179,7 @@ impl<'a> Tree<'a> {
     /// Re-parent node `m` under node `via` if that is cheaper and keeps every
     /// turn admissible: at `via`, and from m's new incoming direction into each
     /// of m's children. Returns whether it did.
-    pub fn try_rewire(&mut self, m: u32, via: u32) -> bool {
+    pub(crate) fn try_rewire(&mut self, m: u32, via: u32) -> bool {
         let (mn, vn) = (&self.nodes[m as usize], &self.nodes[via as usize]);
         let d = mn.pos - vn.pos;
         let len = d.norm();
