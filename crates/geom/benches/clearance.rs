@@ -130,6 +130,61 @@ fn bench(c: &mut Criterion) {
     k.bench_function("segment_sphere", |b| {
         b.iter(|| black_box(&sph).segment_distance(black_box(&p1), black_box(&q1)))
     });
+    // The cutter's jaws (a 50 mm box) 20 mm beside a branch (Ø 16 mm,
+    // 400 mm long), tilted: the certified GJK kernel, and parry's.
+    let jaw = kinoplan_geom::Obb {
+        center: Vec3::new(0.0, 0.053, 0.1),
+        rotation: *nalgebra::Rotation3::from_euler_angles(0.3, 0.2, 0.1).matrix(),
+        half_extents: Vec3::repeat(0.025),
+    };
+    let branch = Cylinder {
+        a: Vec3::new(-0.2, 0.0, 0.0),
+        b: Vec3::new(0.2, 0.0, 0.05),
+        radius: 0.008,
+    };
+    k.bench_function("box_cylinder_gjk", |b| {
+        b.iter(|| {
+            kinoplan_geom::Shape::obb_cylinder_distance_below(
+                black_box(&jaw),
+                black_box(&branch),
+                f64::INFINITY,
+            )
+        })
+    });
+    {
+        use parry3d_f64::math::{Pose, Vector};
+        use parry3d_f64::shape::Capsule as PCapsule;
+        let axis = branch.b - branch.a;
+        let rot = parry3d_f64::math::Rot3::from_rotation_arc(
+            Vector::Y,
+            Vector::new(axis.x, axis.y, axis.z).normalize(),
+        );
+        let mid = (branch.a + branch.b) * 0.5;
+        let cyl_pose = Pose::from_parts(Vector::new(mid.x, mid.y, mid.z), rot);
+        let pcyl = parry3d_f64::shape::Cylinder::new(axis.norm() / 2.0, branch.radius);
+        let m = jaw.rotation;
+        let jaw_pose = Pose::from_parts(
+            Vector::new(jaw.center.x, jaw.center.y, jaw.center.z),
+            parry3d_f64::math::Rot3::from_mat3(&parry3d_f64::math::Mat3::from_cols(
+                Vector::new(m[(0, 0)], m[(1, 0)], m[(2, 0)]),
+                Vector::new(m[(0, 1)], m[(1, 1)], m[(2, 1)]),
+                Vector::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]),
+            )),
+        );
+        let cub = parry3d_f64::shape::Cuboid::new(Vector::splat(0.025));
+        k.bench_function("parry_box_cylinder", |b| {
+            b.iter(|| {
+                parry3d_f64::query::distance(
+                    &jaw_pose,
+                    black_box(&cub),
+                    &cyl_pose,
+                    black_box(&pcyl),
+                )
+                .unwrap()
+                .distance
+            })
+        });
+    }
     {
         use parry3d_f64::math::{Pose, Vector};
         use parry3d_f64::shape::Capsule as PCapsule;

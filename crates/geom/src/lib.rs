@@ -34,6 +34,7 @@
 //! ```
 
 pub mod bvh;
+pub mod gjk;
 pub mod kernels;
 pub mod obstacles;
 pub mod shapes;

@@ -1,5 +1,6 @@
 //! Shapes and their exact signed distances from points and segments.
 
+use crate::gjk::{Support, distance_bounds};
 use crate::kernels::{
     convex_segment_bounds, convex_segment_min, point_segment_distance, segment_segment,
 };
@@ -594,10 +595,10 @@ impl SignedDistance for Shape {
 impl Shape {
     /// Signed distance between an oriented box and this shape.
     ///
-    /// Exact for spheres, capsules and boxes. For a cylinder it is the distance
-    /// to its bounding capsule, a conservative bound that is exact except
-    /// where the box is nearest to a cap (the error is at most the cylinder's
-    /// radius, and only near the ends).
+    /// Exact for spheres, capsules and boxes; for a cylinder a certified
+    /// lower bound within 1e-10 m when they are apart (see
+    /// [`Shape::obb_cylinder_distance_below`]), in overlap a certified bound
+    /// on the (negative) depth.
     pub fn obb_distance(&self, b: &Obb) -> f64 {
         self.obb_distance_below(b, f64::INFINITY)
     }
@@ -620,7 +621,16 @@ impl Shape {
         match self {
             Shape::Sphere(s) => b.point_distance(&s.center) - s.radius,
             Shape::Capsule(c) => b.segment_distance(&c.a, &c.b) - c.radius,
-            Shape::Cylinder(c) => b.segment_distance(&c.a, &c.b) - c.radius,
+            Shape::Cylinder(c) => {
+                // The bounding capsule is a lower bound; exact work only when
+                // it could matter.
+                let capsule = b.segment_distance(&c.a, &c.b) - c.radius;
+                if capsule >= bound {
+                    capsule
+                } else {
+                    Shape::obb_cylinder_distance_below(b, c, bound).max(capsule)
+                }
+            }
             Shape::Aabb(a) => obb_obb_distance(
                 b,
                 &Obb {
@@ -631,6 +641,80 @@ impl Shape {
             ),
             Shape::Obb(o) => obb_obb_distance(b, o),
         }
+    }
+}
+
+impl Support for Obb {
+    fn support_point(&self, d: &Vec3) -> Vec3 {
+        let local = self.rotation.tr_mul(d);
+        let corner = Vec3::from_fn(|i, _| {
+            if local[i] >= 0.0 {
+                self.half_extents[i]
+            } else {
+                -self.half_extents[i]
+            }
+        });
+        self.center + self.rotation * corner
+    }
+    fn support_value(&self, d: &Vec3) -> f64 {
+        d.dot(&self.center) + self.rotation.tr_mul(d).abs().dot(&self.half_extents)
+    }
+    fn inner_point(&self) -> Vec3 {
+        self.center
+    }
+}
+
+impl Cylinder {
+    fn frame(&self) -> (Vec3, Vec3, f64) {
+        let axis = self.b - self.a;
+        let h = axis.norm();
+        let u = if h > 1e-15 { axis / h } else { Vec3::z() };
+        ((self.a + self.b) * 0.5, u, h * 0.5)
+    }
+}
+
+impl Support for Cylinder {
+    fn support_point(&self, d: &Vec3) -> Vec3 {
+        let (c, u, half) = self.frame();
+        let du = d.dot(&u);
+        let perp = d - u * du;
+        let pn = perp.norm();
+        let rim = if pn > 1e-300 {
+            perp * (self.radius / pn)
+        } else {
+            Vec3::zeros()
+        };
+        c + u * (half * du.signum()) + rim
+    }
+    fn support_value(&self, d: &Vec3) -> f64 {
+        let (c, u, half) = self.frame();
+        let du = d.dot(&u);
+        d.dot(&c) + half * du.abs() + self.radius * (d - u * du).norm()
+    }
+    fn inner_point(&self) -> Vec3 {
+        (self.a + self.b) * 0.5
+    }
+}
+
+impl Shape {
+    /// Certified signed distance between an oriented box and a cylinder:
+    /// GJK with exact support functions ([`crate::gjk`]), a lower bound
+    /// within [`crate::gjk::GJK_TOLERANCE`] of the exact distance when
+    /// separated, and in overlap a lower bound from the separating-axis
+    /// candidates (the box's axes, the cylinder's axis and their cross
+    /// products). Stops early once the distance is known to be ≥ `bound`.
+    pub fn obb_cylinder_distance_below(b: &Obb, c: &Cylinder, bound: f64) -> f64 {
+        let (_, u, _) = c.frame();
+        let mut axes = [Vec3::zeros(); 7];
+        for i in 0..3 {
+            let bi = b.rotation.column(i).into_owned();
+            axes[i] = bi;
+            let x = bi.cross(&u);
+            let n = x.norm();
+            axes[3 + i] = if n > 1e-9 { x / n } else { bi };
+        }
+        axes[6] = u;
+        distance_bounds(b, c, &axes, bound).lower
     }
 }
 

@@ -270,8 +270,12 @@ proptest! {
         check_against(ours, parry_distance(&pose, &cub, &id, &cap), parry_intersects(&pose, &cub, &id, &cap), 1e-5)?;
     }
 
+    /// Box–cylinder by certified GJK: within 1e-6 of parry's GJK when apart,
+    /// never above the distance of any sampled pair of points, and ≤ 0 when
+    /// they overlap (the depth is then a penetration measure, as for the
+    /// other arm kernels, not the translational depth).
     #[test]
-    fn box_cylinder_is_conservative(c in v3(2.0), he in v3(1.0), rot in rotation(), ca in v3(4.0), cb in v3(4.0), r in 0.05..1.0f64) {
+    fn box_cylinder(c in v3(2.0), he in v3(1.0), rot in rotation(), ca in v3(4.0), cb in v3(4.0), r in 0.05..1.0f64) {
         prop_assume!((cb - ca).norm() > 0.2);
         let half = he.abs().add_scalar(0.1);
         let b = Obb { center: c, rotation: rot, half_extents: half };
@@ -279,11 +283,63 @@ proptest! {
         let ours = Shape::Cylinder(cy).obb_distance(&b);
         let pose = pose_of(&c, &rot);
         let (cp, cyl) = parry_cylinder(&cy);
+        let cub = ps::Cuboid::new(pv(&half));
+        if parry_intersects(&pose, &cub, &cp, &cyl) {
+            prop_assert!(ours <= 1e-9, "ours {ours} but parry says they intersect");
+        } else {
+            let theirs = parry_distance(&pose, &cub, &cp, &cyl);
+            // parry's GJK stops at a relative gap of a few 1e-6; its value is
+            // realised by a pair of points, so ours is never above it, and our
+            // own bounds close to 1e-9.
+            prop_assert!((ours - theirs).abs() < 1e-5, "ours {ours} parry {theirs}");
+            prop_assert!(ours <= theirs + 1e-12, "ours {ours} parry {theirs}");
+            let bounds = kinoplan_geom::gjk::distance_bounds(&b, &cy, &[], f64::INFINITY);
+            prop_assert!(bounds.upper - bounds.lower <= 1e-9, "{bounds:?}");
+        }
+        // Never above a realised distance: box surface samples against the
+        // cylinder's exact point distance.
+        let n = 8;
+        let mut sampled = f64::INFINITY;
+        for i in 0..=n {
+            for j in 0..=n {
+                for k in 0..=n {
+                    let l = Vec3::new(
+                        half.x * (2.0 * i as f64 / n as f64 - 1.0),
+                        half.y * (2.0 * j as f64 / n as f64 - 1.0),
+                        half.z * (2.0 * k as f64 / n as f64 - 1.0),
+                    );
+                    sampled = sampled.min(cy.point_distance(&(c + rot * l)));
+                }
+            }
+        }
+        prop_assert!(ours <= sampled + 1e-12, "ours {ours} sampled {sampled}");
+    }
+
+    /// Near-contact configurations, the hard case for a tolerance: a box
+    /// beside a cylinder's rim or side at a small gap.
+    #[test]
+    fn box_cylinder_near_contact(gap in 1e-6..0.05f64, side in any::<bool>(), tilt in -1.2..1.2f64, r in 0.005..0.02f64) {
+        let cy = Cylinder { a: Vec3::zeros(), b: Vec3::new(0.0, 0.0, 0.3), radius: r };
+        let rot = *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), tilt).matrix();
+        let half = Vec3::new(0.025, 0.025, 0.025);
+        // Place the box by its support point towards the cylinder.
+        let dir = if side { Vec3::x() } else { Vec3::new(1.0, 0.0, 1.0).normalize() };
+        let anchor = if side { Vec3::new(r, 0.0, 0.15) } else { Vec3::new(r, 0.0, 0.3) };
+        let probe = Obb { center: Vec3::zeros(), rotation: rot, half_extents: half };
+        let reach = kinoplan_geom::gjk::Support::support_value(&probe, &-dir);
+        let b = Obb { center: anchor + dir * (gap + reach), ..probe };
+        let ours = Shape::Cylinder(cy).obb_distance(&b);
+        let pose = pose_of(&b.center, &rot);
+        let (cp, cyl) = parry_cylinder(&cy);
         let theirs = parry_distance(&pose, &ps::Cuboid::new(pv(&half)), &cp, &cyl);
-        prop_assert!(ours <= theirs + 1e-6, "ours {ours} parry {theirs}");
-        if theirs > 0.0 {
-            // The bound is the distance to the bounding capsule: at most r below.
-            prop_assert!(ours >= theirs - r - 1e-6, "ours {ours} parry {theirs}");
+        // parry's GJK stops within a few 1e-7 here; ours within 1e-10.
+        prop_assert!((ours - theirs).abs() < 1e-6, "ours {ours} parry {theirs}");
+        prop_assert!(ours <= theirs + 1e-12, "ours {ours} parry {theirs}");
+        // The plane at `gap` beyond the anchor separates them: never below it.
+        prop_assert!(ours >= gap - 2e-10, "ours {ours} gap {gap}");
+        if side {
+            // Beside the lateral surface the gap is the exact distance.
+            prop_assert!(ours <= gap + 1e-12, "ours {ours} gap {gap}");
         }
     }
 
