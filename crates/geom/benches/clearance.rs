@@ -153,7 +153,6 @@ fn bench(c: &mut Criterion) {
     });
     {
         use parry3d_f64::math::{Pose, Vector};
-        use parry3d_f64::shape::Capsule as PCapsule;
         let axis = branch.b - branch.a;
         let rot = parry3d_f64::math::Rot3::from_rotation_arc(
             Vector::Y,
