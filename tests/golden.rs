@@ -15,7 +15,12 @@ fn root() -> PathBuf {
 }
 
 /// Timing fields, the only ones allowed to differ between runs.
-const TIMING: [&str; 3] = ["plan_time_ms", "simplify_time_ms", "compute_time_ms"];
+const TIMING: [&str; 4] = [
+    "plan_time_ms",
+    "simplify_time_ms",
+    "compute_time_ms",
+    "search_time_ms",
+];
 
 fn blank_timing(v: &mut Value) {
     match v {

@@ -1,19 +1,25 @@
-//! The arm Monte Carlo study: the pruning paper's Table 4 over every branch.
+//! The arm Monte Carlo study: the pruning paper's Table 4 over every branch,
+//! and the accessibility of every branch in the ideal pose and with the
+//! cutting-pose search.
 //!
 //! Run `i` of a branch is `study_branch(…, seed = i, trials = 1)`, the entry
-//! point of `planarm prune`, so `planarm prune --branches B --trials 1
-//! --seed i` replays it exactly.
+//! point of `planarm prune` (here with the branch's pose chosen once, which
+//! is deterministic), so `planarm prune --branches B --trials 1 --seed i`
+//! replays it exactly.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
-use kinoplan_cli::text::unreachable_reason;
+use kinoplan_cli::text::{blockers, unreachable_reason};
+use kinoplan_study::cut::{Feasibility, PoseMode};
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::paper::{Table4, table4};
-use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome, study_branch};
+use kinoplan_study::prune::{
+    BranchStudy, Method, MethodOutcome, PreparedBranch, StudyOptions, prepare_branch, run_trials,
+};
 use kinoplan_study::stats::{mean, median, std_dev};
 use kinoplan_ur5::Robot;
 use rayon::prelude::*;
@@ -29,21 +35,98 @@ pub struct ArmRun {
     pub seed: u64,
 }
 
+/// Every branch's pose, chosen both ways: strictly the ideal pose, and by
+/// the search (what the runs use).
+pub struct Accessibility {
+    /// Per branch, in scene order: the ideal-pose choice and the searched one.
+    pub branches: Vec<(PreparedBranch, PreparedBranch)>,
+}
+
+/// Choose every branch's pose (in the current pool).
+pub fn accessibility(scene: &Orchard, robot: &Robot, options: &StudyOptions) -> Accessibility {
+    let ideal = StudyOptions {
+        pose: PoseMode::Ideal,
+        ..options.clone()
+    };
+    let branches = scene
+        .branches
+        .par_iter()
+        .map(|b| {
+            (
+                prepare_branch(scene, robot, b.id, &ideal),
+                prepare_branch(scene, robot, b.id, options),
+            )
+        })
+        .collect();
+    Accessibility { branches }
+}
+
 /// Run every branch of the scene with seeds 1..=runs, in the current pool
-/// (an unreachable branch costs only its goal check, whatever the seed).
-pub fn study(scene: &Orchard, robot: &Robot, runs: u64, progress: &ProgressBar) -> Vec<ArmRun> {
-    let ids: Vec<u32> = scene.branches.iter().map(|b| b.id).collect();
-    let jobs: Vec<(u32, u64)> = ids
+/// (an unreachable branch costs nothing more, whatever the seed).
+pub fn study(
+    scene: &Orchard,
+    robot: &Robot,
+    access: &Accessibility,
+    options: &StudyOptions,
+    runs: u64,
+    progress: &ProgressBar,
+) -> Vec<ArmRun> {
+    let jobs: Vec<(&PreparedBranch, u64)> = access
+        .branches
         .iter()
-        .flat_map(|&id| (1..=runs).map(move |s| (id, s)))
+        .flat_map(|(_, searched)| (1..=runs).map(move |s| (searched, s)))
         .collect();
     jobs.par_iter()
-        .map(|&(id, seed)| {
-            let study = study_branch(scene, robot, id, &Method::ALL, 1, seed);
+        .map(|&(prepared, seed)| {
+            let study = run_trials(scene, robot, prepared, &Method::ALL, 1, seed, options);
             progress.inc(1);
             ArmRun { study, seed }
         })
         .collect()
+}
+
+/// The accessibility table: per branch, the ideal pose (feasible, or what
+/// blocks it) and the pose the search uses (its angles, what it serves).
+pub fn accessibility_table(access: &Accessibility, scene: &Orchard, robot: &Robot) -> String {
+    let names = SceneNames {
+        robot,
+        orchard: scene,
+    };
+    let mut md = String::from(
+        "| branch | ideal pose | what blocks the ideal pose | searched pose: elevation, roll | serves | poses tried |\n|---|---|---|---|---|---|\n",
+    );
+    for (ideal, searched) in &access.branches {
+        let ideal_ok = ideal.pose.feasibility.map_or("unreachable", |f| match f {
+            Feasibility::AllMethods => "feasible",
+            Feasibility::Reachable => "reachable (no 60 mm pre-cut)",
+        });
+        let blocked = if ideal.pose.chosen.is_none() {
+            blockers(&ideal.pose.requested.checks, &names)
+        } else {
+            String::new()
+        };
+        let (pose, serves) = match (&searched.pose.chosen, searched.pose.feasibility) {
+            (Some(c), Some(f)) => (
+                format!(
+                    "{:.1}°, {:.1}°",
+                    c.pose.angles.elevation.to_degrees(),
+                    c.pose.angles.roll.to_degrees()
+                ),
+                match f {
+                    Feasibility::AllMethods => "all methods",
+                    Feasibility::Reachable => "reachable (no 60 mm pre-cut)",
+                },
+            ),
+            _ => ("—".to_string(), "unreachable"),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {ideal_ok} | {blocked} | {pose} | {serves} | {} |",
+            ideal.id,
+            searched.pose.candidates.len()
+        );
+    }
+    md
 }
 
 /// CSV lines (no header) in the shared schema of `fixedwing::CSV_HEADER`.
@@ -90,8 +173,8 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
         orchard: scene,
     };
     let mut md = String::new();
-    md.push_str("| branch | method | runs | success | mean path (mm) | median path (mm) | std (mm) | cv | mean compute (ms) | median compute (ms) | mean move (s) | paper: path / compute / move |\n");
-    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("| branch | method | runs | success | mean path (mm) | median path (mm) | std (mm) | cv | mean compute (ms) | median compute (ms) | mean move (s) | min others (mm) | paper: path / compute / move |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut unreachable = Vec::new();
     for b in &scene.branches {
         let sel: Vec<&ArmRun> = runs.iter().filter(|r| r.study.branch == b.id).collect();
@@ -105,7 +188,7 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
             ));
             let _ = writeln!(
                 md,
-                "| {} | — | {} | unreachable | | | | | | | | {} |",
+                "| {} | — | {} | unreachable | | | | | | | | | {} |",
                 b.id,
                 sel.len(),
                 paper(b.id, Method::Rrt)
@@ -121,9 +204,13 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
             let len: Vec<f64> = ok.iter().map(|o| o.path_length_mm).collect();
             let t: Vec<f64> = ok.iter().map(|o| o.compute_time_ms).collect();
             let mv: Vec<f64> = ok.iter().map(|o| o.move_time_s).collect();
+            let others = ok
+                .iter()
+                .map(|o| o.clearance_to_others_mm)
+                .fold(f64::INFINITY, f64::min);
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {:.0}% | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {:.0}% | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 b.id,
                 m.name(),
                 outs.len(),
@@ -135,14 +222,13 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
                 cell(mean(&t), 2),
                 cell(median(&t), 2),
                 cell(mean(&mv), 2),
+                cell(others, 1),
                 paper(b.id, m),
             );
         }
     }
     if !unreachable.is_empty() {
-        md.push_str(
-            "\nUnreachable in the ideal cutting pose, and why (from our collision model):\n\n",
-        );
+        md.push_str("\nUnreachable, and why (from our collision model):\n\n");
         md.push_str(&unreachable.join("\n"));
         md.push('\n');
     }

@@ -200,17 +200,36 @@ fn montecarlo(
         let scene =
             kinoplan_study::orchard::Orchard::load(&repo_root().join("configs/orchard.toml"))?;
         let robot = kinoplan_ur5::Robot::load(&repo_root().join("configs/ur5e.toml"))?;
+        let options = kinoplan_study::prune::StudyOptions::defaults(&scene, &robot);
+        let t = Instant::now();
+        let access = pool.install(|| arm::accessibility(&scene, &robot, &options));
+        let pose_wall = t.elapsed();
+        md += &format!(
+            "## UR5e pruning: which branches can be cut, and how\n\n\
+             From home {:?}. The ideal pose is the paper's (approach horizontal and perpendicular to \
+             the branch, away from the robot); the search takes it when every method can use it, and \
+             otherwise the pose nearest to it that every method can use (a valid cut, a certified \
+             insertion through the jaws' mouth, and a pre-cut pose on the approach line that keeps \
+             the 60 mm from the other branches and the trunk, on home's IK branch), else one that is \
+             merely reachable. Choosing all poses took {:.2} s.\n\n",
+            options.home.0,
+            pose_wall.as_secs_f64()
+        );
+        md += &arm::accessibility_table(&access, &scene, &robot);
+        md.push('\n');
         let total = scene.branches.len() as u64 * runs;
         let pb = progress(total, "arm");
         let t = Instant::now();
-        let rows = pool.install(|| arm::study(&scene, &robot, runs, &pb));
+        let rows = pool.install(|| arm::study(&scene, &robot, &access, &options, runs, &pb));
         pb.finish_and_clear();
         let wall = t.elapsed();
         md += "## UR5e pruning (the pruning paper's Table 4, every branch)\n\n";
         md += &format!(
-            "Wall time of this part: {:.2} s. Each run plans every method once with its seed; path = TCP path home → target (mm), \
-             compute = planning time (ms, cumulative along RRT → smooth → optimize), move = out + 2 s cut + back (s), \
-             std is the sample standard deviation, cv = std/mean. The paper's figures (MATLAB, 10 trials) are in the last column.\n\n",
+            "Wall time of this part: {:.2} s. Each run plans every method once with its seed; path = TCP path home → cut (mm, \
+             the straight insertion included), compute = planning time (ms; smooth includes its RRT, optimize the RRT and \
+             smoothing of its first start), move = out + 2 s cut + back (s), std is the sample standard deviation, \
+             cv = std/mean, min others = the smallest distance to the other branches and the trunk before the insertion \
+             over the runs (mm; the optimiser keeps 60). The paper's figures (MATLAB, 10 trials) are in the last column.\n\n",
             wall.as_secs_f64()
         );
         md += &arm::summary(&rows, &scene, &robot);

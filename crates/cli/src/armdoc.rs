@@ -5,14 +5,15 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use kinoplan_plan::arm::trajectory::round_trip;
+use kinoplan_study::cut::{Feasibility, PoseAngles, wrap};
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::paper::{Table4, table4};
-use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome};
+use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome, StudyOptions};
 use kinoplan_study::stats::Spread;
 use kinoplan_ur5::Joints;
 use serde::{Deserialize, Serialize};
 
-use crate::text::{BlockerDoc, FailureDoc, goal_block, unreachable_reason};
+use crate::text::{BlockerDoc, FailureDoc, goal_block, requested_pose_blocked, unreachable_reason};
 
 /// Schema tag of [`PruneDoc`].
 pub const SCHEMA: &str = "kinoplan.arm.prune/1";
@@ -46,16 +47,32 @@ pub struct MethodDoc {
     /// Why not, as data.
     #[serde(default)]
     pub failure: Option<FailureDoc>,
-    /// TCP path length home → target, mm.
+    /// TCP path length home → cut, mm.
     pub path_length_mm: Option<f64>,
-    /// Planning time, ms (cumulative along the paper's chain).
+    /// Planning time, ms (smooth includes its RRT; optimize the RRT and
+    /// smoothing of its first start).
     pub compute_time_ms: f64,
-    /// Home → target, dwell, back home, s.
+    /// Home → cut, dwell, back home, s.
     pub move_time_s: Option<f64>,
-    /// Smallest distance to the tree along the path (sampled every 2 mm of arm motion), mm.
+    /// Smallest distance to the tree along the path (the branch being cut in
+    /// the jaws' slot during the insertion; sampled every 2 mm of arm
+    /// motion), mm.
     pub min_clearance_mm: Option<f64>,
-    /// Configurations home → target → home, rad; consecutive ones are joined
-    /// by straight joint-space motions, each proved collision-free.
+    /// Smallest distance to the obstacles other than the branch being cut
+    /// before the insertion (sampled every 2 mm of arm motion), mm: the
+    /// quantity of the optimiser's 60 mm.
+    pub clearance_to_others_mm: Option<f64>,
+    /// Index in `joint_path` of the pre-cut pose, where the straight
+    /// insertion into the cut starts.
+    pub pre_cut_index: Option<usize>,
+    /// How far back along the approach the pre-cut pose is, mm.
+    pub retreat_mm: Option<f64>,
+    /// For optimize: where its initial values came from (`smoothed`,
+    /// `straight`, `rrtconnect`).
+    pub optimize_start: Option<String>,
+    /// Configurations home → pre-cut → cut → pre-cut → home, rad;
+    /// consecutive ones are joined by straight joint-space motions, each
+    /// proved collision-free.
     pub joint_path: Vec<Joints>,
     /// TCP positions of `joint_path`, mm.
     pub tcp_path_mm: Vec<[f64; 3]>,
@@ -77,18 +94,65 @@ pub struct GoalDoc {
     pub blocker: Option<BlockerDoc>,
 }
 
+/// The angles of a cutting pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AnglesDoc {
+    /// φ: the approach turned about the branch axis from horizontal, degrees
+    /// (> 0: upwards).
+    pub elevation_deg: f64,
+    /// The cutter turned about the approach, degrees.
+    pub roll_deg: f64,
+    /// `away` from the robot base (the ideal) or `towards` it.
+    pub side: String,
+}
+
+impl AnglesDoc {
+    fn of(a: &PoseAngles) -> Self {
+        Self {
+            elevation_deg: a.elevation.to_degrees(),
+            roll_deg: a.roll.to_degrees(),
+            side: a.side.name().into(),
+        }
+    }
+}
+
+/// How the cutting pose of a branch was chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseDoc {
+    /// `ideal` (the pose asked for, strictly) or `search`.
+    pub mode: String,
+    /// The pose asked for (the scene's `[cutting_pose]`; the ideal by default).
+    pub requested: AnglesDoc,
+    /// The pose used, if any.
+    pub used: Option<AnglesDoc>,
+    /// Its deviation from the pose asked for: |Δφ| and |Δroll|, degrees.
+    pub deviation_deg: Option<[f64; 2]>,
+    /// What the pose used allows: `all methods` or `reachable` (no
+    /// pre-cut pose with the optimiser's clearance: optimize cannot run).
+    pub serves: Option<String>,
+    /// Why the pose asked for was not used, when it was not.
+    pub requested_blocked: Option<String>,
+    /// Poses tried.
+    pub tried: usize,
+    /// Time spent choosing, ms.
+    pub search_time_ms: f64,
+}
+
 /// One branch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BranchDoc {
     /// Branch number.
     pub branch: u32,
-    /// Can the ideal cutting pose be reached without collision?
+    /// Does the branch have a feasible cutting pose?
     pub reachable: bool,
     /// Why not.
     pub reason: Option<String>,
     /// The cut point, mm.
     pub target_mm: [f64; 3],
-    /// Every IK branch of the cutting pose.
+    /// The cutting pose.
+    pub pose: PoseDoc,
+    /// Every IK branch of the cutting pose used (of the one asked for when
+    /// none is used).
     pub goal_checks: Vec<GoalDoc>,
     /// Per method.
     pub methods: BTreeMap<String, MethodDoc>,
@@ -107,8 +171,15 @@ pub struct PruneDoc {
     pub seed: u64,
     /// Trials per method.
     pub trials: usize,
+    /// The home's name in the scene (`robot`: the robot file's home).
+    pub home_name: String,
     /// Home configuration, rad.
     pub home: Joints,
+    /// The tool orientation of the paper's RRT along its tree:
+    /// `interpolate` (home's to the cut's) or `hold` (the cut's).
+    pub rrt_orientation: String,
+    /// The stop at the cut, s.
+    pub dwell_s: f64,
     /// Per requested branch.
     pub branches: Vec<BranchDoc>,
 }
@@ -129,7 +200,13 @@ fn stats(outcomes: &[&MethodOutcome]) -> TrialStats {
 }
 
 /// The document for `studies`, the parts and obstacles named by `names`.
-pub fn document(names: &SceneNames, seed: u64, trials: usize, studies: &[BranchStudy]) -> PruneDoc {
+pub fn document(
+    names: &SceneNames,
+    options: &StudyOptions,
+    seed: u64,
+    trials: usize,
+    studies: &[BranchStudy],
+) -> PruneDoc {
     let robot = names.robot;
     let branches = studies
         .iter()
@@ -156,20 +233,46 @@ pub fn document(names: &SceneNames, seed: u64, trials: usize, studies: &[BranchS
                         compute_time_ms: first.compute_time_ms,
                         move_time_s: finite(first.move_time_s),
                         min_clearance_mm: finite(first.min_clearance_mm),
+                        clearance_to_others_mm: finite(first.clearance_to_others_mm),
+                        pre_cut_index: first.pre_cut_index,
+                        retreat_mm: finite(first.retreat * 1000.0),
+                        optimize_start: first.optimize_start.map(|o| o.name().to_string()),
                         joint_path,
                         tcp_path_mm,
                         trials: stats(&all),
                     },
                 );
             }
+            let requested = s.pose.requested.pose.angles;
+            let used = s.pose.chosen.as_ref().map(|c| c.pose.angles);
             BranchDoc {
                 branch: s.branch,
                 reachable: s.reachable,
                 reason: unreachable_reason(s, names),
                 target_mm: mm3(&s.target),
+                pose: PoseDoc {
+                    mode: s.pose_mode.name().into(),
+                    requested: AnglesDoc::of(&requested),
+                    used: used.as_ref().map(AnglesDoc::of),
+                    deviation_deg: used.map(|u| {
+                        [
+                            wrap(u.elevation - requested.elevation).abs().to_degrees(),
+                            (u.roll - requested.roll).abs().to_degrees(),
+                        ]
+                    }),
+                    serves: s.pose.feasibility.map(|f| {
+                        match f {
+                            Feasibility::AllMethods => "all methods",
+                            Feasibility::Reachable => "reachable",
+                        }
+                        .to_string()
+                    }),
+                    requested_blocked: requested_pose_blocked(s, names),
+                    tried: s.pose.candidates.len(),
+                    search_time_ms: s.pose_time_ms,
+                },
                 goal_checks: s
-                    .goals
-                    .checks
+                    .goal_checks()
                     .iter()
                     .map(|c| GoalDoc {
                         ik_branch: c.ik_branch.label(),
@@ -188,7 +291,10 @@ pub fn document(names: &SceneNames, seed: u64, trials: usize, studies: &[BranchS
         scene: names.orchard.name.clone(),
         seed,
         trials,
-        home: robot.home,
+        home_name: options.home.0.clone(),
+        home: options.home.1,
+        rrt_orientation: names.orchard.planner.rrt_orientation.name().into(),
+        dwell_s: names.orchard.dwell,
         branches,
     }
 }
@@ -216,27 +322,59 @@ pub fn table(doc: &PruneDoc) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "{} in {}: seed {}, {} trial(s); path = TCP path home → target (mm), move = out + 2 s cut + back (s)",
-        doc.robot, doc.scene, doc.seed, doc.trials
+        "{} in {} from home {:?}: seed {}, {} trial(s); path = TCP path home → cut (mm), \
+         move = out + {} s cut + back (s), clear = smallest distance to the tree, others = to the \
+         other branches and the trunk before the insertion (mm); the RRT's tool orientation: {}",
+        doc.robot, doc.scene, doc.home_name, doc.seed, doc.trials, doc.dwell_s, doc.rrt_orientation
     );
     let multi = doc.trials > 1;
     let _ = write!(
         t,
-        "{:<7}{:<12}{:<9}{:>10}{:>14}{:>10}{:>12}",
-        "branch", "method", "success", "path mm", "compute ms", "move s", "clear mm"
+        "{:<7}{:<12}{:<9}{:>10}{:>12}{:>9}{:>8}{:>8}",
+        "branch", "method", "success", "path mm", "compute ms", "move s", "clear", "others"
     );
     if multi {
         let _ = write!(t, "{:>10}{:>9}{:>8}{:>8}", "mean mm", "std mm", "cv", "ok");
     }
     let _ = writeln!(t, "   paper (Table 4)");
     for b in &doc.branches {
-        if !b.reachable {
-            let _ = writeln!(
-                t,
-                "{:<7}unreachable: {}",
-                b.branch,
-                b.reason.as_deref().unwrap_or("no valid goal configuration")
-            );
+        let p = &b.pose;
+        match (&p.used, b.reachable) {
+            (Some(u), true) => {
+                let dev = p.deviation_deg.unwrap_or([0.0, 0.0]);
+                let _ = write!(
+                    t,
+                    "{:<7}cutting pose: elevation {:.1}°, roll {:.1}° ({}",
+                    b.branch,
+                    u.elevation_deg,
+                    u.roll_deg,
+                    if dev[0] < 1e-9 && dev[1] < 1e-9 {
+                        format!("the {} pose", p.mode_label())
+                    } else {
+                        format!(
+                            "{:.1}° / {:.1}° from the {} pose",
+                            dev[0],
+                            dev[1],
+                            p.mode_label()
+                        )
+                    }
+                );
+                if p.serves.as_deref() == Some("reachable") {
+                    let _ = write!(t, "; no pre-cut pose keeps the optimiser's clearance");
+                }
+                let _ = writeln!(t, "; {} poses tried)", p.tried);
+                if let Some(why) = &p.requested_blocked {
+                    let _ = writeln!(t, "{:<7}  the {} pose: {why}", "", p.mode_label());
+                }
+            }
+            _ => {
+                let _ = writeln!(
+                    t,
+                    "{:<7}unreachable: {}",
+                    b.branch,
+                    b.reason.as_deref().unwrap_or("no feasible cutting pose")
+                );
+            }
         }
         for m in Method::ALL {
             let Some(d) = b.methods.get(m.name()) else {
@@ -244,20 +382,21 @@ pub fn table(doc: &PruneDoc) -> String {
             };
             if !b.reachable {
                 if let Some(p) = paper_figures(b.branch, m) {
-                    let _ = writeln!(t, "{:<7}{:<12}{:<9}{:>54}   {p}", "", m.name(), "no", "");
+                    let _ = writeln!(t, "{:<7}{:<12}{:<9}{:>55}   {p}", "", m.name(), "no", "");
                 }
                 continue;
             }
             let _ = write!(
                 t,
-                "{:<7}{:<12}{:<9}{:>10}{:>14}{:>10}{:>12}",
+                "{:<7}{:<12}{:<9}{:>10}{:>12}{:>9}{:>8}{:>8}",
                 b.branch,
                 m.name(),
                 if d.success { "yes" } else { "no" },
                 num(d.path_length_mm, 0),
                 format!("{:.2}", d.compute_time_ms),
                 num(d.move_time_s, 2),
-                num(d.min_clearance_mm, 1)
+                num(d.min_clearance_mm, 1),
+                num(d.clearance_to_others_mm, 1)
             );
             if multi {
                 let s = &d.trials;
@@ -277,4 +416,16 @@ pub fn table(doc: &PruneDoc) -> String {
         }
     }
     t
+}
+
+impl PoseDoc {
+    /// How the requested pose is named in the table.
+    fn mode_label(&self) -> &'static str {
+        let r = &self.requested;
+        if r.elevation_deg == 0.0 && r.roll_deg == 0.0 && r.side == "away" {
+            "ideal"
+        } else {
+            "requested"
+        }
+    }
 }

@@ -5,26 +5,48 @@ use kinoplan_geom::ObstacleId;
 use kinoplan_plan::arm::optimize::OptimizeFailure;
 use kinoplan_plan::arm::space::{Blocker, PartNames};
 use kinoplan_plan::{Budget, PlanError};
-use kinoplan_study::prune::{BranchStudy, GoalBlock, MethodFailure};
+use kinoplan_study::cut::{GoalBlock, GoalCheck, InsertionFailure};
+use kinoplan_study::prune::{BranchStudy, MethodFailure, OptimizeBlock};
 use kinoplan_ur5::BranchFailure;
 use serde::{Deserialize, Serialize};
 
-/// What rules a goal configuration out, in words.
+/// What rules a cut configuration out, in words.
 pub fn goal_block(b: &GoalBlock, names: &dyn PartNames) -> String {
     match b {
         GoalBlock::Ik(e) => e.to_string(),
         GoalBlock::Config(c) => c.display(names).to_string(),
+        GoalBlock::Insertion(f) => insertion(f, names),
     }
 }
 
-/// Why an unreachable branch is unreachable, in words: every distinct
-/// blocker, with the IK solutions it rules out. `None` when reachable.
-pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<String> {
-    if s.reachable {
-        return None;
+fn insertion(f: &InsertionFailure, names: &dyn PartNames) -> String {
+    let mm = |s: f64| s * 1000.0;
+    match f {
+        InsertionFailure::NoIk { retreat } => {
+            format!(
+                "the insertion leaves the arm's reach {:.0} mm back",
+                mm(*retreat)
+            )
+        }
+        InsertionFailure::Jump { retreat } => format!(
+            "the insertion meets a singularity {:.0} mm back (IK jumps)",
+            mm(*retreat)
+        ),
+        InsertionFailure::Blocked { retreat, blocker } => match blocker {
+            Some(b) => format!(
+                "the insertion is blocked {:.0} mm back: {}",
+                mm(*retreat),
+                b.display(names)
+            ),
+            None => format!("the insertion is blocked {:.0} mm back", mm(*retreat)),
+        },
     }
+}
+
+/// Every distinct blocker of `checks`, with the IK solutions it rules out.
+pub fn blockers(checks: &[GoalCheck], names: &dyn PartNames) -> String {
     let mut parts: Vec<(String, Vec<String>)> = Vec::new();
-    for c in &s.goals.checks {
+    for c in checks {
         let why = c
             .blocked
             .as_ref()
@@ -34,7 +56,7 @@ pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<Stri
             None => parts.push((why, vec![c.ik_branch.label()])),
         }
     }
-    let text: Vec<String> = parts
+    parts
         .iter()
         .map(|(why, v)| {
             if v.len() == 1 {
@@ -43,11 +65,44 @@ pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<Stri
                 format!("{} ({} IK solutions)", why, v.len())
             }
         })
-        .collect();
-    Some(format!(
-        "no collision-free configuration reaches the ideal cutting pose: {}",
-        text.join("; ")
-    ))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Why the requested cutting pose was not used (or why the branch is
+/// unreachable), in words; `None` when the requested pose was used as is.
+pub fn requested_pose_blocked(s: &BranchStudy, names: &dyn PartNames) -> Option<String> {
+    let used_requested = s
+        .pose
+        .chosen
+        .as_ref()
+        .is_some_and(|c| c.pose.angles == s.pose.requested.pose.angles);
+    if used_requested {
+        return None;
+    }
+    let r = &s.pose.requested;
+    Some(if r.feasible() {
+        "its insertion line does not reach the optimiser's clearance on home's IK branch".into()
+    } else {
+        blockers(&r.checks, names)
+    })
+}
+
+/// Why an unreachable branch is unreachable, in words. `None` when reachable.
+pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<String> {
+    if s.reachable {
+        return None;
+    }
+    let ideal = blockers(&s.pose.requested.checks, names);
+    Some(match s.pose_mode {
+        kinoplan_study::cut::PoseMode::Ideal => {
+            format!("no collision-free configuration reaches the ideal cutting pose: {ideal}")
+        }
+        kinoplan_study::cut::PoseMode::Search => format!(
+            "no feasible cutting pose among {} tried; the ideal one: {ideal}",
+            s.pose.candidates.len()
+        ),
+    })
 }
 
 /// What blocks a goal configuration, as data (`"kind"` says which).
@@ -114,12 +169,34 @@ pub enum BlockerDoc {
         /// Their distance, mm.
         distance_mm: f64,
     },
+    /// The straight insertion from the pre-cut pose cannot be followed.
+    Insertion {
+        /// `out_of_reach`, `singularity` or `blocked`.
+        cause: String,
+        /// How far back along the approach, mm.
+        retreat_mm: f64,
+        /// What blocks it there, if a configuration does.
+        blocker: Option<Box<BlockerDoc>>,
+    },
 }
 
 impl BlockerDoc {
     /// The data of `b`, with parts and obstacles named by `names`.
     pub fn of(b: &GoalBlock, names: &dyn PartNames) -> Self {
         match *b {
+            GoalBlock::Insertion(f) => {
+                let (cause, retreat, blocker) = match f {
+                    InsertionFailure::NoIk { retreat } => ("out_of_reach", retreat, None),
+                    InsertionFailure::Jump { retreat } => ("singularity", retreat, None),
+                    InsertionFailure::Blocked { retreat, blocker } => ("blocked", retreat, blocker),
+                };
+                BlockerDoc::Insertion {
+                    cause: cause.into(),
+                    retreat_mm: retreat * 1000.0,
+                    blocker: blocker
+                        .map(|b| Box::new(BlockerDoc::of(&GoalBlock::Config(b), names))),
+                }
+            }
             GoalBlock::Ik(BranchFailure::ShoulderUnreachable { radius, d4 }) => {
                 BlockerDoc::IkShoulder {
                     radius_m: radius,
@@ -212,20 +289,26 @@ pub enum CauseDoc {
     },
     /// No valid goal configuration.
     NoValidGoal,
-    /// The optimiser could not keep the clearance at a waypoint.
+    /// The optimiser could not keep the clearance along a motion.
     ClearanceUnmet {
-        /// Interior waypoint, 1-based.
-        waypoint: usize,
-        /// Its clearance, mm.
+        /// The motion, 0 = from home.
+        motion: usize,
+        /// The clearance reached there, mm.
         clearance_mm: f64,
         /// The clearance required, mm.
         required_mm: f64,
     },
-    /// A motion of the optimised path is not collision-free.
-    EdgeInvalid {
-        /// The motion, 0 = from home.
-        edge: usize,
+    /// No pre-cut pose on the approach line keeps the optimiser's clearance.
+    NoClearPreCut {
+        /// Required, mm.
+        required_mm: f64,
+        /// The best on the line, mm.
+        best_mm: f64,
+        /// Where, mm back along the approach.
+        retreat_mm: f64,
     },
+    /// Home itself does not keep the optimiser's clearance.
+    HomeTooClose,
     /// The solver failed.
     Solver {
         /// Its status.
@@ -243,6 +326,24 @@ fn budget(b: &Budget) -> CauseDoc {
     CauseDoc::Budget {
         budget: name.into(),
         limit,
+    }
+}
+
+fn optimize_failure(f: &OptimizeFailure) -> CauseDoc {
+    match f {
+        OptimizeFailure::ClearanceUnmet {
+            motion,
+            clearance_mm,
+            required_mm,
+        } => CauseDoc::ClearanceUnmet {
+            motion: *motion,
+            clearance_mm: *clearance_mm,
+            required_mm: *required_mm,
+        },
+        OptimizeFailure::Solver(s) => CauseDoc::Solver {
+            status: format!("{s:?}"),
+        },
+        OptimizeFailure::Budget(b) => budget(b),
     }
 }
 
@@ -270,20 +371,23 @@ impl FailureDoc {
             MethodFailure::Optimize(o) => (
                 "optimize",
                 Some(match o {
-                    OptimizeFailure::ClearanceUnmet {
-                        waypoint,
-                        clearance_mm,
+                    OptimizeBlock::NoClearPreCut {
                         required_mm,
-                    } => CauseDoc::ClearanceUnmet {
-                        waypoint: *waypoint,
-                        clearance_mm: *clearance_mm,
+                        best_mm,
+                        at_mm,
+                    } => CauseDoc::NoClearPreCut {
                         required_mm: *required_mm,
+                        best_mm: *best_mm,
+                        retreat_mm: *at_mm,
                     },
-                    OptimizeFailure::EdgeInvalid { edge } => CauseDoc::EdgeInvalid { edge: *edge },
-                    OptimizeFailure::Solver(s) => CauseDoc::Solver {
-                        status: format!("{s:?}"),
-                    },
-                    OptimizeFailure::Budget(b) => budget(b),
+                    OptimizeBlock::Home(_) => CauseDoc::HomeTooClose,
+                    OptimizeBlock::NoStart {
+                        connect: e @ PlanError::NoPath { .. },
+                        ..
+                    } => plan_error(e),
+                    OptimizeBlock::NoStart { first, .. } | OptimizeBlock::Failed(first) => {
+                        optimize_failure(first)
+                    }
                 }),
             ),
         };

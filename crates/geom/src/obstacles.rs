@@ -150,6 +150,13 @@ impl ObstacleSet {
         self.obb_clearance_below(b, f64::INFINITY, except)
     }
 
+    /// Signed distance from the oriented box `b` to shape `index` alone, if
+    /// below `upper` (otherwise some value ≥ `upper`); see
+    /// [`Shape::obb_distance`](crate::Shape::obb_distance).
+    pub fn shape_obb_distance_below(&self, index: usize, b: &Obb, upper: f64) -> f64 {
+        self.shapes[index].obb_distance_below(b, upper)
+    }
+
     /// The nearest obstacle to the box (ignoring `except`) if closer than
     /// `upper`; otherwise `Nearest { distance: upper, obstacle: None }`.
     pub fn obb_clearance_below(&self, b: &Obb, upper: f64, except: Option<usize>) -> Nearest {

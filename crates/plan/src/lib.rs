@@ -78,15 +78,14 @@ pub struct PlanStats {
     pub elapsed: Duration,
 }
 
+/// The counts only: a failure's text stays the same from run to run (the
+/// elapsed time is reported in the documents' timing fields).
 impl fmt::Display for PlanStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} iterations, {} nodes, {} restarts, {:.3} ms",
-            self.iterations,
-            self.nodes,
-            self.restarts,
-            self.elapsed.as_secs_f64() * 1e3
+            "{} iterations, {} nodes, {} restarts",
+            self.iterations, self.nodes, self.restarts
         )
     }
 }

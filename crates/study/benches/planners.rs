@@ -80,27 +80,40 @@ criterion_main!(benches, arm_benches);
 mod arm {
     use super::*;
     use kinoplan_study::orchard::Orchard;
-    use kinoplan_study::prune::{Method, study_branch};
+    use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials};
     use kinoplan_ur5::Robot;
 
-    /// The pruning study, one trial per iteration, seeds cycling 1..=50.
+    /// The pruning study, one trial per iteration, seeds cycling 1..=50, on
+    /// the paper's branches 2 and 6 (their poses chosen once, outside the
+    /// timing: the choice is deterministic).
     pub fn bench(c: &mut Criterion) {
         let scene = Orchard::load(&config("orchard.toml")).unwrap();
         let robot = Robot::load(&config("ur5e.toml")).unwrap();
+        let options = StudyOptions::defaults(&scene, &robot);
         let mut g = c.benchmark_group("arm");
         g.sample_size(20);
         for (label, methods) in [
             ("rrt", vec![Method::Rrt]),
             ("rrt_smooth", vec![Method::Smooth]),
-            ("rrt_smooth_optimize", vec![Method::Optimize]),
+            ("optimize", vec![Method::Optimize]),
             ("rrtconnect_shortcut", vec![Method::RrtConnect]),
         ] {
-            for id in [7u32, 8] {
+            for id in [2u32, 6] {
+                let prepared = prepare_branch(&scene, &robot, id, &options);
                 let mut seed = 0u64;
                 g.bench_function(format!("branch{id}_{label}"), |b| {
                     b.iter(|| {
                         seed = seed % 50 + 1;
-                        study_branch(black_box(&scene), &robot, id, &methods, 1, seed).trials[0][0]
+                        run_trials(
+                            black_box(&scene),
+                            &robot,
+                            &prepared,
+                            &methods,
+                            1,
+                            seed,
+                            &options,
+                        )
+                        .trials[0][0]
                             .success
                     })
                 });

@@ -30,6 +30,7 @@
 //! assert!(validate(&file.scenario, &short).length <= out.plan.cost);
 //! ```
 
+pub mod cut;
 pub mod fw;
 pub mod names;
 pub mod orchard;

@@ -13,12 +13,13 @@ use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml};
 use kinoplan_geom::{Aabb, Cylinder, ObstacleSet, Shape, SignedDistance, Vec3};
 use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::OptimizeSettings;
-use kinoplan_plan::arm::rrt::RrtSettings;
+use kinoplan_plan::arm::rrt::{Orientation, RrtSettings};
 use kinoplan_plan::arm::rrtconnect::RrtConnectSettings;
 use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
-use kinoplan_ur5::Pose;
-use nalgebra::{Matrix3, Rotation3, Translation3, Unit};
+use kinoplan_ur5::{Joints, Robot};
 use serde::Deserialize;
+
+use crate::cut::{CutPose, PoseAngles, Side};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -26,9 +27,15 @@ struct File {
     name: String,
     target_offset_mm: f64,
     trunk: TrunkTable,
+    #[serde(default)]
     cutting_pose: PoseTable,
+    #[serde(default)]
+    pose_search: SearchTable,
     planner: PlannerTable,
     trajectory: TrajectoryTable,
+    home: Option<String>,
+    #[serde(default)]
+    homes: std::collections::BTreeMap<String, [f64; 6]>,
     branches: Vec<BranchTable>,
 }
 
@@ -41,9 +48,52 @@ struct TrunkTable {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 struct PoseTable {
+    elevation_deg: f64,
+    side: String,
     roll_deg: f64,
+    depth_mm: f64,
+}
+
+impl Default for PoseTable {
+    fn default() -> Self {
+        Self {
+            elevation_deg: 0.0,
+            side: "away".into(),
+            roll_deg: 0.0,
+            depth_mm: 25.0,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct SearchTable {
+    step_deg: f64,
+    max_roll_deg: f64,
+    tolerance_deg: f64,
+}
+
+impl Default for SearchTable {
+    fn default() -> Self {
+        Self {
+            step_deg: 5.0,
+            max_roll_deg: 10.0,
+            tolerance_deg: 0.1,
+        }
+    }
+}
+
+/// How the cutting-pose search scans (`[pose_search]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchSettings {
+    /// Grid step of the elevation and roll scan, rad.
+    pub step: f64,
+    /// Largest |roll| tried, rad.
+    pub max_roll: f64,
+    /// The bisection at a feasibility boundary stops within this, rad.
+    pub tolerance: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -80,6 +130,30 @@ struct PlannerTable {
     trials: usize,
     #[serde(default = "default_time_limit_s")]
     time_limit_s: f64,
+    #[serde(default = "default_max_retreat_mm")]
+    max_retreat_mm: f64,
+    #[serde(default = "default_rrt_orientation")]
+    rrt_orientation: String,
+    #[serde(default = "default_optimize_samples")]
+    optimize_samples: usize,
+    #[serde(default = "default_optimize_aim_mm")]
+    optimize_aim_mm: f64,
+}
+
+fn default_max_retreat_mm() -> f64 {
+    300.0
+}
+
+fn default_rrt_orientation() -> String {
+    Orientation::Interpolate.name().into()
+}
+
+fn default_optimize_samples() -> usize {
+    OptimizeSettings::default().samples
+}
+
+fn default_optimize_aim_mm() -> f64 {
+    OptimizeSettings::default().aim * 1000.0
 }
 
 /// The default of `[planner] time_limit_s`, s.
@@ -106,15 +180,27 @@ pub struct PlannerConfig {
     pub sample_margin: f64,
     /// Clearance every configuration and edge keeps from every obstacle, m.
     pub contact_margin: f64,
-    /// The optimizer's minimum clearance at the path's waypoints, m.
+    /// The optimizer's minimum clearance from the obstacles other than the
+    /// branch being cut, along the whole path to its pre-cut pose, m.
     pub clearance: f64,
     /// Interior waypoints the optimizer moves.
     pub optimize_waypoints: usize,
-    /// The optimizer's pre-cut pose: the cutting pose backed off this far
-    /// along the approach, m (0: none).
+    /// The standard pre-cut pose: the cutting pose backed off this far along
+    /// the approach (at least until the jaws clear the branch by the contact
+    /// margin), m. The optimizer's pre-cut pose is farther back, where its
+    /// clearance holds.
     pub approach: f64,
+    /// How far back along the approach the optimizer's pre-cut pose is
+    /// sought, m.
+    pub max_retreat: f64,
     /// COBYLA's evaluation budget.
     pub optimize_max_evals: usize,
+    /// Clearance samples per motion in the optimizer's constraints.
+    pub optimize_samples: usize,
+    /// The optimizer's constraints ask for this much above the clearance, m.
+    pub optimize_aim: f64,
+    /// The tool orientation of the paper's RRT along its tree.
+    pub rrt_orientation: Orientation,
     /// RRT-Connect's joint-space step, rad.
     pub connect_step: f64,
     /// Random shortcut attempts after RRT-Connect.
@@ -159,6 +245,29 @@ impl PlannerConfig {
                 return Err(c.error(key, "must be ≥ 1"));
             }
         }
+        let rrt_orientation = Orientation::from_name(&p.rrt_orientation).ok_or_else(|| {
+            c.error(
+                "planner.rrt_orientation",
+                format!(
+                    "must be \"interpolate\" or \"hold\", got {:?}",
+                    p.rrt_orientation
+                ),
+            )
+        })?;
+        let max_retreat = c.positive("planner.max_retreat_mm", p.max_retreat_mm)? / 1000.0;
+        let optimize_aim = c.non_negative("planner.optimize_aim_mm", p.optimize_aim_mm)? / 1000.0;
+        if p.optimize_samples == 0 {
+            return Err(c.error("planner.optimize_samples", "must be ≥ 1"));
+        }
+        if p.clearance_mm < p.contact_margin_mm {
+            return Err(c.error(
+                "planner.clearance_mm",
+                format!(
+                    "must be at least planner.contact_margin_mm ({}), got {}",
+                    p.contact_margin_mm, p.clearance_mm
+                ),
+            ));
+        }
         let limit = c.positive("planner.time_limit_s", p.time_limit_s)?;
         if limit > MAX_TIME_LIMIT_S {
             return Err(c.error(
@@ -176,7 +285,11 @@ impl PlannerConfig {
             clearance: p.clearance_mm / 1000.0,
             optimize_waypoints: p.optimize_waypoints,
             approach: p.approach_mm / 1000.0,
+            max_retreat,
             optimize_max_evals: p.optimize_max_evals,
+            optimize_samples: p.optimize_samples,
+            optimize_aim,
+            rrt_orientation,
             connect_step: p.connect_step_rad,
             shortcut_attempts: p.shortcut_attempts,
             trials: p.trials,
@@ -194,6 +307,7 @@ impl PlannerConfig {
             max_iterations: self.max_iterations,
             sample_box: Aabb::new(home_tcp.inf(target), home_tcp.sup(target))
                 .expanded(self.sample_margin),
+            orientation: self.rrt_orientation,
         }
     }
 
@@ -207,11 +321,12 @@ impl PlannerConfig {
         }
     }
 
-    /// The optimiser's settings.
+    /// The optimiser's settings (its clearance is the space's).
     pub fn optimize(&self) -> OptimizeSettings {
         OptimizeSettings {
-            clearance: self.clearance,
             waypoints: self.optimize_waypoints,
+            samples: self.optimize_samples,
+            aim: self.optimize_aim,
             max_evals: self.optimize_max_evals,
             ..OptimizeSettings::default()
         }
@@ -245,12 +360,21 @@ pub struct Orchard {
     pub branches: Vec<Branch>,
     /// Target offset from the trunk surface along the branch axis, m.
     pub target_offset: f64,
-    /// Rotation of the tool about the approach, rad.
-    pub roll: f64,
+    /// The cutting pose asked for (the ideal one by default).
+    pub pose: PoseAngles,
+    /// Depth of the cut point behind the jaws' mouth, m.
+    pub cut_depth: f64,
+    /// How the cutting-pose search scans.
+    pub search: SearchSettings,
     /// Planner settings.
     pub planner: PlannerConfig,
     /// Dwell at the target, s.
     pub dwell: f64,
+    /// Named home configurations, rad (`[homes]`, in degrees in the file).
+    pub homes: Vec<(String, Joints)>,
+    /// The home used unless another is named: a key of `homes`, or `None`
+    /// for the robot file's own home.
+    pub home: Option<String>,
     obstacles: ObstacleSet,
 }
 
@@ -327,11 +451,60 @@ impl Orchard {
                 target,
             });
         }
-        let roll = c
-            .finite("cutting_pose.roll_deg", raw.cutting_pose.roll_deg)?
-            .to_radians();
+        let cp = &raw.cutting_pose;
+        let elevation = c.finite("cutting_pose.elevation_deg", cp.elevation_deg)?;
+        let roll = c.finite("cutting_pose.roll_deg", cp.roll_deg)?;
+        for (key, v) in [
+            ("cutting_pose.elevation_deg", elevation),
+            ("cutting_pose.roll_deg", roll),
+        ] {
+            if v.abs() > 180.0 {
+                return Err(c.error(key, format!("must be in [-180, 180], got {v}")));
+            }
+        }
+        let side = Side::from_name(&cp.side).ok_or_else(|| {
+            c.error(
+                "cutting_pose.side",
+                format!("must be \"away\" or \"towards\", got {:?}", cp.side),
+            )
+        })?;
+        let cut_depth = c.positive("cutting_pose.depth_mm", cp.depth_mm)? / 1000.0;
+        let ps = &raw.pose_search;
+        let search = SearchSettings {
+            step: c
+                .positive("pose_search.step_deg", ps.step_deg)?
+                .to_radians(),
+            max_roll: c
+                .non_negative("pose_search.max_roll_deg", ps.max_roll_deg)?
+                .to_radians(),
+            tolerance: c
+                .positive("pose_search.tolerance_deg", ps.tolerance_deg)?
+                .to_radians(),
+        };
+        if ps.step_deg > 90.0 || ps.max_roll_deg > 90.0 {
+            return Err(c.error(
+                "pose_search",
+                "step_deg and max_roll_deg must be at most 90",
+            ));
+        }
         let planner = PlannerConfig::from_table(&c, &raw.planner)?;
         let dwell = c.non_negative("trajectory.dwell_s", raw.trajectory.dwell_s)?;
+        let mut homes = Vec::new();
+        for (name, deg) in &raw.homes {
+            let q = c.finite_array(&format!("homes.{name}"), *deg)?;
+            homes.push((name.clone(), q.map(f64::to_radians)));
+        }
+        if let Some(h) = &raw.home
+            && !raw.homes.contains_key(h)
+        {
+            return Err(c.error(
+                "home",
+                format!(
+                    "{h:?} is not a key of [homes] ({})",
+                    raw.homes.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
         let mut shapes = vec![Shape::Cylinder(trunk)];
         shapes.extend(branches.iter().map(|b| Shape::Cylinder(b.cylinder)));
         Ok(Self {
@@ -339,9 +512,17 @@ impl Orchard {
             trunk,
             branches,
             target_offset,
-            roll,
+            pose: PoseAngles {
+                elevation: elevation.to_radians(),
+                roll: roll.to_radians(),
+                side,
+            },
+            cut_depth,
+            search,
             planner,
             dwell,
+            homes,
+            home: raw.home,
             obstacles: ObstacleSet::new(shapes, None),
         })
     }
@@ -349,6 +530,26 @@ impl Orchard {
     /// The tree as obstacles: index 0 the trunk, index i ≥ 1 `branches[i − 1]`.
     pub fn obstacles(&self) -> &ObstacleSet {
         &self.obstacles
+    }
+
+    /// The home configuration named `name` (`None`: the scene's default),
+    /// for `robot`: a key of `[homes]`, or the robot file's home when the
+    /// scene names none. Errors list the names there are.
+    pub fn home_for(&self, robot: &Robot, name: Option<&str>) -> Result<(String, Joints), String> {
+        match name.or(self.home.as_deref()) {
+            None => Ok(("robot".into(), robot.home)),
+            Some("robot") => Ok(("robot".into(), robot.home)),
+            Some(n) => self
+                .homes
+                .iter()
+                .find(|(k, _)| k == n)
+                .map(|(k, q)| (k.clone(), *q))
+                .ok_or_else(|| {
+                    let mut names: Vec<&str> = self.homes.iter().map(|(k, _)| k.as_str()).collect();
+                    names.push("robot");
+                    format!("no home named {n:?} (the scene has {})", names.join(", "))
+                }),
+        }
     }
 
     /// The branch with number `id`.
@@ -370,21 +571,15 @@ impl Orchard {
         }
     }
 
-    /// The ideal cutting pose (a TCP pose) for branch `b`: see the file's
-    /// `[cutting_pose]` comment.
-    pub fn cutting_pose(&self, b: &Branch) -> Pose {
-        let d = b.cylinder.b - b.cylinder.a;
-        let h = Vec3::new(d.x, d.y, 0.0).normalize();
-        let up = Vec3::z();
-        let mut approach = up.cross(&h);
-        if approach.dot(&Vec3::new(b.target.x, b.target.y, 0.0)) < 0.0 {
-            approach = -approach;
-        }
-        let y = up;
-        let x = y.cross(&approach);
-        let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, approach]));
-        let roll = Rotation3::from_axis_angle(&Unit::new_normalize(Vec3::z()), self.roll);
-        Pose::from_parts(Translation3::from(b.target), r * roll)
+    /// The cutting pose asked for by the scene (by default the ideal one) on
+    /// branch `b`.
+    pub fn cutting_pose(&self, b: &Branch) -> CutPose {
+        CutPose::new(b, self.pose, self.cut_depth)
+    }
+
+    /// The cutting pose on `b` with other `angles`, at the scene's depth.
+    pub fn cutting_pose_at(&self, b: &Branch, angles: PoseAngles) -> CutPose {
+        CutPose::new(b, angles, self.cut_depth)
     }
 }
 
@@ -446,7 +641,7 @@ mod tests {
     }
 
     #[test]
-    fn cutting_pose_is_horizontal_perpendicular_and_from_the_robot() {
+    fn ideal_pose_is_horizontal_perpendicular_and_from_the_robot() {
         let s = scene();
         for b in &s.branches {
             let p = s.cutting_pose(b);
@@ -455,19 +650,64 @@ mod tests {
             let d = (b.cylinder.b - b.cylinder.a).normalize();
             assert!(z.z.abs() < 1e-12, "approach horizontal");
             assert!(
-                Vec3::new(d.x, d.y, 0.0).dot(&z).abs() < 1e-12,
-                "perpendicular to the branch in plan"
+                d.dot(&z).abs() < 1e-12,
+                "approach perpendicular to the branch"
             );
             assert!(
-                (y - Vec3::z()).norm() < 1e-12,
-                "blade plane contains the vertical"
+                x.cross(&d).norm() < 1e-12,
+                "blade plane perpendicular to the branch"
+            );
+            assert!(
+                y.z > 0.9,
+                "blade plane near the vertical (branch slopes < 25°)"
             );
             assert!(
                 z.dot(&Vec3::new(b.target.x, b.target.y, 0.0)) > 0.0,
                 "approach away from the robot"
             );
             assert!((x.cross(&y) - z).norm() < 1e-12, "right-handed");
-            assert_eq!(p.translation.vector, b.target);
+            assert_eq!(p.target, b.target);
         }
+    }
+
+    #[test]
+    fn elevation_turns_the_approach_about_the_branch_and_roll_about_the_approach() {
+        let s = scene();
+        let b = s.branch(6).unwrap();
+        let d = (b.cylinder.b - b.cylinder.a).normalize();
+        let ideal = s.cutting_pose(b);
+        for deg in [-170.0, -45.0, 30.0, 90.0, 180.0] {
+            let a = PoseAngles {
+                elevation: f64::to_radians(deg),
+                ..s.pose
+            };
+            let p = s.cutting_pose_at(b, a);
+            let z = p.approach();
+            assert!(d.dot(&z).abs() < 1e-12, "still perpendicular to the branch");
+            let angle = ideal.approach().angle(&z);
+            assert!(
+                (angle - f64::to_radians(deg).abs()).abs() < 1e-9,
+                "{deg}: {angle}"
+            );
+            assert_eq!(z.z > 1e-9, deg > 0.0 && deg < 180.0, "positive is upwards");
+        }
+        let rolled = s.cutting_pose_at(
+            b,
+            PoseAngles {
+                roll: 0.1,
+                ..s.pose
+            },
+        );
+        assert!((rolled.approach() - ideal.approach()).norm() < 1e-12);
+        let x = rolled.rotation.matrix().column(0).into_owned();
+        assert!((x.angle(&d) - 0.1).abs() < 1e-12);
+        let towards = s.cutting_pose_at(
+            b,
+            PoseAngles {
+                side: Side::Towards,
+                ..s.pose
+            },
+        );
+        assert!((towards.approach() + ideal.approach()).norm() < 1e-12);
     }
 }

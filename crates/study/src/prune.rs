@@ -1,13 +1,22 @@
-//! The apple-pruning study for one branch: goal configurations (or why there
-//! are none), then each method, each trial, each result timed and measured.
+//! The apple-pruning study for one branch: the cutting pose (the one asked
+//! for, or the nearest feasible one), then each method, each trial, each
+//! result timed and measured.
+//!
+//! Every method plans from home to a *pre-cut* pose with the branch being cut
+//! an obstacle for every part of the arm and tool, then follows the certified
+//! straight insertion along the approach into the cut, the branch entering
+//! the jaws through their mouth ([`crate::cut`]). The paper's RRT, its
+//! smoothing and RRT-Connect stop at the standard pre-cut pose; the
+//! optimiser's path keeps the 60 mm clearance from every other obstacle all
+//! the way to its own pre-cut pose, farther back on the same approach line,
+//! where that clearance holds.
 //!
 //! `planarm prune` and `cargo xtask montecarlo --suite arm` both call
 //! [`study_branch`], so any run of the study is replayed by `planarm prune
-//! --seed`.
-//!
-//! Each method of each trial runs under its own [`Termination`](kinoplan_plan::Termination) built from
-//! the scene's `[planner] time_limit_s` (the paper's chain RRT → smoothing →
-//! optimisation shares one, as its computation time is cumulative).
+//! --seed`. Each method of each trial runs under its own
+//! [`Termination`](kinoplan_plan::Termination) built from the scene's
+//! `[planner] time_limit_s` (the paper's chain RRT → smoothing shares one, as
+//! its computation time is cumulative).
 
 use std::time::Instant;
 
@@ -17,11 +26,14 @@ use kinoplan_plan::arm::optimize::{OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
-use kinoplan_plan::arm::space::{ArmSpace, Blocker};
+use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
-use kinoplan_ur5::ik::{displacement, nearest_representative};
-use kinoplan_ur5::{BranchFailure, IkBranch, Joints, Pose, Robot};
+use kinoplan_ur5::ik::displacement;
+use kinoplan_ur5::{Joints, Robot};
 
+use crate::cut::{
+    Approach, CutContext, CutSpaces, GoalCheck, PoseEval, PoseMode, PoseSearch, search_pose,
+};
 use crate::orchard::Orchard;
 use crate::streams::{Stream, rng_for};
 
@@ -32,7 +44,7 @@ pub enum Method {
     Rrt,
     /// RRT, then the paper's node elimination.
     Smooth,
-    /// RRT, node elimination, then length optimisation under the clearance.
+    /// Length optimisation under the 60 mm clearance along the whole path.
     Optimize,
     /// RRT-Connect in joint space, then shortcutting and node elimination.
     RrtConnect,
@@ -63,83 +75,78 @@ impl Method {
     }
 }
 
-/// What rules an IK solution of the cutting pose out.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum GoalBlock {
-    /// Inverse kinematics has no solution on this branch.
-    Ik(BranchFailure),
-    /// The solution is not a valid configuration.
-    Config(Blocker),
+/// Where the optimiser's initial values came from (the first of these whose
+/// optimisation is proved valid is used).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OptimizeStart {
+    /// The paper's chain: the smoothed RRT path, retargeted to the
+    /// optimiser's pre-cut pose.
+    Smoothed,
+    /// The straight joint-space motion from home to the pre-cut pose.
+    Straight,
+    /// An RRT-Connect path planned with the 60 mm clearance, shortcut
+    /// (itself valid: the optimisation can only shorten it).
+    Connect,
 }
 
-/// One IK solution of the cutting pose and what, if anything, rules it out.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GoalCheck {
-    /// The IK branch (shoulder ± wrist ± elbow ±).
-    pub ik_branch: IkBranch,
-    /// The configuration, if IK gave one.
-    pub joints: Option<Joints>,
-    /// Why it cannot be used.
-    pub blocked: Option<GoalBlock>,
-}
-
-/// The goal configurations of one target.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Goals {
-    /// The usable ones.
-    pub valid: Vec<Joints>,
-    /// All eight IK branches.
-    pub checks: Vec<GoalCheck>,
-}
-
-/// Every IK branch of the cutting pose `pose` (a TCP pose), each as the
-/// representative nearest to home, checked for limits, self-collision and
-/// collision (the jaws may touch the target branch, nothing else may come
-/// within the contact margin).
-pub fn goal_configurations(space: &ArmSpace, home: &Joints, pose: &Pose) -> Goals {
-    let robot = space.robot;
-    let ik = robot.ik_tcp(pose, home[5]);
-    let mut goals = Goals {
-        valid: Vec::new(),
-        checks: Vec::new(),
-    };
-    for (b, res) in IkBranch::all().into_iter().zip(&ik.branches) {
-        let (joints, blocked) = match res {
-            Err(e) => (None, Some(GoalBlock::Ik(*e))),
-            Ok(q) => {
-                let q = nearest_representative(q, home, &robot.limits).unwrap_or(*q);
-                (Some(q), space.blocker(&q).map(GoalBlock::Config))
-            }
-        };
-        if let (Some(q), None) = (joints, &blocked)
-            && !goals.valid.iter().any(|g| displacement(g, &q) < 1e-9)
-        {
-            goals.valid.push(q);
+impl OptimizeStart {
+    /// The name used in documents.
+    pub fn name(self) -> &'static str {
+        match self {
+            OptimizeStart::Smoothed => "smoothed",
+            OptimizeStart::Straight => "straight",
+            OptimizeStart::Connect => "rrtconnect",
         }
-        goals.checks.push(GoalCheck {
-            ik_branch: b,
-            joints,
-            blocked,
-        });
     }
-    goals
+}
+
+/// Why the optimiser produced no path.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptimizeBlock {
+    /// No pose on the approach line keeps the clearance.
+    #[error(
+        "no pre-cut pose on the approach line keeps {required_mm:.0} mm from the other obstacles (best {best_mm:.1} mm, {at_mm:.0} mm back)"
+    )]
+    NoClearPreCut {
+        /// Required, mm.
+        required_mm: f64,
+        /// The best clearance on the line, mm.
+        best_mm: f64,
+        /// Its retreat, mm.
+        at_mm: f64,
+    },
+    /// Home itself does not keep the clearance.
+    #[error("home does not keep the optimiser's clearance")]
+    Home(Blocker),
+    /// No start was proved valid and RRT-Connect found no path with the
+    /// clearance either.
+    #[error("no path keeps the clearance: {first}; RRT-Connect with the clearance: {connect}")]
+    NoStart {
+        /// Why the optimisation from the first start failed.
+        first: OptimizeFailure,
+        /// Why RRT-Connect failed.
+        connect: PlanError,
+    },
+    /// The optimiser itself stopped (its budget).
+    #[error("{0}")]
+    Failed(OptimizeFailure),
 }
 
 /// Why a method produced no path in a trial.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MethodFailure {
-    /// The branch has no valid goal configuration.
-    #[error("the branch is unreachable in the ideal cutting pose")]
+    /// The branch has no feasible cutting pose.
+    #[error("the branch is unreachable: no feasible cutting pose")]
     Unreachable,
-    /// The paper's RRT found no path (smoothing and optimisation need one).
+    /// The paper's RRT found no path (smoothing needs one).
     #[error("RRT: {0}")]
     Rrt(PlanError),
     /// Node elimination did not finish.
     #[error("smoothing: {0}")]
     Smooth(PlanError),
-    /// The optimiser produced no acceptable path.
-    #[error("{0}")]
-    Optimize(OptimizeFailure),
+    /// The optimiser produced no path.
+    #[error("optimize: {0}")]
+    Optimize(OptimizeBlock),
     /// RRT-Connect (or its shortcutting) found no path.
     #[error("RRT-Connect: {0}")]
     RrtConnect(PlanError),
@@ -154,19 +161,29 @@ pub struct MethodOutcome {
     pub success: bool,
     /// Why not.
     pub failure: Option<MethodFailure>,
-    /// home → goal configuration (empty on failure).
+    /// home → pre-cut pose → (insertion) → cut (empty on failure).
     pub path: Vec<Joints>,
-    /// Length of the TCP curve home → target, mm.
+    /// The index in `path` of the pre-cut pose, where the insertion starts.
+    pub pre_cut_index: Option<usize>,
+    /// How far back along the approach the pre-cut pose is, m.
+    pub retreat: f64,
+    /// For the optimiser: where its initial values came from.
+    pub optimize_start: Option<OptimizeStart>,
+    /// Length of the TCP curve home → cut, mm.
     pub path_length_mm: f64,
-    /// Wall-clock planning time, ms (cumulative along the chain: smooth
-    /// includes its RRT, optimize its RRT and smoothing).
+    /// Wall-clock planning time, ms (smooth includes its RRT; the
+    /// optimiser's includes the RRT and smoothing of its first start).
     pub compute_time_ms: f64,
-    /// Home → target, 2 s dwell, back home, s.
+    /// Home → cut, dwell, back home, s.
     pub move_time_s: f64,
     /// The timing.
     pub timing: Option<Timing>,
-    /// Smallest clearance along the path (sampled every 2 mm of arm motion), mm.
+    /// Smallest distance to the tree along the path, the branch in the slot
+    /// during the insertion (sampled every 2 mm of arm motion), mm.
     pub min_clearance_mm: f64,
+    /// Smallest distance to the obstacles other than the branch being cut,
+    /// home → pre-cut pose (sampled every 2 mm of arm motion), mm.
+    pub clearance_to_others_mm: f64,
 }
 
 impl MethodOutcome {
@@ -176,11 +193,36 @@ impl MethodOutcome {
             success: false,
             failure: Some(failure),
             path: Vec::new(),
+            pre_cut_index: None,
+            retreat: f64::NAN,
+            optimize_start: None,
             path_length_mm: f64::NAN,
             compute_time_ms,
             move_time_s: f64::NAN,
             timing: None,
             min_clearance_mm: f64::NAN,
+            clearance_to_others_mm: f64::NAN,
+        }
+    }
+}
+
+/// How a study chooses the cutting pose and where the arm starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyOptions {
+    /// The cutting pose: strictly the one asked for, or searched.
+    pub pose: PoseMode,
+    /// The name of the home configuration and the configuration, rad.
+    pub home: (String, Joints),
+}
+
+impl StudyOptions {
+    /// The scene's defaults for `robot`: the pose searched, the scene's home.
+    pub fn defaults(orchard: &Orchard, robot: &Robot) -> Self {
+        Self {
+            pose: PoseMode::Search,
+            home: orchard
+                .home_for(robot, None)
+                .expect("the scene's own home exists"),
         }
     }
 }
@@ -192,13 +234,44 @@ pub struct BranchStudy {
     pub branch: u32,
     /// Cut point, m.
     pub target: Vec3,
-    /// Is there at least one usable goal configuration?
+    /// Is there a feasible cutting pose?
     pub reachable: bool,
-    /// The goal configurations and the checks of every IK branch (when the
-    /// branch is unreachable, every check says what blocks it).
-    pub goals: Goals,
+    /// How the pose was chosen.
+    pub pose_mode: PoseMode,
+    /// The pose asked for, the one used, and every pose tried.
+    pub pose: PoseSearch,
+    /// Time spent choosing the pose, ms (not in the methods' times).
+    pub pose_time_ms: f64,
     /// Per trial (seed, seed + 1, …), per requested method.
     pub trials: Vec<Vec<MethodOutcome>>,
+}
+
+impl BranchStudy {
+    /// The IK checks of the pose used (the one asked for when none is).
+    pub fn goal_checks(&self) -> &[GoalCheck] {
+        &self
+            .pose
+            .chosen
+            .as_ref()
+            .unwrap_or(&self.pose.requested)
+            .checks
+    }
+}
+
+/// The three spaces of a cut on obstacle `t`.
+fn spaces<'a>(orchard: &'a Orchard, robot: &'a Robot, t: usize) -> CutSpaces<'a> {
+    let cfg = &orchard.planner;
+    let cut = ArmSpace::new(robot, orchard.obstacles(), Some(t), cfg.contact_margin);
+    let approach = ArmSpace::new(robot, orchard.obstacles(), Some(t), cfg.contact_margin)
+        .with_contact(Contact::Obstacle);
+    let clear = ArmSpace::new(robot, orchard.obstacles(), Some(t), cfg.contact_margin)
+        .with_contact(Contact::Obstacle)
+        .with_clearance(cfg.clearance);
+    CutSpaces {
+        cut,
+        approach,
+        clear,
+    }
 }
 
 /// Study branch `id` with `methods`, `trials` trials from `seed`.
@@ -209,120 +282,176 @@ pub fn study_branch(
     methods: &[Method],
     trials: usize,
     seed: u64,
+    options: &StudyOptions,
 ) -> BranchStudy {
+    let prepared = prepare_branch(orchard, robot, id, options);
+    run_trials(orchard, robot, &prepared, methods, trials, seed, options)
+}
+
+/// A branch with its cutting pose chosen: what every trial of the branch
+/// shares (the choice is deterministic, so a study may prepare a branch once
+/// and run its seeds one by one; the result is the same as
+/// [`study_branch`]'s).
+#[derive(Debug, Clone)]
+pub struct PreparedBranch {
+    /// Branch number.
+    pub id: u32,
+    /// The pose search.
+    pub pose: PoseSearch,
+    /// Its time, ms.
+    pub pose_time_ms: f64,
+}
+
+/// Choose the cutting pose of branch `id`.
+pub fn prepare_branch(
+    orchard: &Orchard,
+    robot: &Robot,
+    id: u32,
+    options: &StudyOptions,
+) -> PreparedBranch {
+    let ctx = context(orchard, robot, id, options);
+    let t0 = Instant::now();
+    let pose = search_pose(
+        &ctx,
+        orchard.cut_depth,
+        orchard.pose,
+        options.pose,
+        &orchard.search,
+    );
+    PreparedBranch {
+        id,
+        pose,
+        pose_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+    }
+}
+
+fn context<'a>(
+    orchard: &'a Orchard,
+    robot: &'a Robot,
+    id: u32,
+    options: &StudyOptions,
+) -> CutContext<'a> {
     let b = orchard
         .branch(id)
         .expect("the caller checks branch numbers");
-    let target_index = orchard.obstacle_index(id).expect("branch exists");
-    let space = ArmSpace::new(
+    let t = orchard.obstacle_index(id).expect("branch exists");
+    CutContext {
         robot,
-        orchard.obstacles(),
-        Some(target_index),
-        orchard.planner.contact_margin,
-    );
-    let pose = orchard.cutting_pose(b);
-    let t0 = Instant::now();
-    let goals = goal_configurations(&space, &robot.home, &pose);
-    let goal_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let reachable = !goals.valid.is_empty();
+        branch: b,
+        spaces: spaces(orchard, robot, t),
+        home: options.home.1,
+        standard_retreat: orchard.planner.approach,
+        max_retreat: orchard.planner.max_retreat,
+        clear_slack: 0.0,
+    }
+}
+
+/// Run `trials` trials of `methods` from `seed` on a prepared branch.
+pub fn run_trials(
+    orchard: &Orchard,
+    robot: &Robot,
+    prepared: &PreparedBranch,
+    methods: &[Method],
+    trials: usize,
+    seed: u64,
+    options: &StudyOptions,
+) -> BranchStudy {
+    let ctx = context(orchard, robot, prepared.id, options);
     let trials = (0..trials as u64)
-        .map(|t| {
-            if reachable {
-                run_methods(
-                    orchard,
-                    &space,
-                    &pose,
-                    b.target,
-                    &goals.valid,
-                    methods,
-                    seed + t,
-                    goal_ms,
-                )
-            } else {
-                methods
-                    .iter()
-                    .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, goal_ms))
-                    .collect()
-            }
+        .map(|k| match &prepared.pose.chosen {
+            Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k),
+            None => methods
+                .iter()
+                .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, 0.0))
+                .collect(),
         })
         .collect();
     BranchStudy {
-        branch: id,
-        target: b.target,
-        reachable,
-        goals,
+        branch: prepared.id,
+        target: ctx.branch.target,
+        reachable: prepared.pose.chosen.is_some(),
+        pose_mode: options.pose,
+        pose: prepared.pose.clone(),
+        pose_time_ms: prepared.pose_time_ms,
         trials,
     }
 }
 
-/// The cutting pose backed off by `distance` along the approach (tool −z),
-/// as the IK solution nearest to the goal configuration, if that
-/// configuration and the motion from it to the goal are valid.
-pub fn pre_cut(space: &ArmSpace, pose: &Pose, goal: &Joints, distance: f64) -> Option<Joints> {
-    if distance <= 0.0 {
-        return None;
-    }
-    let back = pose.rotation.matrix().column(2) * -distance;
-    let p = Pose::from_parts(
-        nalgebra::Translation3::from(pose.translation.vector + back),
-        pose.rotation,
-    );
-    let q = space
-        .robot
-        .ik_tcp(&p, goal[5])
-        .nearest(goal, &space.robot.limits)?;
-    (space.is_valid(&q) && space.edge_is_valid(&q, goal)).then_some(q)
+/// The approach whose pre-cut pose is `q`.
+fn approach_ending<'a>(approaches: &'a [Approach], q: &Joints) -> &'a Approach {
+    approaches
+        .iter()
+        .find(|a| displacement(&a.pre_cut(), q) < 1e-12)
+        .expect("the planners end at a pre-cut pose of some approach")
 }
 
-#[allow(clippy::too_many_arguments)]
 fn run_methods(
     orchard: &Orchard,
-    space: &ArmSpace,
-    pose: &Pose,
-    target: Vec3,
-    goals: &[Joints],
+    ctx: &CutContext,
+    eval: &PoseEval,
     methods: &[Method],
     seed: u64,
-    goal_ms: f64,
 ) -> Vec<MethodOutcome> {
     let cfg = &orchard.planner;
-    let home = space.robot.home;
-    let rrt_settings = cfg.rrt(&space.tcp(&home), &target);
-    let finish = |m: Method, path: Vec<Joints>, ms: f64| -> MethodOutcome {
-        let timing = time_path(space, &path, orchard.dwell);
+    let sp = &ctx.spaces;
+    let robot = ctx.robot;
+    let home = ctx.home;
+    let approaches = &eval.approaches;
+    let goals: Vec<Joints> = approaches.iter().map(Approach::pre_cut).collect();
+    let finish = |m: Method, to_pre_cut: Vec<Joints>, ms: f64| -> MethodOutcome {
+        let a = approach_ending(approaches, to_pre_cut.last().expect("a goal"));
+        let pre_cut_index = to_pre_cut.len() - 1;
+        let insertion = a.line.insertion(a.pre_cut_index());
+        let mut path = to_pre_cut.clone();
+        path.extend(insertion.iter().skip(1));
+        let timing = time_path(&sp.cut, &path, orchard.dwell);
+        let min_clearance = sp
+            .approach
+            .min_clearance_along(&to_pre_cut)
+            .min(sp.cut.min_clearance_along(&insertion));
         MethodOutcome {
             method: m,
             success: true,
             failure: None,
-            path_length_mm: space.tcp_length(&path) * 1000.0,
+            pre_cut_index: Some(pre_cut_index),
+            retreat: a.retreat(),
+            optimize_start: None,
+            path_length_mm: sp.cut.tcp_length(&path) * 1000.0,
             compute_time_ms: ms,
             move_time_s: timing.total,
-            min_clearance_mm: space.min_clearance_along(&path) * 1000.0,
+            min_clearance_mm: min_clearance * 1000.0,
+            clearance_to_others_mm: sp.clear.min_clearance_to_others_along(&to_pre_cut) * 1000.0,
             timing: Some(timing),
             path,
         }
     };
     let wants = |m: Method| methods.contains(&m);
     let mut out = Vec::new();
-    // The paper's chain: RRT → node elimination → optimisation.
+    // The paper's chain: RRT → node elimination (→ the optimiser's first start).
+    let mut smoothed: Option<(Vec<Joints>, f64)> = None;
     if wants(Method::Rrt) || wants(Method::Smooth) || wants(Method::Optimize) {
         let mut rng = rng_for(seed, Stream::ArmPaperChain);
         let term = cfg.termination();
         let t = Instant::now();
+        // Every approach's pre-cut pose is the same TCP pose (IK branches of
+        // one pose) when all keep the clearance; else the first approach's.
+        let pre_cut_tcp = robot.tcp_pose(&approaches[0].pre_cut());
+        let target = pre_cut_tcp.translation.vector;
+        let settings = cfg.rrt(&sp.approach.tcp(&home), &target);
         let found = rrt::solve(
-            space,
+            &sp.approach,
             &home,
-            &pose.rotation,
+            &pre_cut_tcp.rotation,
             &target,
-            goals,
-            &rrt_settings,
+            &goals,
+            &settings,
             &mut rng,
             &term,
         );
-        let rrt_ms = goal_ms + t.elapsed().as_secs_f64() * 1e3;
+        let rrt_ms = t.elapsed().as_secs_f64() * 1e3;
         match found {
             Err(e) => {
-                for m in [Method::Rrt, Method::Smooth, Method::Optimize] {
+                for m in [Method::Rrt, Method::Smooth] {
                     if wants(m) {
                         out.push(MethodOutcome::failed(
                             m,
@@ -337,78 +466,52 @@ fn run_methods(
                     out.push(finish(Method::Rrt, r.path.clone(), rrt_ms));
                 }
                 let t = Instant::now();
-                // Smoothing only when a method needs it.
-                let smoothed = if wants(Method::Smooth) || wants(Method::Optimize) {
-                    node_elimination(space, &r.path, &term)
-                } else {
-                    Ok(Vec::new())
-                };
+                let res = node_elimination(&sp.approach, &r.path, &term);
                 let smooth_ms = rrt_ms + t.elapsed().as_secs_f64() * 1e3;
-                match smoothed {
+                match res {
                     Err(e) => {
-                        for m in [Method::Smooth, Method::Optimize] {
-                            if wants(m) {
-                                out.push(MethodOutcome::failed(
-                                    m,
-                                    MethodFailure::Smooth(e.clone()),
-                                    smooth_ms,
-                                ));
-                            }
+                        if wants(Method::Smooth) {
+                            out.push(MethodOutcome::failed(
+                                Method::Smooth,
+                                MethodFailure::Smooth(e),
+                                smooth_ms,
+                            ));
                         }
                     }
-                    Ok(smoothed) => {
+                    Ok(p) => {
                         if wants(Method::Smooth) {
-                            out.push(finish(Method::Smooth, smoothed.clone(), smooth_ms));
+                            out.push(finish(Method::Smooth, p.clone(), smooth_ms));
                         }
-                        if wants(Method::Optimize) {
-                            let t = Instant::now();
-                            let approach = pre_cut(
-                                space,
-                                pose,
-                                smoothed.last().expect("a goal"),
-                                cfg.approach,
-                            );
-                            let res = optimize(space, &smoothed, approach, &cfg.optimize(), &term);
-                            let ms = smooth_ms + t.elapsed().as_secs_f64() * 1e3;
-                            out.push(match res {
-                                Ok(o) => finish(Method::Optimize, o.path, ms),
-                                Err(e) => MethodOutcome::failed(
-                                    Method::Optimize,
-                                    MethodFailure::Optimize(e),
-                                    ms,
-                                ),
-                            });
-                        }
+                        smoothed = Some((p, smooth_ms));
                     }
                 }
             }
         }
     }
+    if wants(Method::Optimize) {
+        out.push(run_optimize(
+            cfg,
+            ctx,
+            approaches,
+            smoothed.as_ref(),
+            seed,
+            &finish,
+        ));
+    }
     if wants(Method::RrtConnect) {
-        let settings = cfg.rrt_connect();
         let mut rng = rng_for(seed, Stream::ArmRrtConnect);
         let term = cfg.termination();
         let t = Instant::now();
-        // First towards the goal configuration nearest home (a short route
-        // when there is one) with half the budget, then towards all of them.
-        let nearest = goals
-            .iter()
-            .min_by(|a, b| displacement(a, &home).total_cmp(&displacement(b, &home)))
-            .copied()
-            .expect("reachable branches have goals");
-        // The two calls share the iteration budget.
-        let first = RrtConnectSettings {
-            max_iterations: settings.max_iterations / 2,
-            ..settings.clone()
-        };
-        let rest = RrtConnectSettings {
-            max_iterations: settings.max_iterations - first.max_iterations,
-            ..settings.clone()
-        };
-        let res = rrtconnect::solve(space, &home, &[nearest], &first, &mut rng, &term)
-            .or_else(|_| rrtconnect::solve(space, &home, goals, &rest, &mut rng, &term))
-            .and_then(|r| shortcut(space, &r.path, cfg.shortcut_attempts, &mut rng, &term));
-        let ms = goal_ms + t.elapsed().as_secs_f64() * 1e3;
+        let res = connect(
+            cfg.rrt_connect(),
+            &sp.approach,
+            &home,
+            &goals,
+            &mut rng,
+            &term,
+        )
+        .and_then(|p| shortcut(&sp.approach, &p, cfg.shortcut_attempts, &mut rng, &term));
+        let ms = t.elapsed().as_secs_f64() * 1e3;
         out.push(match res {
             Ok(path) => finish(Method::RrtConnect, path, ms),
             Err(e) => MethodOutcome::failed(Method::RrtConnect, MethodFailure::RrtConnect(e), ms),
@@ -416,4 +519,162 @@ fn run_methods(
     }
     out.sort_by_key(|o| methods.iter().position(|m| *m == o.method));
     out
+}
+
+/// RRT-Connect from `home`: first towards the goal nearest home (a short
+/// route when there is one) with half the budget, then towards all of them.
+fn connect(
+    settings: RrtConnectSettings,
+    space: &ArmSpace,
+    home: &Joints,
+    goals: &[Joints],
+    rng: &mut rand_chacha::ChaCha8Rng,
+    term: &kinoplan_plan::Termination,
+) -> Result<Vec<Joints>, PlanError> {
+    let nearest = goals
+        .iter()
+        .min_by(|a, b| displacement(a, home).total_cmp(&displacement(b, home)))
+        .copied()
+        .ok_or(PlanError::InfeasibleGoal(
+            kinoplan_plan::GoalFailure::NoValidGoal,
+        ))?;
+    let first = RrtConnectSettings {
+        max_iterations: settings.max_iterations / 2,
+        ..settings.clone()
+    };
+    let rest = RrtConnectSettings {
+        max_iterations: settings.max_iterations - first.max_iterations,
+        ..settings
+    };
+    rrtconnect::solve(space, home, &[nearest], &first, rng, term)
+        .or_else(|_| rrtconnect::solve(space, home, goals, &rest, rng, term))
+        .map(|r| r.path)
+}
+
+/// The optimiser: a path home → the clear pre-cut pose with the 60 mm
+/// clearance along every motion, from the first start that optimises to a
+/// proved-valid path (the smoothed RRT path, the straight motion, or an
+/// RRT-Connect path planned with the clearance).
+fn run_optimize(
+    cfg: &crate::orchard::PlannerConfig,
+    ctx: &CutContext,
+    approaches: &[Approach],
+    smoothed: Option<&(Vec<Joints>, f64)>,
+    seed: u64,
+    finish: &dyn Fn(Method, Vec<Joints>, f64) -> MethodOutcome,
+) -> MethodOutcome {
+    let sp = &ctx.spaces;
+    let home = ctx.home;
+    let term = cfg.termination();
+    let t = Instant::now();
+    let base_ms = smoothed.map_or(0.0, |s| s.1);
+    let fail = |b: OptimizeBlock, t: &Instant| {
+        MethodOutcome::failed(
+            Method::Optimize,
+            MethodFailure::Optimize(b),
+            base_ms + t.elapsed().as_secs_f64() * 1e3,
+        )
+    };
+    let clear_goals: Vec<Joints> = approaches
+        .iter()
+        .filter_map(Approach::clear_pre_cut)
+        .collect();
+    if clear_goals.is_empty() {
+        let (best, at) = approaches
+            .iter()
+            .map(|a| a.line.best_clearance)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("reachable branches have approaches");
+        return fail(
+            OptimizeBlock::NoClearPreCut {
+                required_mm: cfg.clearance * 1000.0,
+                best_mm: best * 1000.0,
+                at_mm: at * 1000.0,
+            },
+            &t,
+        );
+    }
+    if let Some(b) = sp.clear.blocker(&home) {
+        return fail(OptimizeBlock::Home(b), &t);
+    }
+    let settings = cfg.optimize();
+    // Starts, in order: the smoothed RRT path (the paper's chain), and the
+    // straight motion to the nearest clear pre-cut pose.
+    let mut starts: Vec<(OptimizeStart, Vec<Joints>)> = Vec::new();
+    if let Some((p, _)) = smoothed {
+        starts.push((OptimizeStart::Smoothed, p.clone()));
+    }
+    let nearest = *clear_goals
+        .iter()
+        .min_by(|a, b| displacement(a, &home).total_cmp(&displacement(b, &home)))
+        .expect("non-empty");
+    starts.push((OptimizeStart::Straight, vec![home, nearest]));
+    let mut first_failure = None;
+    for (start, initial) in starts {
+        // Only from a collision-free start: COBYLA pushes a path out to the
+        // clearance and shortens it well, but does not find a way around an
+        // obstacle it goes through.
+        if !sp.approach.path_is_valid(&initial) {
+            let short_by = -sp.clear.min_slack_along(&initial);
+            first_failure.get_or_insert(OptimizeFailure::ClearanceUnmet {
+                motion: 0,
+                clearance_mm: (cfg.clearance - short_by) * 1000.0,
+                required_mm: cfg.clearance * 1000.0,
+            });
+            continue;
+        }
+        let r = optimize(&sp.clear, &initial, &settings, &term);
+        match r {
+            Ok(o) => {
+                let mut m = finish(
+                    Method::Optimize,
+                    o.path,
+                    base_ms + t.elapsed().as_secs_f64() * 1e3,
+                );
+                m.optimize_start = Some(start);
+                return m;
+            }
+            Err(e @ OptimizeFailure::Budget(_)) => return fail(OptimizeBlock::Failed(e), &t),
+            Err(e) => {
+                first_failure.get_or_insert(e);
+            }
+        }
+    }
+    // Feasibility restoration: RRT-Connect with the clearance, shortcut; its
+    // path is valid, so the optimisation can only shorten it.
+    let mut rng = rng_for(seed, Stream::ArmOptimize);
+    let planned = connect(
+        cfg.rrt_connect(),
+        &sp.clear,
+        &home,
+        &clear_goals,
+        &mut rng,
+        &term,
+    )
+    .and_then(|p| shortcut(&sp.clear, &p, cfg.shortcut_attempts, &mut rng, &term));
+    let path = match planned {
+        Ok(p) => p,
+        Err(connect) => {
+            return fail(
+                OptimizeBlock::NoStart {
+                    first: first_failure.expect("a start was tried"),
+                    connect,
+                },
+                &t,
+            );
+        }
+    };
+    let r = optimize(&sp.clear, &path, &settings, &term);
+    let optimized = match r {
+        Ok(o) if sp.clear.tcp_length(&o.path) < sp.clear.tcp_length(&path) => o.path,
+        Err(e @ OptimizeFailure::Budget(_)) => return fail(OptimizeBlock::Failed(e), &t),
+        _ => path,
+    };
+    let mut m = finish(
+        Method::Optimize,
+        optimized,
+        base_ms + t.elapsed().as_secs_f64() * 1e3,
+    );
+    m.optimize_start = Some(OptimizeStart::Connect);
+    m
 }

@@ -19,6 +19,8 @@ pub enum Stream {
     ArmPaperChain,
     /// RRT-Connect and its random shortcuts.
     ArmRrtConnect,
+    /// The optimiser's fallback start: RRT-Connect with the clearance.
+    ArmOptimize,
 }
 
 impl Stream {
@@ -29,6 +31,7 @@ impl Stream {
             Stream::FwSimplifier => 1,
             Stream::ArmPaperChain => 10,
             Stream::ArmRrtConnect => 11,
+            Stream::ArmOptimize => 12,
         }
     }
 }

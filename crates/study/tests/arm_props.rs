@@ -5,36 +5,36 @@ mod common;
 
 use common::World;
 use kinoplan_plan::Termination;
-use kinoplan_plan::arm::optimize::{OptimizeSettings, optimize};
+use kinoplan_plan::arm::optimize::optimize;
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
 use kinoplan_plan::arm::{ArmSpace, lerp};
-use kinoplan_study::prune::pre_cut;
 use kinoplan_testkit::check_counting;
 use kinoplan_ur5::Joints;
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// A raw path to branch `id` from the paper's RRT or from RRT-Connect.
+/// A raw path home → branch `id`'s pre-cut pose from the paper's RRT or
+/// from RRT-Connect.
 fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> Option<Vec<Joints>> {
     if connect {
         return w.connect(space, id, seed);
     }
-    let b = w.scene.branch(id).unwrap();
-    let pose = w.scene.cutting_pose(b);
-    let goals = w.goals(space, id);
+    let goals = w.goals(id);
+    let pre_cut = w.robot.tcp_pose(&goals[0]);
+    let target = pre_cut.translation.vector;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let settings = rrt::RrtSettings {
         max_iterations: 3000,
-        ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
+        ..w.scene.planner.rrt(&space.tcp(&w.home), &target)
     };
     rrt::solve(
         space,
-        &w.robot.home,
-        &pose.rotation,
-        &b.target,
+        &w.home,
+        &pre_cut.rotation,
+        &target,
         &goals,
         &settings,
         &mut rng,
@@ -44,14 +44,11 @@ fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> O
     .map(|r| r.path)
 }
 
-/// Dense re-check: states every ≤ 1 mm of arm motion keep the margin.
-fn densely_clear(space: &ArmSpace, path: &[Joints], margin: f64) -> bool {
+/// Dense re-check: `ok` holds at states every ≤ 1 mm of arm motion.
+fn densely(space: &ArmSpace, path: &[Joints], ok: impl Fn(&Joints) -> bool) -> bool {
     path.windows(2).all(|w| {
         let n = ((space.robot.motion_bound(&w[0], &w[1]) / 0.001).ceil() as usize).max(1);
-        (0..=n).all(|k| {
-            space.certificate_value(&lerp(&w[0], &w[1], k as f64 / n as f64), f64::INFINITY)
-                >= margin
-        })
+        (0..=n).all(|k| ok(&lerp(&w[0], &w[1], k as f64 / n as f64)))
     })
 }
 
@@ -70,9 +67,7 @@ fn simplifiers_never_lengthen_or_collide() {
             any::<bool>(),
         ),
         |(seed, id, connect)| {
-            let target = w.scene.obstacle_index(id);
-            let space = ArmSpace::new(&w.robot, w.scene.obstacles(), target, 0.005);
-            // The paper's RRT cannot reach branches 3 and 4 (the README).
+            let space = w.space(id);
             let Some(path) = raw_path(&w, &space, id, seed, connect) else {
                 return Ok(false);
             };
@@ -92,7 +87,9 @@ fn simplifiers_never_lengthen_or_collide() {
                     before
                 );
                 prop_assert!(space.path_is_valid(p));
-                prop_assert!(densely_clear(&space, p, space.margin));
+                prop_assert!(densely(&space, p, |q| space
+                    .certificate_value(q, f64::INFINITY)
+                    >= 0.0));
             }
             Ok(true)
         },
@@ -109,36 +106,28 @@ fn optimizer_meets_the_clearance_when_it_succeeds() {
     let optimized = check_counting(
         file!(),
         cases,
-        (0u64..10_000, prop::sample::select(vec![7u32, 8])),
+        (0u64..10_000, prop::sample::select(vec![2u32, 6])),
         |(seed, id)| {
-            let space = ArmSpace::new(
-                &w.robot,
-                w.scene.obstacles(),
-                w.scene.obstacle_index(id),
-                0.005,
-            );
+            let space = w.space(id);
             let Some(path) = raw_path(&w, &space, id, seed, false) else {
                 return Ok(false);
             };
             let term = Termination::none();
             let smoothed = node_elimination(&space, &path, &term).unwrap();
-            let pose = w.scene.cutting_pose(w.scene.branch(id).unwrap());
-            let approach = pre_cut(&space, &pose, smoothed.last().unwrap(), 0.1);
-            let settings = OptimizeSettings {
-                max_evals: 800,
-                waypoints: 3,
-                ..OptimizeSettings::default()
-            };
-            let Ok(o) = optimize(&space, &smoothed, approach, &settings, &term) else {
+            let clear = w.clear_space(id);
+            let settings = w.scene.planner.optimize();
+            let Ok(o) = optimize(&clear, &smoothed, &settings, &term) else {
                 return Ok(false);
             };
-            let interior = &o.path[1..=settings.waypoints];
-            for q in interior {
-                prop_assert!(space.obstacle_clearance(q, f64::INFINITY) >= 0.06);
-            }
-            prop_assert!(o.min_waypoint_clearance >= 0.06);
-            prop_assert!(space.path_is_valid(&o.path));
-            prop_assert!(densely_clear(&space, &o.path, space.margin));
+            // 60 mm from every other obstacle, densely, along every motion;
+            // the contact margin from the branch being cut.
+            let kept = densely(&clear, &o.path, |q| {
+                clear.clearance_to_others(q, f64::INFINITY) >= 0.06
+                    && clear.certificate_value(q, f64::INFINITY) >= 0.0
+            });
+            prop_assert!(kept, "the clearance is kept densely");
+            prop_assert!(o.min_sampled_clearance >= 0.06);
+            prop_assert!(clear.path_is_valid(&o.path));
             prop_assert_eq!(o.path.first(), smoothed.first());
             prop_assert_eq!(o.path.last(), smoothed.last());
             Ok(true)
@@ -168,7 +157,7 @@ fn timed_trajectory_is_within_limits_and_clear() {
         let dt = 0.002;
         let steps = (timing.total / dt).ceil() as usize;
         let mut prev = state_at(&path, &timing, 0.0);
-        prop_assert_eq!(prev, w.robot.home);
+        prop_assert_eq!(prev, w.home);
         let mut prev_tcp = space.tcp(&prev);
         for k in 1..=steps {
             let t = (k as f64 * dt).min(timing.total);
@@ -192,7 +181,7 @@ fn timed_trajectory_is_within_limits_and_clear() {
             prev = q;
             prev_tcp = p;
         }
-        prop_assert_eq!(prev, w.robot.home);
+        prop_assert_eq!(prev, w.home);
         Ok(true)
     });
     assert!(timed >= 22, "only {timed} of {cases} planned");

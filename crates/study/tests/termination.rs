@@ -43,21 +43,24 @@ fn assert_time_limit(what: &str, e: &PlanError) {
 fn rrt_stops_at_the_time_limit() {
     let w = World::new();
     // The paper's RRT, orientation held from home, cannot reach branch 3.
-    let space = w.space(3);
-    let goals = w.goals(&space, 3);
-    let b = w.scene.branch(3).unwrap();
+    // The paper's RRT holding the cut's orientation from home on cannot
+    // reach branch 7's pre-cut pose.
+    let space = w.space(7);
+    let goals = w.goals(7);
+    let pre_cut = w.robot.tcp_pose(&goals[0]);
+    let target = pre_cut.translation.vector;
     let settings = rrt::RrtSettings {
         max_iterations: 1_000_000_000,
-        ..w.scene.planner.rrt(&space.tcp(&w.robot.home), &b.target)
+        orientation: rrt::Orientation::Hold,
+        ..w.scene.planner.rrt(&space.tcp(&w.home), &target)
     };
-    let pose = w.scene.cutting_pose(b);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let r = timed("rrt", |term| {
         rrt::solve(
             &space,
-            &w.robot.home,
-            &pose.rotation,
-            &b.target,
+            &w.home,
+            &pre_cut.rotation,
+            &target,
             &goals,
             &settings,
             &mut rng,
@@ -71,7 +74,7 @@ fn rrt_stops_at_the_time_limit() {
 fn rrtconnect_stops_at_the_time_limit() {
     let w = World::new();
     let space = w.space(8);
-    let goals = w.goals(&space, 8);
+    let goals = w.goals(8);
     // A tiny step: each connect crawls, and the budget is a billion.
     let settings = RrtConnectSettings {
         step: 1e-5,
@@ -80,7 +83,7 @@ fn rrtconnect_stops_at_the_time_limit() {
     };
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let r = timed("rrtconnect", |term| {
-        rrtconnect::solve(&space, &w.robot.home, &goals, &settings, &mut rng, term)
+        rrtconnect::solve(&space, &w.home, &goals, &settings, &mut rng, term)
     });
     assert_time_limit("rrtconnect", &r.unwrap_err());
 }
@@ -118,7 +121,7 @@ fn optimizer_stops_at_the_time_limit() {
         ..OptimizeSettings::default()
     };
     let r = timed("optimize", |term| {
-        optimize(&space, &path, None, &settings, term)
+        optimize(&w.clear_space(8), &path, &settings, term)
     });
     match r {
         Err(OptimizeFailure::Budget(Budget::Time(d))) => assert_eq!(d, LIMIT),
@@ -136,11 +139,11 @@ fn an_expired_termination_stops_everything_at_once() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     assert_time_limit_zero(node_elimination(&space, &path, &term).unwrap_err());
     assert_time_limit_zero(shortcut(&space, &path, 10, &mut rng, &term).unwrap_err());
-    let goals = w.goals(&space, 8);
+    let goals = w.goals(8);
     assert_time_limit_zero(
         rrtconnect::solve(
             &space,
-            &w.robot.home,
+            &w.home,
             &goals,
             &RrtConnectSettings::default(),
             &mut rng,
@@ -149,7 +152,7 @@ fn an_expired_termination_stops_everything_at_once() {
         .unwrap_err(),
     );
     assert!(matches!(
-        optimize(&space, &path, None, &OptimizeSettings::default(), &term),
+        optimize(&space, &path, &OptimizeSettings::default(), &term),
         Err(OptimizeFailure::Budget(Budget::Time(_)))
     ));
 }

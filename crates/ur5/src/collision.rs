@@ -1,13 +1,19 @@
 //! The arm's collision model: capsules fixed to DH frames, the cutter box on
 //! the flange (split into its body and its jaws), and self-collision pairs.
 //!
-//! Distances are exact: capsule–sphere, capsule–capsule and capsule–box by
-//! closed forms, capsule–cylinder by the exact cylinder kernel of
-//! `kinoplan-geom` (closed form on the lateral surface, certified lower bound
-//! at the caps). The one conservative bound is the cutter box against a
-//! cylinder, measured to the cylinder's bounding capsule (at most the
-//! cylinder's radius too small, and only near its ends). Clearance is never
-//! over-estimated.
+//! The jaws are the front of the box: two blades (the ±y walls, flange
+//! frame) around a slot `jaw_opening` wide, open at the front face (+z, the
+//! *mouth*) and at the ±x sides, closed at the back by the tool body. The
+//! branch being cut (the *target*, when the caller names one) may sit in the
+//! slot: it is checked against the blades and the tool body only. Every
+//! other obstacle, and the target when none is named, is checked against
+//! the whole jaw box.
+//!
+//! Distances are exact or certified lower bounds: capsule–sphere,
+//! capsule–capsule and capsule–box by closed forms, capsule–cylinder by the
+//! exact cylinder kernel of `kinoplan-geom` (closed form on the lateral
+//! surface, certified lower bound at the caps), box–cylinder by certified
+//! GJK. Clearance is never over-estimated.
 
 use kinoplan_geom::shapes::{Obb, SignedDistance};
 use kinoplan_geom::{Aabb, Capsule, Mat3, ObstacleId, ObstacleSet, Vec3};
@@ -37,8 +43,30 @@ pub enum Body {
     Link(usize),
     /// The cutter box behind its jaws.
     Tool,
-    /// The cutter's jaws: the front of the box, where a branch to be cut sits.
+    /// The cutter's jaws: the front of the box, where a branch to be cut sits
+    /// (against the target: their blades).
     Jaws,
+}
+
+/// Which obstacles a clearance query measures, and how it meets the branch
+/// being cut.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Among {
+    /// Every obstacle; obstacle `slot`, if given, may sit in the jaws' slot
+    /// (the jaws meet it through their blades only).
+    All {
+        /// The obstacle the slot may hold.
+        slot: Option<usize>,
+    },
+    /// Every obstacle but this one.
+    AllBut(usize),
+    /// Only obstacle `index`; `slot` says whether it may sit in the slot.
+    Only {
+        /// The obstacle.
+        index: usize,
+        /// May it sit in the jaws' slot?
+        slot: bool,
+    },
 }
 
 /// The arm's nearest approach to an obstacle.
@@ -72,6 +100,8 @@ pub struct CollisionModel {
     pub tool_half_extents: Vec3,
     /// Depth of the jaws at the front (+z end) of the box, m.
     pub jaw_depth: f64,
+    /// Width of the slot between the blades (along the flange y axis), m.
+    pub jaw_opening: f64,
     /// Pairs checked for self-collision.
     pub self_pairs: Vec<(Body, Body)>,
 }
@@ -85,6 +115,9 @@ pub struct ArmGeometry {
     pub tool: Option<Obb>,
     /// The jaws.
     pub jaws: Option<Obb>,
+    /// The jaws' two blades (the walls of the slot), when the slot is
+    /// narrower than the box.
+    pub blades: Option<[Obb; 2]>,
 }
 
 fn obb_in(pose: &Pose, center: Vec3, half: Vec3) -> Obb {
@@ -118,6 +151,20 @@ impl CollisionModel {
         ]
     }
 
+    /// The two blades of the jaws in the flange frame (centre, half extents):
+    /// the ±y walls of the jaw box outside the slot. `None` when the slot
+    /// spans the box.
+    pub fn blade_parts(&self) -> Option<[(Vec3, Vec3); 2]> {
+        let [_, (jc, jh)] = self.tool_parts();
+        let w = (self.jaw_opening / 2.0).min(jh.y);
+        let t = (jh.y - w) / 2.0;
+        (t > 0.0 && jh.z > 0.0).then(|| {
+            let half = Vec3::new(jh.x, t, jh.z);
+            let off = Vec3::y() * (w + t);
+            [(jc + off, half), (jc - off, half)]
+        })
+    }
+
     /// The world shapes for the DH frames `frames` (base .. flange), into `out`.
     pub fn geometry_into(&self, frames: &[Pose; 7], out: &mut ArmGeometry) {
         out.capsules.clear();
@@ -132,6 +179,9 @@ impl CollisionModel {
         let [(bc, bh), (jc, jh)] = self.tool_parts();
         out.tool = (bh.z > 0.0).then(|| obb_in(&frames[6], bc, bh));
         out.jaws = (jh.z > 0.0).then(|| obb_in(&frames[6], jc, jh));
+        out.blades = self
+            .blade_parts()
+            .map(|parts| parts.map(|(c, h)| obb_in(&frames[6], c, h)));
     }
 
     /// The world shapes for the DH frames `frames`.
@@ -142,8 +192,9 @@ impl CollisionModel {
     }
 
     /// The nearest approach of the arm to `obstacles`. Every part is checked
-    /// against every obstacle, except that the jaws ignore obstacle `target`
-    /// (the branch being cut) when one is given.
+    /// against every obstacle, except that obstacle `target` (the branch
+    /// being cut), when one is given, may sit in the jaws' slot: the jaws are
+    /// checked against it through their blades only.
     pub fn clearance(
         &self,
         g: &ArmGeometry,
@@ -163,6 +214,27 @@ impl CollisionModel {
         target: Option<usize>,
         upper: f64,
     ) -> ArmClearance {
+        self.clearance_among_below(g, obstacles, Among::All { slot: target }, upper)
+    }
+
+    /// The nearest approach of the arm to the obstacles `among` selects, if
+    /// below `upper` (otherwise `upper` with no obstacle).
+    pub fn clearance_among_below(
+        &self,
+        g: &ArmGeometry,
+        obstacles: &ObstacleSet,
+        among: Among,
+        upper: f64,
+    ) -> ArmClearance {
+        fn keep(best: &mut ArmClearance, d: f64, body: Body, obstacle: Option<ObstacleId>) {
+            if obstacle.is_some() && d < best.distance {
+                *best = ArmClearance {
+                    distance: d,
+                    body,
+                    obstacle,
+                };
+            }
+        }
         let mut best = ArmClearance {
             distance: upper,
             body: Body::Link(0),
@@ -171,27 +243,50 @@ impl CollisionModel {
         // The cutter first, then the links from the wrist back to the base:
         // the parts nearest the tree come first, so the best distance found
         // early prunes most of the later queries.
-        for (body, part, except) in [(Body::Jaws, &g.jaws, target), (Body::Tool, &g.tool, None)] {
+        let (slot, skip) = match among {
+            Among::All { slot } => (slot, None),
+            Among::AllBut(s) => (None, Some(s)),
+            Among::Only { index, slot } => {
+                let id = Some(ObstacleId::Shape(index));
+                if slot {
+                    for blade in self.target_blades(g) {
+                        let d = obstacles.shape_obb_distance_below(index, blade, best.distance);
+                        keep(&mut best, d, Body::Jaws, id);
+                    }
+                } else if let Some(b) = &g.jaws {
+                    let d = obstacles.shape_obb_distance_below(index, b, best.distance);
+                    keep(&mut best, d, Body::Jaws, id);
+                }
+                if let Some(b) = &g.tool {
+                    let d = obstacles.shape_obb_distance_below(index, b, best.distance);
+                    keep(&mut best, d, Body::Tool, id);
+                }
+                let shape = &obstacles.shapes()[index];
+                for (i, c) in g.capsules.iter().enumerate().rev() {
+                    let d = shape.segment_distance_below(&c.a, &c.b, best.distance + c.radius);
+                    keep(&mut best, d - c.radius, Body::Link(i), id);
+                }
+                return best;
+            }
+        };
+        for (body, part, except) in [
+            (Body::Jaws, &g.jaws, slot.or(skip)),
+            (Body::Tool, &g.tool, skip),
+        ] {
             if let Some(b) = part {
                 let n = obstacles.obb_clearance_below(b, best.distance, except);
-                if n.obstacle.is_some() {
-                    best = ArmClearance {
-                        distance: n.distance,
-                        body,
-                        obstacle: n.obstacle,
-                    };
-                }
+                keep(&mut best, n.distance, body, n.obstacle);
+            }
+        }
+        if let Some(t) = slot {
+            for blade in self.target_blades(g) {
+                let d = obstacles.shape_obb_distance_below(t, blade, best.distance);
+                keep(&mut best, d, Body::Jaws, Some(ObstacleId::Shape(t)));
             }
         }
         for (i, c) in g.capsules.iter().enumerate().rev() {
-            let n = obstacles.segment_clearance_below(&c.a, &c.b, best.distance + c.radius, None);
-            if n.obstacle.is_some() {
-                best = ArmClearance {
-                    distance: n.distance - c.radius,
-                    body: Body::Link(i),
-                    obstacle: n.obstacle,
-                };
-            }
+            let n = obstacles.segment_clearance_below(&c.a, &c.b, best.distance + c.radius, skip);
+            keep(&mut best, n.distance - c.radius, Body::Link(i), n.obstacle);
         }
         best
     }
@@ -212,10 +307,23 @@ impl CollisionModel {
                 return false;
             }
         }
+        if let Some(t) = target
+            && self
+                .target_blades(g)
+                .any(|blade| obstacles.shape_obb_distance_below(t, blade, margin) < margin)
+        {
+            return false;
+        }
         g.capsules
             .iter()
             .rev()
             .all(|c| obstacles.segment_is_clear_except(&c.a, &c.b, margin + c.radius, None))
+    }
+
+    /// The parts of the jaws the target is checked against: the blades (none
+    /// when the slot spans the whole box).
+    fn target_blades<'g>(&self, g: &'g ArmGeometry) -> impl Iterator<Item = &'g Obb> {
+        g.blades.iter().flatten()
     }
 
     /// Distance between two parts; values ≥ `bound` may be any value ≥ `bound`

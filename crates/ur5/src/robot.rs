@@ -51,6 +51,7 @@ struct ToolTable {
     box_size: [f64; 3],
     box_center: [f64; 3],
     jaw_depth: f64,
+    jaw_opening: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -68,6 +69,10 @@ struct CapsuleTable {
 struct SelfTable {
     pairs: Vec<[String; 2]>,
 }
+
+/// The blades' thickness when the robot file gives no `tool.jaw_opening`, m:
+/// the slot is then the box's width less two 5 mm blades.
+pub const DEFAULT_BLADE_THICKNESS: f64 = 0.005;
 
 fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
     c.finite_array(key, v).map(Vec3::from)
@@ -205,6 +210,19 @@ impl Robot {
         if jaw_depth > size.z {
             return Err(c.error("tool.jaw_depth", "must not exceed box_size[2]"));
         }
+        let jaw_opening = match t.jaw_opening {
+            None => (size.y - 2.0 * DEFAULT_BLADE_THICKNESS).max(0.0),
+            Some(w) => {
+                let w = c.positive("tool.jaw_opening", w)?;
+                if w > size.y {
+                    return Err(c.error(
+                        "tool.jaw_opening",
+                        format!("must not exceed box_size[1] ({} m), got {w}", size.y),
+                    ));
+                }
+                w
+            }
+        };
 
         if raw.capsules.is_empty() {
             return Err(c.error("capsules", "at least one capsule is needed"));
@@ -270,6 +288,7 @@ impl Robot {
                 tool_center: center,
                 tool_half_extents: size / 2.0,
                 jaw_depth,
+                jaw_opening,
                 self_pairs,
             },
             reach: [0.0; 6],
@@ -323,6 +342,24 @@ impl Robot {
     /// All IK branches for a TCP pose.
     pub fn ik_tcp(&self, tcp: &Pose, theta6_preference: f64) -> IkSolutions {
         self.ik_flange(&(tcp * self.tcp.inverse()), theta6_preference)
+    }
+
+    /// The IK branch `q` lies on: the branch whose solution for `q`'s own
+    /// TCP pose is `q` (up to 2π per joint); `None` at a singularity where
+    /// no branch reproduces it.
+    pub fn ik_branch_of(&self, q: &Joints) -> Option<crate::IkBranch> {
+        let ik = self.ik_flange(&self.flange(q), q[5]);
+        crate::IkBranch::all()
+            .into_iter()
+            .zip(&ik.branches)
+            .filter_map(|(b, r)| {
+                let s = r.as_ref().ok()?;
+                let s = crate::ik::nearest_representative(s, q, &self.limits).unwrap_or(*s);
+                Some((b, crate::ik::displacement(&s, q)))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|(_, d)| *d < 1e-6)
+            .map(|(b, _)| b)
     }
 
     /// Is every joint within its limits?

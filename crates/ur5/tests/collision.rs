@@ -67,27 +67,47 @@ fn a_configuration_through_a_branch_collides_with_it() {
         assert_eq!(cl.obstacle, Some(ObstacleId::Shape(n)));
         assert!(!r.collision.is_clear(&g, &set, 0.0, None));
     }
-    // And through the jaws: a collision, unless that branch is the target.
-    let jaw = common::body_center(&r, &q, Body::Jaws);
-    let mut shapes = tree.shapes().to_vec();
-    shapes.push(Shape::Cylinder(Cylinder {
-        a: jaw - Vec3::z() * 0.2,
-        b: jaw + Vec3::z() * 0.2,
-        radius: 0.009,
-    }));
-    let set = ObstacleSet::new(shapes, None);
-    let n = set.shapes().len() - 1;
-    let cl = r.clearance(&q, &set, None);
-    assert_eq!(
-        (cl.body, cl.obstacle),
-        (Body::Jaws, Some(ObstacleId::Shape(n)))
-    );
-    assert!(cl.distance < 0.0);
-    let cl = r.clearance(&q, &set, Some(n));
-    assert!(
-        cl.distance > 0.0 || cl.obstacle != Some(ObstacleId::Shape(n)),
-        "{cl:?}"
-    );
+    // And through the jaws: a branch across the slot (along the jaw x axis,
+    // through the middle) collides with the jaws, unless it is the target,
+    // which the slot may hold; a branch through the blades (along the jaw
+    // y axis) collides even as the target.
+    let jaws = g.jaws.unwrap();
+    let mid = jaws.center;
+    for (axis, in_slot) in [(0, true), (1, false)] {
+        let dir = jaws.rotation.column(axis).into_owned();
+        let mut shapes = tree.shapes().to_vec();
+        shapes.push(Shape::Cylinder(Cylinder {
+            a: mid - dir * 0.2,
+            b: mid + dir * 0.2,
+            radius: 0.009,
+        }));
+        let set = ObstacleSet::new(shapes, None);
+        let n = set.shapes().len() - 1;
+        let cl = r.clearance(&q, &set, None);
+        assert_eq!(
+            (cl.body, cl.obstacle),
+            (Body::Jaws, Some(ObstacleId::Shape(n)))
+        );
+        assert!(cl.distance < 0.0);
+        let as_target = r.clearance(&q, &set, Some(n));
+        let to_target = r.collision.clearance_among_below(
+            &g,
+            &set,
+            kinoplan_ur5::Among::Only {
+                index: n,
+                slot: true,
+            },
+            f64::INFINITY,
+        );
+        if in_slot {
+            // 20 mm half-slot less the 9 mm radius.
+            assert!((to_target.distance - 0.011).abs() < 1e-9, "{to_target:?}");
+            assert!(as_target.obstacle != Some(ObstacleId::Shape(n)) || as_target.distance > 0.0);
+        } else {
+            assert!(to_target.distance < 0.0, "{to_target:?}");
+            assert_eq!(as_target.obstacle, Some(ObstacleId::Shape(n)));
+        }
+    }
 }
 
 #[test]

@@ -10,9 +10,10 @@ use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
 use kinoplan_cli::io::write_atomic;
+use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
-use kinoplan_study::prune::{Method, study_branch};
+use kinoplan_study::prune::{Method, StudyOptions, study_branch};
 use kinoplan_ur5::fk::{Pose, from_rotation_vector};
 use kinoplan_ur5::{IkBranch, Robot, Vec3};
 use nalgebra::{Matrix3, Rotation3, Translation3};
@@ -268,6 +269,14 @@ struct PruneArgs {
     /// Seed of the first trial.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The cutting pose: `ideal` uses exactly the scene's (the paper's
+    /// strict setting), `search` the nearest feasible one when it is not.
+    #[arg(long, default_value = "search", value_parser = ["ideal", "search"])]
+    pose: String,
+    /// The home configuration: a name of the scene's [homes], or `robot`
+    /// for the robot file's (default: the scene's `home`).
+    #[arg(long)]
+    home: Option<String>,
     /// Print the JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -303,15 +312,25 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     }
     kinoplan_cli::io::check_writable(&a.output, "--output")?;
     kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
+    let home = scene
+        .home_for(&robot, a.home.as_deref())
+        .map_err(|e| anyhow::anyhow!("--home: {e}"))?;
+    if !robot.within_limits(&home.1) {
+        bail!("--home: {} is outside the joint limits", home.0);
+    }
+    let options = StudyOptions {
+        pose: PoseMode::from_name(&a.pose).expect("clap checks the names"),
+        home,
+    };
     let studies: Vec<_> = ids
         .iter()
-        .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed))
+        .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed, &options))
         .collect();
     let names = SceneNames {
         robot: &robot,
         orchard: &scene,
     };
-    let doc = armdoc::document(&names, a.seed, trials, &studies);
+    let doc = armdoc::document(&names, &options, a.seed, trials, &studies);
     let json = serde_json::to_string_pretty(&doc)? + "\n";
     if let Some(out) = &a.output {
         write_atomic(out, json.as_bytes())?;
@@ -328,7 +347,7 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         .iter()
         .any(|s| s.trials.iter().flatten().any(|m| m.success));
     if studies.iter().all(|s| !s.reachable) {
-        eprintln!("planarm: no requested branch is reachable in the ideal cutting pose");
+        eprintln!("planarm: no requested branch has a feasible cutting pose");
         Ok(ExitCode::from(1))
     } else if !any_path {
         eprintln!("planarm: no method found a path to any requested branch");

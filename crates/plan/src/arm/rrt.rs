@@ -1,20 +1,29 @@
 //! The pruning paper's RRT (its §3.1 and Table 3): a tree over the TCP
-//! position with step ρ, the cutting orientation held.
+//! position with step ρ.
 //!
 //! The root is the home configuration. Each iteration samples a TCP position
 //! (the target with probability `goal_bias`, otherwise uniformly in a box),
 //! steps ρ from the nearest node's TCP towards it, and solves IK for the new
-//! position with the cutting orientation, taking the solution nearest to the
-//! parent's configuration (the paper's minimum joint displacement). The node is
-//! kept when that configuration is valid and the joint-space motion from the
-//! parent is proved collision-free ([`ArmSpace::edge_is_valid`]). A node within
-//! `goal_threshold` of the target tries the goal configurations, nearest first;
-//! the first proved motion ends the search.
+//! position, taking the solution nearest to the parent's configuration (the
+//! paper's minimum joint displacement). The node is kept when that
+//! configuration is valid and the joint-space motion from the parent is
+//! proved collision-free ([`ArmSpace::edge_is_valid`]). A node within
+//! `goal_threshold` of the target tries the goal configurations, nearest
+//! first; the first proved motion ends the search.
+//!
+//! The paper samples TCP coordinates and checks the whole arm; it does not
+//! say which tool orientation the nodes take on the way (only that the
+//! target's orientation and approach are the same across methods). Two
+//! readings, [`Orientation`]: the tool *interpolates* from home's orientation
+//! to the cutting orientation by the node's progress towards the target (the
+//! default: the arm can turn the tool on the way), or *holds* the cutting
+//! orientation from home on (the stricter reading, which cannot reach a cut
+//! whose orientation is far from home's).
 
 use kinoplan_geom::{Aabb, Vec3};
 use kinoplan_ur5::ik::displacement;
 use kinoplan_ur5::{Joints, Pose};
-use nalgebra::{Rotation3, Translation3};
+use nalgebra::{Rotation3, Translation3, UnitQuaternion};
 use rand::{Rng, RngExt};
 
 use crate::arm::{ArmSpace, Certificate};
@@ -36,6 +45,36 @@ pub struct RrtSettings {
     pub max_iterations: usize,
     /// Where TCP positions are sampled.
     pub sample_box: Aabb,
+    /// Which tool orientation a node takes.
+    pub orientation: Orientation,
+}
+
+/// The tool orientation of the RRT's nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Orientation {
+    /// From home's orientation to the cutting orientation, spherically
+    /// interpolated by the node's progress λ = 1 − |p − target| / |home − target|
+    /// (clamped to [0, 1]).
+    Interpolate,
+    /// The cutting orientation at every node.
+    Hold,
+}
+
+impl Orientation {
+    /// The name used in scene files and documents.
+    pub fn name(self) -> &'static str {
+        match self {
+            Orientation::Interpolate => "interpolate",
+            Orientation::Hold => "hold",
+        }
+    }
+
+    /// Parse a name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Orientation::Interpolate, Orientation::Hold]
+            .into_iter()
+            .find(|o| o.name() == s)
+    }
 }
 
 struct Node {
@@ -70,6 +109,30 @@ pub fn solve<R: Rng + ?Sized>(
     kd.insert(nodes[0].tcp.into(), 0);
     let mut stats = PlanStats::default();
     let b = &settings.sample_box;
+    let home_pose = robot.tcp_pose(home);
+    let from = UnitQuaternion::from_rotation_matrix(&home_pose.rotation);
+    // The relative rotation home → cutting as an axis and angle (defined at
+    // 180° too, unlike slerp): the node turns by λ of it.
+    let relative = (from.inverse() * UnitQuaternion::from_rotation_matrix(cutting)).axis_angle();
+    let span = (home_pose.translation.vector - target).norm();
+    let orientation_at = |p: &Vec3| -> Rotation3<f64> {
+        match settings.orientation {
+            Orientation::Hold => *cutting,
+            Orientation::Interpolate => {
+                let lambda = if span > 0.0 {
+                    (1.0 - (p - target).norm() / span).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                match relative {
+                    Some((axis, angle)) => (from
+                        * UnitQuaternion::from_axis_angle(&axis, lambda * angle))
+                    .to_rotation_matrix(),
+                    None => *cutting,
+                }
+            }
+        }
+    };
     let try_goals = |nodes: &Vec<Node>, i: usize| -> Option<Joints> {
         let n = &nodes[i];
         let mut order: Vec<&Joints> = goals.iter().collect();
@@ -110,7 +173,7 @@ pub fn solve<R: Rng + ?Sized>(
             continue;
         }
         let p = nodes[near].tcp + d * (settings.step.min(dist) / dist);
-        let pose = Pose::from_parts(Translation3::from(p), *cutting);
+        let pose = Pose::from_parts(Translation3::from(p), orientation_at(&p));
         let parent_q = nodes[near].q;
         let Some(q) = robot
             .ik_tcp(&pose, parent_q[5])
@@ -119,9 +182,8 @@ pub fn solve<R: Rng + ?Sized>(
             continue;
         };
         let bound = robot.motion_bound(&parent_q, &q);
-        let c = space.certificate(&q, bound + space.margin);
-        if c.value < space.margin || !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c)
-        {
+        let c = space.certificate(&q, bound);
+        if c.slack < 0.0 || !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c) {
             continue;
         }
         let i = nodes.len();

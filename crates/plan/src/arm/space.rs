@@ -1,13 +1,25 @@
 //! The arm's space: the state validity checker and the certified motion
 //! validator of a UR-structured arm among obstacles.
 //!
+//! A configuration is valid when the arm keeps `margin` from every obstacle
+//! (the obstacles other than the branch being cut keep the larger
+//! `clearance` when one is asked for: the optimiser's 60 mm) and `2·margin`
+//! between the parts of each self-collision pair. Its *certificate* is the
+//! slack of those conditions: the smallest of (distance − required) over the
+//! obstacles and (self-distance / 2 − margin) over the pairs; valid means a
+//! slack ≥ 0.
+//!
 //! A path is a list of configurations joined by straight joint-space motions.
-//! [`ArmSpace::edge_is_valid`] *proves* such a motion collision-free: along
-//! it no point of the arm moves farther than the robot's motion bound M, so
-//! from the certificates c_a, c_b at the two ends (each a lower bound on how
-//! far the arm may move before it could touch anything) the clearance
-//! everywhere between is at least (c_a + c_b − M)/2; where that is below the
-//! margin the motion is bisected, down to [`MAX_EDGE_DEPTH`] levels.
+//! [`ArmSpace::edge_is_valid`] *proves* such a motion valid: along it no point
+//! of the arm moves farther than the robot's motion bound M (parts of a pair
+//! approach each other at most twice as fast, hence the half), so from the
+//! slacks s_a, s_b at the two ends the slack everywhere between is at least
+//! (s_a + s_b − M)/2; where that is negative the motion is bisected, down to
+//! [`MAX_EDGE_DEPTH`] levels.
+//!
+//! The branch being cut (the *target*) is met according to [`Contact`]: as an
+//! ordinary obstacle for every part (the approach), or through the jaws' slot
+//! (the insertion and the cut: the jaws meet it only through their blades).
 //!
 //! Why a configuration is invalid is data ([`Blocker`]), rendered to words
 //! only by the programs, through [`Blocker::display`] and a [`PartNames`].
@@ -18,10 +30,19 @@ use super::lerp;
 
 use kinoplan_geom::{ObstacleId, ObstacleSet, Vec3};
 use kinoplan_ur5::collision::ArmGeometry;
-use kinoplan_ur5::{Body, Joints, Robot};
+use kinoplan_ur5::{Among, Body, Joints, Robot};
 
 /// Bisection depth at which an edge still undecided is rejected.
 pub const MAX_EDGE_DEPTH: usize = 24;
+
+/// How the arm may meet the target (the branch being cut).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contact {
+    /// Not at all: an obstacle for every part, the whole jaw box included.
+    Obstacle,
+    /// Through the jaws' slot: the jaws meet it through their blades only.
+    Slot,
+}
 
 /// The arm among obstacles: validity of configurations and of motions.
 ///
@@ -32,27 +53,34 @@ pub struct ArmSpace<'a> {
     pub robot: &'a Robot,
     /// The obstacles.
     pub obstacles: &'a ObstacleSet,
-    /// The obstacle the jaws may touch (the branch being cut).
+    /// The branch being cut, if any (an index into `obstacles`).
     pub target: Option<usize>,
-    /// Clearance every valid configuration keeps, m.
+    /// How the arm may meet the target.
+    pub contact: Contact,
+    /// Distance every obstacle (the target included) keeps from the arm, and
+    /// half the distance every self-collision pair keeps, m.
     pub margin: f64,
+    /// Distance the obstacles other than the target keep from the arm
+    /// (≥ `margin`), m.
+    pub clearance: f64,
     scratch: RefCell<ArmGeometry>,
 }
 
 /// What the motion validator knows about one configuration: its certificate
-/// value (see [`ArmSpace::certificate_value`]) and the arm's reach from each
-/// joint axis there (see [`Robot::reach_at`]).
+/// (the validity slack, see the module documentation) and the arm's reach
+/// from each joint axis there (see [`Robot::reach_at`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Certificate {
-    /// How far every point of the arm may move before it could come within
-    /// nothing of an obstacle or of another part (capped), m.
-    pub value: f64,
+    /// How far every point of the arm may move before the configuration
+    /// could become invalid (capped), m; negative when invalid.
+    pub slack: f64,
     /// Reach from each joint axis, m.
     pub reach: [f64; 6],
 }
 
 impl<'a> ArmSpace<'a> {
-    /// A space for `robot` among `obstacles`, the jaws ignoring `target`.
+    /// A space for `robot` among `obstacles`, `margin` from everything; the
+    /// `target`, if any, may sit in the jaws' slot ([`Contact::Slot`]).
     pub fn new(
         robot: &'a Robot,
         obstacles: &'a ObstacleSet,
@@ -63,25 +91,100 @@ impl<'a> ArmSpace<'a> {
             robot,
             obstacles,
             target,
+            contact: Contact::Slot,
             margin,
+            clearance: margin,
             scratch: RefCell::new(ArmGeometry::default()),
         }
     }
 
-    /// The motion validator's certificate value at `q`, capped at `cap`: the
-    /// smaller of the distance to the obstacles and half the self-clearance
-    /// (both parts of a self-collision pair move, so their gap closes at up to
-    /// twice the motion bound), or `cap` if both exceed it. A configuration is
-    /// valid when its certificate value is at least the margin: at least
-    /// `margin` from the obstacles and `2·margin` from itself.
+    /// This space with the target met as `contact`.
+    pub fn with_contact(mut self, contact: Contact) -> Self {
+        self.contact = contact;
+        self
+    }
+
+    /// This space with the obstacles other than the target kept at least
+    /// `clearance` (≥ the margin) from the arm.
+    pub fn with_clearance(mut self, clearance: f64) -> Self {
+        self.clearance = clearance.max(self.margin);
+        self
+    }
+
+    /// The target as the slot may hold it.
+    fn slot(&self) -> Option<usize> {
+        self.target.filter(|_| self.contact == Contact::Slot)
+    }
+
+    /// The smallest slack over the obstacles, capped at `cap`, with the
+    /// part and obstacle that set it (`None` when above the cap).
+    fn obstacle_slack(&self, g: &ArmGeometry, cap: f64) -> (f64, Option<(Body, ObstacleId, f64)>) {
+        let c = &self.robot.collision;
+        let found = |n: kinoplan_ur5::ArmClearance, need: f64| {
+            (n.distance - need, n.obstacle.map(|o| (n.body, o, need)))
+        };
+        match self.target {
+            Some(t) if self.clearance > self.margin => {
+                let (so, wo) = found(
+                    c.clearance_among_below(
+                        g,
+                        self.obstacles,
+                        Among::AllBut(t),
+                        cap + self.clearance,
+                    ),
+                    self.clearance,
+                );
+                let only = Among::Only {
+                    index: t,
+                    slot: self.contact == Contact::Slot,
+                };
+                let (st, wt) = found(
+                    c.clearance_among_below(g, self.obstacles, only, so.min(cap) + self.margin),
+                    self.margin,
+                );
+                if wt.is_some() && st < so {
+                    (st, wt)
+                } else {
+                    (so.min(cap), wo)
+                }
+            }
+            _ => {
+                let need = if self.target.is_some() {
+                    self.margin
+                } else {
+                    self.clearance
+                };
+                found(
+                    c.clearance_among_below(
+                        g,
+                        self.obstacles,
+                        Among::All { slot: self.slot() },
+                        cap + need,
+                    ),
+                    need,
+                )
+            }
+        }
+    }
+
+    /// The certificate (validity slack) at `q`, capped at `cap`.
     pub fn certificate_value(&self, q: &Joints, cap: f64) -> f64 {
         let mut g = self.scratch.borrow_mut();
-        let c = &self.robot.collision;
-        c.geometry_into(&self.robot.dh.frames(q), &mut g);
-        let env = c
-            .clearance_below(&g, self.obstacles, self.target, cap)
-            .distance;
-        let own = c.self_clearance_below(&g, 2.0 * env).distance / 2.0;
+        self.robot
+            .collision
+            .geometry_into(&self.robot.dh.frames(q), &mut g);
+        self.slack_of(&g, cap)
+    }
+
+    fn slack_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
+        let env = self.obstacle_slack(g, cap).0.min(cap);
+        let own = self
+            .robot
+            .collision
+            .self_clearance_below(g, 2.0 * (env + self.margin))
+            .distance
+            / 2.0
+            - self.margin;
         env.min(own)
     }
 
@@ -93,9 +196,9 @@ impl<'a> ArmSpace<'a> {
         goals: &[Joints],
     ) -> Result<Certificate, crate::PlanError> {
         let cert = self.certificate(home, f64::INFINITY);
-        if cert.value < self.margin || !self.robot.within_limits(home) {
+        if cert.slack < 0.0 || !self.robot.within_limits(home) {
             return Err(crate::PlanError::InvalidStart {
-                clearance: cert.value,
+                clearance: cert.slack + self.margin,
                 required: self.margin,
             });
         }
@@ -110,15 +213,10 @@ impl<'a> ArmSpace<'a> {
     /// The certificate at `q` capped at `cap`, with the arm's reach there.
     pub fn certificate(&self, q: &Joints, cap: f64) -> Certificate {
         let mut g = self.scratch.borrow_mut();
-        let c = &self.robot.collision;
         let frames = self.robot.dh.frames(q);
-        c.geometry_into(&frames, &mut g);
-        let env = c
-            .clearance_below(&g, self.obstacles, self.target, cap)
-            .distance;
-        let own = c.self_clearance_below(&g, 2.0 * env).distance / 2.0;
+        self.robot.collision.geometry_into(&frames, &mut g);
         Certificate {
-            value: env.min(own),
+            slack: self.slack_of(&g, cap),
             reach: self.robot.reach_at(&frames, &g),
         }
     }
@@ -133,28 +231,41 @@ impl<'a> ArmSpace<'a> {
             .min(self.robot.motion_bound_from(&cb.reach, &ba))
     }
 
-    /// Distance from the arm at `q` to the obstacles only (the jaws ignoring
-    /// the target), capped at `cap`, m: the quantity the paper's 60 mm
-    /// constraint and the reports are about.
+    /// Distance from the arm at `q` to the obstacles, the target met as
+    /// [`Self::contact`] says, capped at `cap`, m: what the reports show.
     pub fn obstacle_clearance(&self, q: &Joints, cap: f64) -> f64 {
+        self.clearance_among(q, Among::All { slot: self.slot() }, cap)
+    }
+
+    /// Distance from the arm at `q` to the obstacles other than the target,
+    /// capped at `cap`, m: the quantity the paper's 60 mm constraint is about.
+    pub fn clearance_to_others(&self, q: &Joints, cap: f64) -> f64 {
+        let among = match self.target {
+            Some(t) => Among::AllBut(t),
+            None => Among::All { slot: None },
+        };
+        self.clearance_among(q, among, cap)
+    }
+
+    fn clearance_among(&self, q: &Joints, among: Among, cap: f64) -> f64 {
         let mut g = self.scratch.borrow_mut();
         let c = &self.robot.collision;
         c.geometry_into(&self.robot.dh.frames(q), &mut g);
-        c.clearance_below(&g, self.obstacles, self.target, cap)
+        c.clearance_among_below(&g, self.obstacles, among, cap)
             .distance
     }
 
-    /// Within limits and at least `margin` from everything?
+    /// Within limits and valid (slack ≥ 0)?
     pub fn is_valid(&self, q: &Joints) -> bool {
-        self.robot.within_limits(q) && self.certificate_value(q, self.margin + 1e-3) >= self.margin
+        self.robot.within_limits(q) && self.certificate_value(q, 1e-3) >= 0.0
     }
 
-    /// Is the straight joint-space motion from `a` to `b` collision-free with
-    /// `margin` everywhere? Both ends must be valid.
+    /// Is the straight joint-space motion from `a` to `b` valid everywhere?
+    /// Both ends must be valid.
     pub fn edge_is_valid(&self, a: &Joints, b: &Joints) -> bool {
         let m = self.robot.motion_bound(a, b);
-        let ca = self.certificate(a, m + self.margin);
-        let cb = self.certificate(b, m + self.margin);
+        let ca = self.certificate(a, m);
+        let cb = self.certificate(b, m);
         self.edge_is_valid_from(a, b, &ca, &cb)
     }
 
@@ -167,8 +278,8 @@ impl<'a> ArmSpace<'a> {
         ca: &Certificate,
         cb: &Certificate,
     ) -> bool {
-        if ca.value < self.margin
-            || cb.value < self.margin
+        if ca.slack < 0.0
+            || cb.slack < 0.0
             || !self.robot.within_limits(a)
             || !self.robot.within_limits(b)
         {
@@ -177,16 +288,16 @@ impl<'a> ArmSpace<'a> {
         let mut stack = vec![(*a, *b, *ca, *cb, 0usize)];
         while let Some((p, q, cp, cq, depth)) = stack.pop() {
             let m = self.motion_bound(&p, &q, &cp, &cq);
-            // Clearance along the motion is at least max(cp − M·s, cq − M·(1 − s)).
-            if 0.5 * (cp.value + cq.value - m) >= self.margin {
+            // The slack along the motion is at least max(sp − M·s, sq − M·(1 − s)).
+            if cp.slack + cq.slack >= m {
                 continue;
             }
             if depth >= MAX_EDGE_DEPTH {
                 return false;
             }
             let mid = lerp(&p, &q, 0.5);
-            let cm = self.certificate(&mid, m + self.margin);
-            if cm.value < self.margin {
+            let cm = self.certificate(&mid, m);
+            if cm.slack < 0.0 {
                 return false;
             }
             stack.push((mid, q, cm, cq, depth + 1));
@@ -242,31 +353,42 @@ impl<'a> ArmSpace<'a> {
         piece(self, a, b, self.tcp(a), self.tcp(b), 0)
     }
 
-    /// Sampled minimum distance to the obstacles along `path`, m (for
-    /// reports, not for validity): every motion sampled so that no point of
-    /// the arm moves more than 2 mm between samples.
+    /// Sampled minimum distance to the obstacles along `path` (the target
+    /// met as [`Self::contact`] says), m, for reports, not for validity:
+    /// every motion sampled so that no point of the arm moves more than 2 mm
+    /// between samples.
     pub fn min_clearance_along(&self, path: &[Joints]) -> f64 {
-        let mut best = f64::INFINITY;
+        self.min_along(path, |q| self.obstacle_clearance(q, f64::INFINITY))
+    }
+
+    /// As [`Self::min_clearance_along`], to the obstacles other than the
+    /// target: the paper's 60 mm quantity.
+    pub fn min_clearance_to_others_along(&self, path: &[Joints]) -> f64 {
+        self.min_along(path, |q| self.clearance_to_others(q, f64::INFINITY))
+    }
+
+    /// The smallest certificate (validity slack) along `path`, sampled as
+    /// [`Self::min_clearance_along`] (for choosing among paths, not for
+    /// validity).
+    pub fn min_slack_along(&self, path: &[Joints]) -> f64 {
+        self.min_along(path, |q| self.certificate_value(q, f64::INFINITY))
+    }
+
+    fn min_along(&self, path: &[Joints], f: impl Fn(&Joints) -> f64) -> f64 {
+        let mut best = path.first().map_or(f64::INFINITY, &f);
         for w in path.windows(2) {
             let n =
                 ((self.robot.motion_bound(&w[0], &w[1]) / 0.002).ceil() as usize).clamp(1, 20_000);
-            for k in 0..=n {
-                best =
-                    best.min(self.obstacle_clearance(
-                        &lerp(&w[0], &w[1], k as f64 / n as f64),
-                        f64::INFINITY,
-                    ));
+            for k in 1..=n {
+                best = best.min(f(&lerp(&w[0], &w[1], k as f64 / n as f64)));
             }
-        }
-        if path.len() == 1 {
-            best = self.obstacle_clearance(&path[0], f64::INFINITY);
         }
         best
     }
 
     /// What blocks configuration `q` (`None` if it is valid): the first of
-    /// a joint limit, a self-collision, an obstacle within the margin, or a
-    /// self-clearance below twice the margin.
+    /// a joint limit, a self-collision, an obstacle closer than it must be,
+    /// or a self-clearance below twice the margin.
     pub fn blocker(&self, q: &Joints) -> Option<Blocker> {
         let r = self.robot;
         if let Some(i) = (0..6).find(|&i| q[i] < r.limits[i].0 || q[i] > r.limits[i].1) {
@@ -285,13 +407,15 @@ impl<'a> ArmSpace<'a> {
                 distance: own.distance,
             });
         }
-        let env = r.collision.clearance(&g, self.obstacles, self.target);
-        if env.distance < self.margin {
+        let (slack, worst) = self.obstacle_slack(&g, f64::INFINITY);
+        if slack < 0.0
+            && let Some((body, obstacle, need)) = worst
+        {
             return Some(Blocker::Obstacle {
-                body: env.body,
-                obstacle: env.obstacle,
-                distance: env.distance,
-                margin: self.margin,
+                body,
+                obstacle: Some(obstacle),
+                distance: slack + need,
+                margin: need,
             });
         }
         if own.distance / 2.0 < self.margin {
