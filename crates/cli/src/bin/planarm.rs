@@ -273,7 +273,7 @@ struct PruneArgs {
     /// strict setting), `search` the nearest feasible one when it is not.
     #[arg(long, default_value = "search", value_parser = ["ideal", "search"])]
     pose: String,
-    /// The home configuration: a name of the scene's [homes], or `robot`
+    /// The home configuration: a name of the scene's `[homes]`, or `robot`
     /// for the robot file's (default: the scene's `home`).
     #[arg(long)]
     home: Option<String>,
