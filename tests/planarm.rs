@@ -128,78 +128,21 @@ fn bad_kinematics_input_is_one_line_exit_2() {
     );
 }
 
-use kinoplan_plan::arm::space::Contact;
-use kinoplan_plan::arm::{ArmSpace, lerp};
 use kinoplan_study::cut::{PoseAngles, Side};
 use kinoplan_study::orchard::Orchard;
+use kinoplan_study::verify::check_cut;
 
 fn orchard() -> Orchard {
     Orchard::load(&config("orchard.toml")).unwrap()
 }
 
-/// Where the branch's axis meets the jaw box at configuration `q`: `None`
-/// when it misses the box, else the faces through which the axis segment
-/// enters and leaves it, in jaw-box coordinates (`'x'` for ±x, `'y'` for a
-/// blade face ±y, `'+'` for the mouth +z, `'-'` for the back −z, `'i'` when
-/// the segment ends inside the box).
-fn axis_faces(r: &Robot, scene: &Orchard, id: u32, q: &[f64; 6]) -> Option<[char; 2]> {
-    let g = r.geometry(q);
-    let jaws = g.jaws.unwrap();
-    let cyl = scene.branch(id).unwrap().cylinder;
-    let local = |p: &Vec3| jaws.rotation.transpose() * (p - jaws.center);
-    let (a, b) = (local(&cyl.a), local(&cyl.b));
-    let h = jaws.half_extents;
-    let d = b - a;
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for i in 0..3 {
-        if d[i].abs() < 1e-15 {
-            if a[i].abs() > h[i] {
-                return None;
-            }
-            continue;
-        }
-        let (mut lo, mut hi) = ((-h[i] - a[i]) / d[i], (h[i] - a[i]) / d[i]);
-        if lo > hi {
-            std::mem::swap(&mut lo, &mut hi);
-        }
-        t0 = t0.max(lo);
-        t1 = t1.min(hi);
-    }
-    if t0 > t1 {
-        return None;
-    }
-    let face = |t: f64| -> char {
-        if t <= 0.0 || t >= 1.0 {
-            return 'i';
-        }
-        let p = a + d * t;
-        let e = |i: usize| (p[i].abs() - h[i]).abs() < 1e-9;
-        if e(2) {
-            if p.z > 0.0 { '+' } else { '-' }
-        } else if e(1) {
-            'y'
-        } else {
-            'x'
-        }
-    };
-    Some([face(t0), face(t1)])
-}
-
-/// Every successful method's `joint_path` checked densely (states every
-/// ≤ 1 mm of arm motion) by the collision model, phase by phase:
-/// * home → pre-cut (`pre_cut_index`): the branch being cut is an obstacle
-///   for every part; nothing penetrates anything, the branch's axis never
-///   meets the jaw box; for `optimize`, every state keeps 60 mm from the
-///   other branches and the trunk;
-/// * the insertion, pre-cut → cut: the branch may sit only in the jaws'
-///   slot (the blades, the tool body and the links keep clear of it), and
-///   its axis meets the jaw box only through the mouth and the open ±x
-///   sides, never a blade face or the back;
-/// * at the cut the axis spans the jaws from −x to +x (it entered through
-///   the mouth), and the flange is at the document's cutting pose;
-/// * the path starts and ends at home, returns by the way it came, and
-///   `tcp_path_mm` is FK of `joint_path`.
-fn check_document(doc: &Value) {
+/// Every successful method's `joint_path` re-checked densely by
+/// [`check_cut`] (the branch never in the jaws before the insertion, only
+/// through their mouth during it, collision-free everywhere, 60 mm from the
+/// other obstacles before the insertion for `optimize`); the path starts and
+/// ends at home and returns by the way it came; `tcp_path_mm` is FK of
+/// `joint_path`. Returns the number of paths checked.
+fn check_document(doc: &Value) -> usize {
     let r = robot();
     let scene = orchard();
     assert_eq!(doc["schema"], "kinoplan.arm.prune/1");
@@ -209,10 +152,6 @@ fn check_document(doc: &Value) {
     let mut paths = 0;
     for b in doc["branches"].as_array().unwrap() {
         let id = b["branch"].as_u64().unwrap() as u32;
-        let t = scene.obstacle_index(id).unwrap();
-        let approach =
-            ArmSpace::new(&r, scene.obstacles(), Some(t), 0.0).with_contact(Contact::Obstacle);
-        let cut_space = ArmSpace::new(&r, scene.obstacles(), Some(t), 0.0);
         if !b["reachable"].as_bool().unwrap() {
             assert!(b["reason"].is_string(), "{id}: says why it is unreachable");
             assert!(
@@ -231,7 +170,6 @@ fn check_document(doc: &Value) {
             side: Side::from_name(used["side"].as_str().unwrap()).unwrap(),
         };
         let pose = scene.cutting_pose_at(scene.branch(id).unwrap(), angles);
-        let cut_flange = pose.flange_pose(&r, 0.0);
         for (name, m) in b["methods"].as_object().unwrap() {
             if !m["success"].as_bool().unwrap() {
                 assert!(m["reason"].is_string(), "{id} {name}: a failure says why");
@@ -248,11 +186,7 @@ fn check_document(doc: &Value) {
             assert_eq!(jp.len() % 2, 1, "{id} {name}: out, the cut once, back");
             let cut = jp.len() / 2;
             for k in 0..cut {
-                assert_eq!(
-                    jp[k],
-                    jp[jp.len() - 1 - k],
-                    "{id} {name}: back the way it came"
-                );
+                assert_eq!(jp[k], jp[jp.len() - 1 - k], "{id} {name}: back the way it came");
             }
             for (q, p) in jp.iter().zip(&tcp) {
                 let f = r.tcp_pose(q).translation.vector * 1000.0;
@@ -260,64 +194,18 @@ fn check_document(doc: &Value) {
                     (f - Vec3::new(p[0], p[1], p[2])).norm() < 1e-9,
                     "{id} {name}: tcp_path_mm is FK"
                 );
-                assert!(r.within_limits(q));
             }
-            let (dp, dr) = pose_error(&r.flange(&jp[cut]), &cut_flange);
-            assert!(
-                dp < 1e-9 && dr < 1e-9,
-                "{id} {name}: the cut is at the pose used"
-            );
-            assert_eq!(
-                axis_faces(&r, &scene, id, &jp[cut]),
-                Some(['x', 'x']),
-                "{id} {name}: at the cut the branch spans the jaws"
-            );
             let pre = m["pre_cut_index"].as_u64().unwrap() as usize;
-            assert!(pre < cut, "{id} {name}: the insertion precedes the cut");
-            for (k, w) in jp[..=cut].windows(2).enumerate() {
-                let inserting = k >= pre;
-                let n = ((r.motion_bound(&w[0], &w[1]) / 0.001).ceil() as usize).max(1);
-                for j in 0..=n {
-                    let q = lerp(&w[0], &w[1], j as f64 / n as f64);
-                    assert!(
-                        r.self_clearance(&q).distance >= 0.0,
-                        "{id} {name}: self-collision"
-                    );
-                    let faces = axis_faces(&r, &scene, id, &q);
-                    if inserting {
-                        let c = cut_space.obstacle_clearance(&q, f64::INFINITY);
-                        assert!(c >= 0.0, "{id} {name}: collision ({c} m) in the insertion");
-                        if let Some(f) = faces {
-                            assert!(
-                                f.iter().all(|c| matches!(c, 'x' | '+')),
-                                "{id} {name}: the branch meets the jaws through {f:?}, not the mouth"
-                            );
-                        }
-                    } else {
-                        let c = approach.obstacle_clearance(&q, f64::INFINITY);
-                        assert!(
-                            c >= 0.0,
-                            "{id} {name}: collision ({c} m) before the insertion"
-                        );
-                        assert_eq!(
-                            faces, None,
-                            "{id} {name}: the branch in the jaws before the insertion"
-                        );
-                        if name == "optimize" {
-                            let o = approach.clearance_to_others(&q, f64::INFINITY);
-                            assert!(
-                                o >= 0.06 - 1e-9,
-                                "{id} {name}: {o} m from the other obstacles"
-                            );
-                        }
-                    }
-                }
+            let clearance = (name == "optimize").then_some(scene.planner.clearance);
+            if let Err(e) = check_cut(&r, &scene, id, &pose, &jp[..=cut], pre, clearance) {
+                panic!("branch {id} {name}: {e}");
             }
             let len = m["path_length_mm"].as_f64().unwrap();
             assert!(len > 0.0 && m["move_time_s"].as_f64().unwrap() > 2.0);
         }
     }
     assert!(paths > 0, "some method found some path");
+    paths
 }
 
 #[test]

@@ -10,7 +10,9 @@
 //! * [`streams`]: the named random streams of a run;
 //! * [`stats`]: the summary statistics of the tables;
 //! * [`paper`]: the pruning paper's own Table 4;
-//! * [`names`]: names of parts and obstacles for rendering failures.
+//! * [`names`]: names of parts and obstacles for rendering failures;
+//! * [`cut`]: cutting poses, the approach line and the pose search;
+//! * [`verify`]: the dense re-check of a planned cut.
 //!
 //! Architecture invariant: this crate decides *what* is run (files, seeds,
 //! streams, budgets, which planner with which settings) and returns data:
@@ -38,3 +40,4 @@ pub mod paper;
 pub mod prune;
 pub mod stats;
 pub mod streams;
+pub mod verify;

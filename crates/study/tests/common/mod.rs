@@ -5,7 +5,7 @@ use kinoplan_plan::Termination;
 use kinoplan_plan::arm::ArmSpace;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::arm::space::Contact;
-use kinoplan_study::cut::{Approach, PoseEval};
+use kinoplan_study::cut::{Approach, CutContext, CutSpaces, PoseEval};
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::{StudyOptions, prepare_branch};
 use kinoplan_testkit::config;
@@ -78,5 +78,28 @@ impl World {
         )
         .ok()
         .map(|r| r.path)
+    }
+}
+
+/// The cut context of branch `id` from the scene's home (the study's).
+pub fn context(w: &World, id: u32) -> CutContext<'_> {
+    let cfg = &w.scene.planner;
+    CutContext {
+        robot: &w.robot,
+        branch: w.scene.branch(id).unwrap(),
+        spaces: CutSpaces {
+            cut: ArmSpace::new(
+                &w.robot,
+                w.scene.obstacles(),
+                w.scene.obstacle_index(id),
+                cfg.contact_margin,
+            ),
+            approach: w.space(id),
+            clear: w.clear_space(id),
+        },
+        home: w.home,
+        standard_retreat: cfg.approach,
+        max_retreat: cfg.max_retreat,
+        clear_slack: 0.0,
     }
 }

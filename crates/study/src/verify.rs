@@ -1,0 +1,222 @@
+//! An independent, dense re-check of a planned cut: the collision model
+//! evaluated every millimetre of arm motion, phase by phase, instead of the
+//! planners' certificates. The end-to-end tests and the Monte Carlo study
+//! run it on every path they get.
+//!
+//! A path home → pre-cut pose → cut (the outbound half of a document's
+//! `joint_path`) passes when:
+//! * before the pre-cut pose the branch being cut is an obstacle for every
+//!   part: nothing penetrates anything, and the branch's axis never meets
+//!   the jaw box; for the optimiser, every state keeps the clearance from the
+//!   other branches and the trunk;
+//! * during the insertion the blades, the tool body and the links keep clear
+//!   of the branch, and its axis meets the jaw box only through the mouth
+//!   (+z) and the open ±x sides, never a blade face or the back;
+//! * at the cut the flange is at the cutting pose and the branch's axis spans
+//!   the jaws from −x to +x: it can only have come in through the mouth.
+
+use kinoplan_geom::Vec3;
+use kinoplan_plan::arm::space::Contact;
+use kinoplan_plan::arm::{ArmSpace, lerp};
+use kinoplan_ur5::fk::pose_error;
+use kinoplan_ur5::{Joints, Robot};
+
+use crate::cut::CutPose;
+use crate::orchard::Orchard;
+
+/// Largest arm motion between re-checked states, m.
+pub const CHECK_STEP: f64 = 0.001;
+
+/// A face of the jaw box (jaw-box coordinates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Face {
+    /// ±x: the open sides of the slot, where the branch passes through.
+    Side,
+    /// ±y: a blade.
+    Blade,
+    /// +z: the mouth.
+    Mouth,
+    /// −z: the back, against the tool body.
+    Back,
+    /// The axis ends inside the box.
+    Inside,
+}
+
+/// Where the branch's axis meets the jaw box at `q`: `None` when it misses
+/// it, else the faces through which the axis segment enters and leaves.
+pub fn axis_faces(robot: &Robot, orchard: &Orchard, id: u32, q: &Joints) -> Option<[Face; 2]> {
+    let g = robot.geometry(q);
+    let jaws = g.jaws?;
+    let cyl = orchard.branch(id)?.cylinder;
+    let local = |p: &Vec3| jaws.rotation.transpose() * (p - jaws.center);
+    let (a, b) = (local(&cyl.a), local(&cyl.b));
+    let h = jaws.half_extents;
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..3 {
+        if d[i].abs() < 1e-15 {
+            if a[i].abs() > h[i] {
+                return None;
+            }
+            continue;
+        }
+        let (mut lo, mut hi) = ((-h[i] - a[i]) / d[i], (h[i] - a[i]) / d[i]);
+        if lo > hi {
+            std::mem::swap(&mut lo, &mut hi);
+        }
+        t0 = t0.max(lo);
+        t1 = t1.min(hi);
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let face = |t: f64| -> Face {
+        if t <= 0.0 || t >= 1.0 {
+            return Face::Inside;
+        }
+        let p = a + d * t;
+        let on = |i: usize| (p[i].abs() - h[i]).abs() < 1e-9;
+        if on(2) {
+            if p.z > 0.0 { Face::Mouth } else { Face::Back }
+        } else if on(1) {
+            Face::Blade
+        } else {
+            Face::Side
+        }
+    };
+    Some([face(t0), face(t1)])
+}
+
+/// What a re-check found wrong, and where (`index` is the motion).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CheckFailure {
+    /// The path has no pre-cut pose before its end.
+    #[error("the pre-cut index {0} is not before the cut")]
+    PreCutIndex(usize),
+    /// The last configuration is not at the cutting pose.
+    #[error("the path ends {position:.2e} m, {rotation:.2e} rad from the cutting pose")]
+    NotAtCut {
+        /// Position error, m.
+        position: f64,
+        /// Rotation error, rad.
+        rotation: f64,
+    },
+    /// At the cut the branch does not span the jaws.
+    #[error("at the cut the branch's axis meets the jaws through {0:?}")]
+    NoSpan(Option<[Face; 2]>),
+    /// A state outside the limits.
+    #[error("motion {0}: outside the joint limits")]
+    Limits(usize),
+    /// A collision.
+    #[error("motion {index}: collision ({distance:.6} m) {phase}")]
+    Collision {
+        /// The motion.
+        index: usize,
+        /// Signed distance, m.
+        distance: f64,
+        /// `before the insertion` or `in the insertion`.
+        phase: &'static str,
+    },
+    /// A self-collision.
+    #[error("motion {0}: self-collision")]
+    SelfCollision(usize),
+    /// The branch in the jaws before the insertion.
+    #[error("motion {0}: the branch is in the jaws before the insertion")]
+    InJawsEarly(usize),
+    /// The branch meets the jaws other than through the mouth.
+    #[error("motion {index}: the branch meets the jaws through {faces:?}, not the mouth")]
+    WrongFace {
+        /// The motion.
+        index: usize,
+        /// The faces.
+        faces: [Face; 2],
+    },
+    /// Less than the optimiser's clearance before the insertion.
+    #[error("motion {index}: {clearance:.6} m from the other obstacles, less than {required} m")]
+    Clearance {
+        /// The motion.
+        index: usize,
+        /// Its clearance, m.
+        clearance: f64,
+        /// Required, m.
+        required: f64,
+    },
+}
+
+/// Re-check `path` (home → pre-cut pose at `pre_cut_index` → cut) for
+/// branch `id` cut at `pose`; `clearance`, when given, is required from the
+/// other obstacles before the insertion (the optimiser's). Returns the
+/// number of states checked.
+pub fn check_cut(
+    robot: &Robot,
+    orchard: &Orchard,
+    id: u32,
+    pose: &CutPose,
+    path: &[Joints],
+    pre_cut_index: usize,
+    clearance: Option<f64>,
+) -> Result<usize, CheckFailure> {
+    let t = orchard.obstacle_index(id).expect("a branch of the scene");
+    let approach =
+        ArmSpace::new(robot, orchard.obstacles(), Some(t), 0.0).with_contact(Contact::Obstacle);
+    let cut_space = ArmSpace::new(robot, orchard.obstacles(), Some(t), 0.0);
+    let cut = path.len() - 1;
+    if pre_cut_index >= cut {
+        return Err(CheckFailure::PreCutIndex(pre_cut_index));
+    }
+    let (position, rotation) = pose_error(&robot.flange(&path[cut]), &pose.flange_pose(robot, 0.0));
+    if position > 1e-9 || rotation > 1e-9 {
+        return Err(CheckFailure::NotAtCut { position, rotation });
+    }
+    let span = axis_faces(robot, orchard, id, &path[cut]);
+    if span != Some([Face::Side, Face::Side]) {
+        return Err(CheckFailure::NoSpan(span));
+    }
+    let mut states = 0;
+    for (index, w) in path.windows(2).enumerate() {
+        let inserting = index >= pre_cut_index;
+        let n = ((robot.motion_bound(&w[0], &w[1]) / CHECK_STEP).ceil() as usize).max(1);
+        for j in 0..=n {
+            let q = lerp(&w[0], &w[1], j as f64 / n as f64);
+            states += 1;
+            if !robot.within_limits(&q) {
+                return Err(CheckFailure::Limits(index));
+            }
+            if robot.self_clearance(&q).distance < 0.0 {
+                return Err(CheckFailure::SelfCollision(index));
+            }
+            let faces = axis_faces(robot, orchard, id, &q);
+            let space = if inserting { &cut_space } else { &approach };
+            let distance = space.obstacle_clearance(&q, f64::INFINITY);
+            if distance < 0.0 {
+                return Err(CheckFailure::Collision {
+                    index,
+                    distance,
+                    phase: if inserting {
+                        "in the insertion"
+                    } else {
+                        "before the insertion"
+                    },
+                });
+            }
+            match (inserting, faces) {
+                (false, Some(_)) => return Err(CheckFailure::InJawsEarly(index)),
+                (true, Some(f)) if f.iter().any(|x| !matches!(x, Face::Side | Face::Mouth)) => {
+                    return Err(CheckFailure::WrongFace { index, faces: f });
+                }
+                _ => {}
+            }
+            if let (false, Some(required)) = (inserting, clearance) {
+                let c = approach.clearance_to_others(&q, f64::INFINITY);
+                if c < required - 1e-9 {
+                    return Err(CheckFailure::Clearance {
+                        index,
+                        clearance: c,
+                        required,
+                    });
+                }
+            }
+        }
+    }
+    Ok(states)
+}
