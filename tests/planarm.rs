@@ -130,7 +130,7 @@ fn bad_kinematics_input_is_one_line_exit_2() {
 
 use kinoplan_study::cut::{PoseAngles, Side};
 use kinoplan_study::orchard::Orchard;
-use kinoplan_study::verify::check_cut;
+use kinoplan_study::verify::{check_cut, check_transit};
 
 fn orchard() -> Orchard {
     Orchard::load(&config("orchard.toml")).unwrap()
@@ -186,7 +186,11 @@ fn check_document(doc: &Value) -> usize {
             assert_eq!(jp.len() % 2, 1, "{id} {name}: out, the cut once, back");
             let cut = jp.len() / 2;
             for k in 0..cut {
-                assert_eq!(jp[k], jp[jp.len() - 1 - k], "{id} {name}: back the way it came");
+                assert_eq!(
+                    jp[k],
+                    jp[jp.len() - 1 - k],
+                    "{id} {name}: back the way it came"
+                );
             }
             for (q, p) in jp.iter().zip(&tcp) {
                 let f = r.tcp_pose(q).translation.vector * 1000.0;
@@ -356,8 +360,11 @@ fn bad_prune_input_is_one_line_exit_2() {
         ("abc", "not a branch number"),
         ("2,6,2", "twice"),
     ] {
-        expect_bad(&["prune", "--branches", branches], why);
+        for cmd in ["prune", "tour"] {
+            expect_bad(&[cmd, "--branches", branches], why);
+        }
     }
+    expect_bad(&["tour", "--home", "nowhere"], "--home");
     expect_bad(
         &["prune", "--branches", "8", "--method", "rrt,astar"],
         "--method",
@@ -385,4 +392,189 @@ fn bad_prune_input_is_one_line_exit_2() {
         let scene = edited_scene(tag, from, to).display().to_string();
         expect_bad(&["prune", "--branches", "8", "--scene", &scene], key);
     }
+}
+
+/// The cutting pose a document entry says was used.
+fn pose_used(scene: &Orchard, id: u32, pose: &Value) -> kinoplan_study::cut::CutPose {
+    let used = &pose["used"];
+    let angles = PoseAngles {
+        elevation: used["elevation_deg"].as_f64().unwrap().to_radians(),
+        roll: used["roll_deg"].as_f64().unwrap().to_radians(),
+        side: Side::from_name(used["side"].as_str().unwrap()).unwrap(),
+    };
+    scene.cutting_pose_at(scene.branch(id).unwrap(), angles)
+}
+
+fn joint_path(v: &Value) -> Vec<[f64; 6]> {
+    serde_json::from_value(v.clone()).unwrap()
+}
+
+/// A tour document re-checked: the legs and cuts tile `joint_path` from home
+/// to home; each leg and the insertion after it pass [`check_cut`], the last
+/// leg [`check_transit`]; each retreat is its insertion reversed; the total
+/// move time is the sum of its parts and no more than the one-by-one way.
+fn check_tour(doc: &Value) {
+    let r = robot();
+    let scene = orchard();
+    assert_eq!(doc["schema"], "kinoplan.arm.tour/1");
+    assert_eq!(doc["success"], true);
+    let home: [f64; 6] = serde_json::from_value(doc["home"].clone()).unwrap();
+    let jp = joint_path(&doc["joint_path"]);
+    let tcp: Vec<[f64; 3]> = serde_json::from_value(doc["tcp_path_mm"].clone()).unwrap();
+    assert_eq!(jp.len(), tcp.len());
+    assert_eq!(jp.first(), Some(&home));
+    assert_eq!(jp.last(), Some(&home));
+    for (q, p) in jp.iter().zip(&tcp) {
+        let f = r.tcp_pose(q).translation.vector * 1000.0;
+        assert!((f - Vec3::new(p[0], p[1], p[2])).norm() < 1e-9);
+    }
+    let cuts = doc["cuts"].as_array().unwrap();
+    let legs = doc["legs"].as_array().unwrap();
+    assert_eq!(legs.len(), cuts.len() + 1);
+    let order: Vec<u64> = doc["order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let ix = |v: &Value| v.as_u64().unwrap() as usize;
+    let dwell = doc["dwell_s"].as_f64().unwrap();
+    let mut total = 0.0;
+    let mut start = 0;
+    for (k, leg) in legs.iter().enumerate() {
+        assert_eq!(
+            ix(&leg["start_index"]),
+            start,
+            "leg {k} starts where the last ended"
+        );
+        total += leg["move_time_s"].as_f64().unwrap();
+        assert!(leg["path_length_mm"].as_f64().unwrap() > 0.0);
+        let Some(c) = cuts.get(k) else {
+            assert_eq!(
+                ix(&leg["end_index"]),
+                jp.len() - 1,
+                "the last leg ends at home"
+            );
+            assert_eq!(leg["to"], "home");
+            if let Err(e) = check_transit(&r, &scene, &jp[start..]) {
+                panic!("the way home: {e}");
+            }
+            continue;
+        };
+        let id = c["branch"].as_u64().unwrap() as u32;
+        assert_eq!(u64::from(id), order[k]);
+        assert_eq!(leg["to"], format!("branch {id}"));
+        let (pre, cut) = (ix(&c["pre_cut_index"]), ix(&c["cut_index"]));
+        assert_eq!(ix(&leg["end_index"]), pre);
+        let pose = pose_used(&scene, id, &c["pose"]);
+        if let Err(e) = check_cut(&r, &scene, id, &pose, &jp[start..=cut], pre - start, None) {
+            panic!("leg {k} and the cut of branch {id}: {e}");
+        }
+        for i in 0..=cut - pre {
+            assert_eq!(
+                jp[cut + i],
+                jp[cut - i],
+                "branch {id}: out the way it came in"
+            );
+        }
+        total += 2.0 * c["insertion_time_s"].as_f64().unwrap() + dwell;
+        start = 2 * cut - pre;
+    }
+    let claimed = doc["total_move_time_s"].as_f64().unwrap();
+    assert!((claimed - total).abs() < 1e-9, "{claimed} vs {total}");
+    assert!(claimed <= doc["one_by_one_move_time_s"].as_f64().unwrap() + 1e-9);
+}
+
+#[test]
+fn tour_cuts_every_reachable_branch() {
+    let o = run(planarm().args(["tour", "--branches", "all", "--json"]));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+    check_tour(&doc);
+    // Every branch either cut once or left out with its reason.
+    let mut seen: Vec<u64> = doc["order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    for u in doc["unreachable"].as_array().unwrap() {
+        assert!(!u["reason"].as_str().unwrap().is_empty());
+        seen.push(u["branch"].as_u64().unwrap());
+    }
+    seen.sort();
+    assert_eq!(seen, (1..=12).collect::<Vec<u64>>());
+    // The per-branch study's rrtconnect reaches these ten (see
+    // prune_every_reachable_branch_by_rrtconnect and the README).
+    assert_eq!(doc["cuts"].as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn a_tours_transits_do_not_depend_on_the_other_branches() {
+    let tour = |branches: &str| -> Value {
+        let o = run(planarm().args(["tour", "--branches", branches, "--json", "--seed", "4"]));
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let mut v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["compute_time_ms"] = Value::Null;
+        for c in v["cuts"].as_array_mut().unwrap() {
+            c["pose"]["search_time_ms"] = Value::Null;
+        }
+        v
+    };
+    let (alone, pair, reversed) = (tour("2"), tour("2,6"), tour("6,2"));
+    check_tour(&alone);
+    check_tour(&pair);
+    assert!(pair == reversed, "the order asked for changes nothing");
+    // The motion between home and branch 2's pre-cut pose, as a list of
+    // configurations from home (a tour of two cuts begins or ends with it).
+    let home_and_2 = |doc: &Value| -> Vec<[f64; 6]> {
+        let jp = joint_path(&doc["joint_path"]);
+        let leg = doc["legs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| {
+                (l["from"] == "home" && l["to"] == "branch 2")
+                    || (l["from"] == "branch 2" && l["to"] == "home")
+            })
+            .expect("2 is first or last");
+        let ix = |v: &Value| v.as_u64().unwrap() as usize;
+        let mut seg = jp[ix(&leg["start_index"])..=ix(&leg["end_index"])].to_vec();
+        if leg["to"] == "home" {
+            seg.reverse();
+        }
+        seg
+    };
+    assert!(
+        home_and_2(&alone) == home_and_2(&pair),
+        "home ↔ 2 is drawn from its own stream, whatever else is cut"
+    );
+}
+
+#[test]
+fn tour_writes_its_document_and_figure() {
+    let dir = std::env::temp_dir().join(format!("kinoplan-tour-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (json, svg) = (dir.join("tour.json"), dir.join("tour.svg"));
+    let o = run(planarm()
+        .args(["tour", "--branches", "8,3", "--output"])
+        .arg(&json)
+        .arg("--svg")
+        .arg(&svg));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("home → branch"), "{text}");
+    let doc: Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    check_tour(&doc);
+    let figure = std::fs::read_to_string(&svg).unwrap();
+    assert!(figure.starts_with("<svg") && figure.contains("polyline"));
+    for leg in doc["legs"].as_array().unwrap() {
+        let label = format!(
+            "{} → {}",
+            leg["from"].as_str().unwrap(),
+            leg["to"].as_str().unwrap()
+        );
+        assert!(figure.contains(&label), "the figure labels {label}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -46,9 +46,12 @@ pub fn config_path(given: Option<&Path>, default_name: &str) -> PathBuf {
     if repo.exists() { repo } else { local }
 }
 
-/// Parse `--branches`: comma-separated branch numbers among `known`, no
-/// empties, no duplicates.
+/// Parse `--branches`: `all` (every branch of `known`, in its order) or
+/// comma-separated branch numbers among `known`, no empties, no duplicates.
 pub fn branch_list(raw: &str, known: &[u32]) -> Result<Vec<u32>> {
+    if raw.trim() == "all" {
+        return Ok(known.to_vec());
+    }
     let mut out = Vec::new();
     for (i, p) in raw.split(',').map(str::trim).enumerate() {
         if p.is_empty() {

@@ -184,7 +184,8 @@ pub struct PruneDoc {
     pub branches: Vec<BranchDoc>,
 }
 
-fn mm3(v: &kinoplan_geom::Vec3) -> [f64; 3] {
+/// A position in m as mm.
+pub fn mm3(v: &kinoplan_geom::Vec3) -> [f64; 3] {
     [v.x * 1000.0, v.y * 1000.0, v.z * 1000.0]
 }
 
@@ -212,7 +213,7 @@ pub fn document(
         .iter()
         .map(|s| {
             let mut methods = BTreeMap::new();
-            for (k, first) in s.trials[0].iter().enumerate() {
+            for (k, first) in s.trials.first().into_iter().flatten().enumerate() {
                 let all: Vec<&MethodOutcome> = s.trials.iter().map(|t| &t[k]).collect();
                 let joint_path = if first.success {
                     round_trip(&first.path)
@@ -243,44 +244,13 @@ pub fn document(
                     },
                 );
             }
-            let requested = s.pose.requested.pose.angles;
-            let used = s.pose.chosen.as_ref().map(|c| c.pose.angles);
             BranchDoc {
                 branch: s.branch,
                 reachable: s.reachable,
                 reason: unreachable_reason(s, names),
                 target_mm: mm3(&s.target),
-                pose: PoseDoc {
-                    mode: s.pose_mode.name().into(),
-                    requested: AnglesDoc::of(&requested),
-                    used: used.as_ref().map(AnglesDoc::of),
-                    deviation_deg: used.map(|u| {
-                        [
-                            wrap(u.elevation - requested.elevation).abs().to_degrees(),
-                            (u.roll - requested.roll).abs().to_degrees(),
-                        ]
-                    }),
-                    serves: s.pose.feasibility.map(|f| {
-                        match f {
-                            Feasibility::AllMethods => "all methods",
-                            Feasibility::Reachable => "reachable",
-                        }
-                        .to_string()
-                    }),
-                    requested_blocked: requested_pose_blocked(s, names),
-                    tried: s.pose.candidates.len(),
-                    search_time_ms: s.pose_time_ms,
-                },
-                goal_checks: s
-                    .goal_checks()
-                    .iter()
-                    .map(|c| GoalDoc {
-                        ik_branch: c.ik_branch.label(),
-                        joints: c.joints,
-                        blocked: c.blocked.as_ref().map(|b| goal_block(b, names)),
-                        blocker: c.blocked.as_ref().map(|b| BlockerDoc::of(b, names)),
-                    })
-                    .collect(),
+                pose: pose_doc(s, names),
+                goal_checks: goal_docs(s, names),
                 methods,
             }
         })
@@ -297,6 +267,47 @@ pub fn document(
         dwell_s: names.orchard.dwell,
         branches,
     }
+}
+
+/// How the cutting pose of the branch of `s` was chosen.
+pub fn pose_doc(s: &BranchStudy, names: &SceneNames) -> PoseDoc {
+    let requested = s.pose.requested.pose.angles;
+    let used = s.pose.chosen.as_ref().map(|c| c.pose.angles);
+    PoseDoc {
+        mode: s.pose_mode.name().into(),
+        requested: AnglesDoc::of(&requested),
+        used: used.as_ref().map(AnglesDoc::of),
+        deviation_deg: used.map(|u| {
+            [
+                wrap(u.elevation - requested.elevation).abs().to_degrees(),
+                (u.roll - requested.roll).abs().to_degrees(),
+            ]
+        }),
+        serves: s.pose.feasibility.map(|f| {
+            match f {
+                Feasibility::AllMethods => "all methods",
+                Feasibility::Reachable => "reachable",
+            }
+            .to_string()
+        }),
+        requested_blocked: requested_pose_blocked(s, names),
+        tried: s.pose.candidates.len(),
+        search_time_ms: s.pose_time_ms,
+    }
+}
+
+/// Every IK branch of the cutting pose used by `s` (of the one asked for
+/// when none is).
+pub fn goal_docs(s: &BranchStudy, names: &SceneNames) -> Vec<GoalDoc> {
+    s.goal_checks()
+        .iter()
+        .map(|c| GoalDoc {
+            ik_branch: c.ik_branch.label(),
+            joints: c.joints,
+            blocked: c.blocked.as_ref().map(|b| goal_block(b, names)),
+            blocker: c.blocked.as_ref().map(|b| BlockerDoc::of(b, names)),
+        })
+        .collect()
 }
 
 /// The paper's Table 4 entry for `branch` and `m`, as printed in the table.

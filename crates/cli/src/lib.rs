@@ -21,3 +21,4 @@ pub mod io;
 pub mod svg_arm;
 pub mod svg_fw;
 pub mod text;
+pub mod tourdoc;

@@ -8,7 +8,7 @@ use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::lerp;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::BranchStudy;
-use kinoplan_ur5::Robot;
+use kinoplan_ur5::{Joints, Robot};
 use plotters::prelude::*;
 
 use crate::io::write_atomic;
@@ -24,22 +24,49 @@ fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing the figure: {e}")
 }
 
-/// Draw the tree and every successful method's TCP path (first trial).
+/// Draw the tree and every successful method's TCP path (first trial);
+/// `home` is the configuration the paths start from.
 pub fn write_figure(
     out: &Path,
     orchard: &Orchard,
     robot: &Robot,
+    home: &Joints,
     studies: &[BranchStudy],
 ) -> Result<()> {
-    // TCP curves (each motion densified) per study and method.
-    let mut curves: Vec<(String, usize, Vec<Vec3>)> = Vec::new();
+    let mut curves = Vec::new();
     for s in studies {
         for (k, m) in s.trials[0].iter().enumerate() {
-            if !m.success {
-                continue;
+            if m.success {
+                curves.push((
+                    format!("branch {} {}", s.branch, m.method.name()),
+                    k,
+                    m.path.as_slice(),
+                ));
             }
+        }
+    }
+    let targets: Vec<Vec3> = studies.iter().map(|s| s.target).collect();
+    draw(out, orchard, robot, home, &targets, &curves, "TCP paths")
+}
+
+/// Draw the tree, the cut points `targets` and the TCP curves of `curves`
+/// (label, colour index, joint path whose motions are straight in joint
+/// space) in three orthographic views.
+pub fn draw(
+    out: &Path,
+    orchard: &Orchard,
+    robot: &Robot,
+    home: &Joints,
+    targets: &[Vec3],
+    curves: &[(String, usize, &[Joints])],
+    what: &str,
+) -> Result<()> {
+    // TCP curves, each motion densified.
+    let curves: Vec<(&String, usize, Vec<Vec3>)> = curves
+        .iter()
+        .map(|(name, k, path)| {
             let mut pts = Vec::new();
-            for w in m.path.windows(2) {
+            for w in path.windows(2) {
                 for i in 0..=16 {
                     pts.push(
                         robot
@@ -50,16 +77,16 @@ pub fn write_figure(
                     );
                 }
             }
-            curves.push((format!("branch {} {}", s.branch, m.method.name()), k, pts));
-        }
-    }
+            (name, *k, pts)
+        })
+        .collect();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1500, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
-                &format!("{}: TCP paths in {} (mm)", robot.name, orchard.name),
+                &format!("{}: {what} in {} (mm)", robot.name, orchard.name),
                 ("sans-serif", 20),
             )
             .map_err(err)?;
@@ -102,15 +129,15 @@ pub fn write_figure(
                 )))
                 .map_err(err)?;
             }
-            for s in studies {
+            for t in targets {
                 c.draw_series(std::iter::once(Cross::new(
-                    pr(&(s.target * 1000.0)),
+                    pr(&(t * 1000.0)),
                     5,
                     BLACK.stroke_width(2),
                 )))
                 .map_err(err)?;
             }
-            let home = robot.tcp_pose(&robot.home).translation.vector * 1000.0;
+            let home = robot.tcp_pose(home).translation.vector * 1000.0;
             c.draw_series(std::iter::once(Circle::new(pr(&home), 4, BLACK.filled())))
                 .map_err(err)?;
             c.draw_series(std::iter::once(TriangleMarker::new(
@@ -125,7 +152,7 @@ pub fn write_figure(
                     .draw_series(LineSeries::new(pts.iter().map(pr), col.stroke_width(2)))
                     .map_err(err)?;
                 if i == 0 && j == 1 {
-                    s.label(name.clone()).legend(move |(x, y)| {
+                    s.label(name.to_string()).legend(move |(x, y)| {
                         PathElement::new([(x, y), (x + 14, y)], col.stroke_width(2))
                     });
                 }

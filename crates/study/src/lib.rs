@@ -12,7 +12,8 @@
 //! * [`paper`]: the pruning paper's own Table 4;
 //! * [`names`]: names of parts and obstacles for rendering failures;
 //! * [`cut`]: cutting poses, the approach line and the pose search;
-//! * [`verify`]: the dense re-check of a planned cut.
+//! * [`verify`]: the dense re-check of a planned cut;
+//! * [`tour`]: one trajectory through every reachable cut (Held–Karp order).
 //!
 //! Architecture invariant: this crate decides *what* is run (files, seeds,
 //! streams, budgets, which planner with which settings) and returns data:
@@ -40,4 +41,5 @@ pub mod paper;
 pub mod prune;
 pub mod stats;
 pub mod streams;
+pub mod tour;
 pub mod verify;

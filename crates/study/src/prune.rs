@@ -292,7 +292,7 @@ pub fn study_branch(
 /// shares (the choice is deterministic, so a study may prepare a branch once
 /// and run its seeds one by one; the result is the same as
 /// [`study_branch`]'s).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PreparedBranch {
     /// Branch number.
     pub id: u32,
@@ -378,7 +378,7 @@ pub fn run_trials(
 }
 
 /// The approach whose pre-cut pose is `q`.
-fn approach_ending<'a>(approaches: &'a [Approach], q: &Joints) -> &'a Approach {
+pub(crate) fn approach_ending<'a>(approaches: &'a [Approach], q: &Joints) -> &'a Approach {
     approaches
         .iter()
         .find(|a| displacement(&a.pre_cut(), q) < 1e-12)
@@ -523,7 +523,7 @@ fn run_methods(
 
 /// RRT-Connect from `home`: first towards the goal nearest home (a short
 /// route when there is one) with half the budget, then towards all of them.
-fn connect(
+pub(crate) fn connect(
     settings: RrtConnectSettings,
     space: &ArmSpace,
     home: &Joints,

@@ -21,6 +21,8 @@ pub enum Stream {
     ArmRrtConnect,
     /// The optimiser's fallback start: RRT-Connect with the clearance.
     ArmOptimize,
+    /// A tour's transits (the seed mixed with the pair of places).
+    ArmTour,
 }
 
 impl Stream {
@@ -32,6 +34,7 @@ impl Stream {
             Stream::ArmPaperChain => 10,
             Stream::ArmRrtConnect => 11,
             Stream::ArmOptimize => 12,
+            Stream::ArmTour => 13,
         }
     }
 }

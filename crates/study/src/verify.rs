@@ -114,7 +114,7 @@ pub enum CheckFailure {
         index: usize,
         /// Signed distance, m.
         distance: f64,
-        /// `before the insertion` or `in the insertion`.
+        /// `before the insertion`, `in the insertion` or `in a transit`.
         phase: &'static str,
     },
     /// A self-collision.
@@ -215,6 +215,41 @@ pub fn check_cut(
                         required,
                     });
                 }
+            }
+        }
+    }
+    Ok(states)
+}
+
+/// Re-check a transit (every branch and the trunk an obstacle for every
+/// part, the jaws included): within the limits, no self-collision, no
+/// penetration, every millimetre of arm motion. Returns the number of
+/// states checked.
+pub fn check_transit(
+    robot: &Robot,
+    orchard: &Orchard,
+    path: &[Joints],
+) -> Result<usize, CheckFailure> {
+    let space = ArmSpace::new(robot, orchard.obstacles(), None, 0.0);
+    let mut states = 0;
+    for (index, w) in path.windows(2).enumerate() {
+        let n = ((robot.motion_bound(&w[0], &w[1]) / CHECK_STEP).ceil() as usize).max(1);
+        for j in 0..=n {
+            let q = lerp(&w[0], &w[1], j as f64 / n as f64);
+            states += 1;
+            if !robot.within_limits(&q) {
+                return Err(CheckFailure::Limits(index));
+            }
+            if robot.self_clearance(&q).distance < 0.0 {
+                return Err(CheckFailure::SelfCollision(index));
+            }
+            let distance = space.obstacle_clearance(&q, f64::INFINITY);
+            if distance < 0.0 {
+                return Err(CheckFailure::Collision {
+                    index,
+                    distance,
+                    phase: "in a transit",
+                });
             }
         }
     }

@@ -5,8 +5,8 @@
 mod common;
 
 use common::World;
-use kinoplan_geom::shapes::Obb;
 use kinoplan_geom::ObstacleId;
+use kinoplan_geom::shapes::Obb;
 use kinoplan_plan::arm::space::Blocker;
 use kinoplan_study::cut::{CutPose, GoalBlock, PoseAngles, Side, evaluate_pose};
 use kinoplan_study::prune::{StudyOptions, prepare_branch};

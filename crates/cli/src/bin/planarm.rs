@@ -10,10 +10,12 @@ use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
 use kinoplan_cli::io::write_atomic;
+use kinoplan_cli::tourdoc;
 use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
-use kinoplan_study::prune::{Method, StudyOptions, study_branch};
+use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials, study_branch};
+use kinoplan_study::tour::plan_tour;
 use kinoplan_ur5::fk::{Pose, from_rotation_vector};
 use kinoplan_ur5::{IkBranch, Robot, Vec3};
 use nalgebra::{Matrix3, Rotation3, Translation3};
@@ -34,6 +36,9 @@ struct Cli {
 enum Cmd {
     /// The pruning study: reach each branch's cut, by each method.
     Prune(PruneArgs),
+    /// Prune a whole tree: one trajectory home → every reachable cut →
+    /// home, in the order of least move time.
+    Tour(TourArgs),
     /// Forward kinematics: flange and TCP poses of a configuration.
     Fk {
         /// Six joint angles, radians, comma-separated.
@@ -77,6 +82,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let result = match Cli::parse().cmd {
         Cmd::Prune(a) => prune(a),
+        Cmd::Tour(a) => tour(a),
         Cmd::Fk {
             joints,
             robot,
@@ -288,11 +294,35 @@ struct PruneArgs {
     svg: Option<PathBuf>,
 }
 
-fn prune(a: PruneArgs) -> Result<ExitCode> {
-    let scene = Orchard::load(&config_path(a.scene.as_deref(), "orchard.toml"))?;
-    let robot = load_robot(a.robot)?;
+/// The scene, the robot, the requested branches and the options shared by
+/// `prune` and `tour`.
+fn setup(
+    scene: Option<PathBuf>,
+    robot: Option<PathBuf>,
+    branches: &str,
+    pose: &str,
+    home: Option<&str>,
+) -> Result<(Orchard, Robot, Vec<u32>, StudyOptions)> {
+    let scene = Orchard::load(&config_path(scene.as_deref(), "orchard.toml"))?;
+    let robot = load_robot(robot)?;
     let known: Vec<u32> = scene.branches.iter().map(|b| b.id).collect();
-    let ids = branch_list(&a.branches, &known)?;
+    let ids = branch_list(branches, &known)?;
+    let home = scene
+        .home_for(&robot, home)
+        .map_err(|e| anyhow::anyhow!("--home: {e}"))?;
+    if !robot.within_limits(&home.1) {
+        bail!("--home: {} is outside the joint limits", home.0);
+    }
+    let options = StudyOptions {
+        pose: PoseMode::from_name(pose).expect("clap checks the names"),
+        home,
+    };
+    Ok((scene, robot, ids, options))
+}
+
+fn prune(a: PruneArgs) -> Result<ExitCode> {
+    let (scene, robot, ids, options) =
+        setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
     let mut methods = Vec::new();
     for (i, m) in a.method.split(',').map(str::trim).enumerate() {
         let Some(m) = Method::from_name(m) else {
@@ -312,16 +342,6 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     }
     kinoplan_cli::io::check_writable(&a.output, "--output")?;
     kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
-    let home = scene
-        .home_for(&robot, a.home.as_deref())
-        .map_err(|e| anyhow::anyhow!("--home: {e}"))?;
-    if !robot.within_limits(&home.1) {
-        bail!("--home: {} is outside the joint limits", home.0);
-    }
-    let options = StudyOptions {
-        pose: PoseMode::from_name(&a.pose).expect("clap checks the names"),
-        home,
-    };
     let studies: Vec<_> = ids
         .iter()
         .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed, &options))
@@ -336,7 +356,7 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         write_atomic(out, json.as_bytes())?;
     }
     if let Some(out) = &a.svg {
-        kinoplan_cli::svg_arm::write_figure(out, &scene, &robot, &studies)?;
+        kinoplan_cli::svg_arm::write_figure(out, &scene, &robot, &options.home.1, &studies)?;
     }
     if a.json {
         print!("{json}");
@@ -354,5 +374,109 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         Ok(ExitCode::from(1))
     } else {
         Ok(ExitCode::SUCCESS)
+    }
+}
+
+#[derive(clap::Args)]
+struct TourArgs {
+    /// `all`, or branch numbers, comma-separated.
+    #[arg(long, default_value = "all")]
+    branches: String,
+    /// Orchard scene file (default configs/orchard.toml).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Robot file (default configs/ur5e.toml).
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Seed of the transits (transit a–b draws from its own stream).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The cutting pose: `ideal` or `search` (see `prune`).
+    #[arg(long, default_value = "search", value_parser = ["ideal", "search"])]
+    pose: String,
+    /// The home configuration: a name of the scene's `[homes]`, or `robot`.
+    #[arg(long)]
+    home: Option<String>,
+    /// Print the JSON document instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// Write the JSON document here.
+    #[arg(long)]
+    output: Option<PathBuf>,
+    /// Draw the tree and the tour (three orthographic views) here.
+    #[arg(long)]
+    svg: Option<PathBuf>,
+}
+
+fn tour(a: TourArgs) -> Result<ExitCode> {
+    let (scene, robot, ids, options) =
+        setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
+    kinoplan_cli::io::check_writable(&a.output, "--output")?;
+    kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
+    let t0 = std::time::Instant::now();
+    let prepared: Vec<_> = ids
+        .iter()
+        .map(|&id| prepare_branch(&scene, &robot, id, &options))
+        .collect();
+    let planned = plan_tour(&scene, &robot, &prepared, a.seed, &options);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let studies: Vec<_> = prepared
+        .iter()
+        .map(|p| run_trials(&scene, &robot, p, &[], 0, a.seed, &options))
+        .collect();
+    let names = SceneNames {
+        robot: &robot,
+        orchard: &scene,
+    };
+    let doc = tourdoc::document(&names, &options, a.seed, &studies, &planned, ms);
+    let json = serde_json::to_string_pretty(&doc)? + "\n";
+    if let Some(out) = &a.output {
+        write_atomic(out, json.as_bytes())?;
+    }
+    if let (Some(out), Ok(t)) = (&a.svg, &planned) {
+        let targets: Vec<_> = t
+            .cuts
+            .iter()
+            .map(|c| {
+                studies
+                    .iter()
+                    .find(|s| s.branch == c.branch)
+                    .expect("studied")
+                    .target
+            })
+            .collect();
+        let mut curves = Vec::new();
+        for (k, leg) in doc.legs.iter().enumerate() {
+            let end = doc
+                .cuts
+                .get(k)
+                .map_or(leg.end_index, |c| 2 * c.cut_index - c.pre_cut_index);
+            curves.push((
+                format!("{} → {}", leg.from, leg.to),
+                k,
+                &t.path[leg.start_index..=end],
+            ));
+        }
+        kinoplan_cli::svg_arm::draw(
+            out,
+            &scene,
+            &robot,
+            &options.home.1,
+            &targets,
+            &curves,
+            "the tour's TCP path",
+        )?;
+    }
+    if a.json {
+        print!("{json}");
+    } else {
+        print!("{}", tourdoc::table(&doc));
+    }
+    match &planned {
+        Ok(_) => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!("planarm: {e}");
+            Ok(ExitCode::from(1))
+        }
     }
 }
