@@ -4,10 +4,12 @@
 //! cargo xtask montecarlo --runs 100 [--suite fixedwing|arm|all] [--scenario FILE]...
 //!                        [--planners fpp,rrtstar] [--jobs N] [--out DIR]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
+//! cargo xtask home [--top N]
 //! ```
 
 mod arm;
 mod fixedwing;
+mod home;
 mod peers;
 mod plots;
 mod stats;
@@ -70,6 +72,12 @@ enum Cmd {
         #[arg(long, default_value_t = 10.0)]
         time_limit: f64,
     },
+    /// Reconstruct the pruning paper's home configuration (markdown report).
+    Home {
+        /// Candidates listed.
+        #[arg(long, default_value_t = 5)]
+        top: usize,
+    },
 }
 
 /// The repository root (this crate lives in `xtask/`).
@@ -102,6 +110,7 @@ fn run(cli: Cli) -> Result<()> {
             runs,
             time_limit,
         } => peers::peers(&scenario, runs, time_limit),
+        Cmd::Home { top } => home::home(top),
     }
 }
 

@@ -35,6 +35,7 @@
 
 pub mod cut;
 pub mod fw;
+pub mod home;
 pub mod names;
 pub mod orchard;
 pub mod paper;
