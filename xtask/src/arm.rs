@@ -21,6 +21,7 @@ use kinoplan_study::prune::{
     BranchStudy, Method, MethodOutcome, PreparedBranch, StudyOptions, prepare_branch, run_trials,
 };
 use kinoplan_study::stats::{mean, median, std_dev};
+use kinoplan_study::verify::check_cut;
 use kinoplan_ur5::Robot;
 use rayon::prelude::*;
 
@@ -33,6 +34,37 @@ pub struct ArmRun {
     pub study: BranchStudy,
     /// The seed.
     pub seed: u64,
+    /// Its successful paths re-checked densely by `verify::check_cut`.
+    pub rechecked: usize,
+    /// What the re-check found wrong (`method: failure`); empty when sound.
+    pub recheck_failures: Vec<String>,
+}
+
+/// Re-check every successful path of `study` densely (the optimiser's with
+/// its clearance): (paths checked, failures).
+fn recheck(scene: &Orchard, robot: &Robot, study: &BranchStudy) -> (usize, Vec<String>) {
+    let Some(eval) = &study.pose.chosen else {
+        return (0, Vec::new());
+    };
+    let mut checked = 0;
+    let mut failures = Vec::new();
+    for o in study.trials.iter().flatten().filter(|o| o.success) {
+        let clearance = (o.method == Method::Optimize).then_some(scene.planner.clearance);
+        let pre = o.pre_cut_index.unwrap_or(0);
+        if let Err(e) = check_cut(
+            robot,
+            scene,
+            study.branch,
+            &eval.pose,
+            &o.path,
+            pre,
+            clearance,
+        ) {
+            failures.push(format!("{}: {e}", o.method.name()));
+        }
+        checked += 1;
+    }
+    (checked, failures)
 }
 
 /// Every branch's pose, chosen both ways: strictly the ideal pose, and by
@@ -40,6 +72,17 @@ pub struct ArmRun {
 pub struct Accessibility {
     /// Per branch, in scene order: the ideal-pose choice and the searched one.
     pub branches: Vec<(PreparedBranch, PreparedBranch)>,
+}
+
+impl Accessibility {
+    /// The angles of the pose asked for (the ideal one) of branch `id`.
+    pub fn ideal_angles(&self, id: u32) -> kinoplan_study::cut::PoseAngles {
+        self.branches
+            .iter()
+            .find(|(i, _)| i.id == id)
+            .map(|(i, _)| i.pose.requested.pose.angles)
+            .expect("a branch of the scene")
+    }
 }
 
 /// Choose every branch's pose (in the current pool).
@@ -79,8 +122,14 @@ pub fn study(
     jobs.par_iter()
         .map(|&(prepared, seed)| {
             let study = run_trials(scene, robot, prepared, &Method::ALL, 1, seed, options);
+            let (rechecked, recheck_failures) = recheck(scene, robot, &study);
             progress.inc(1);
-            ArmRun { study, seed }
+            ArmRun {
+                study,
+                seed,
+                rechecked,
+                recheck_failures,
+            }
         })
         .collect()
 }
@@ -125,6 +174,35 @@ pub fn accessibility_table(access: &Accessibility, scene: &Orchard, robot: &Robo
             ideal.id,
             searched.pose.candidates.len()
         );
+    }
+    md
+}
+
+/// The paper's Table 2 under our model: in the ideal pose of branches 2, 6
+/// and 8, the distance from the whole cutter box (fixed by the pose, whatever
+/// the arm does) to the neighbouring branch the paper's story is about.
+pub fn table2_section(access: &Accessibility, scene: &Orchard, robot: &Robot) -> String {
+    let mut md = String::from(
+        "| branch | neighbour | cutter box to the neighbour in the ideal pose (mm) | ideal pose |\n|---|---|---|---|\n",
+    );
+    for (id, neighbour) in [(2u32, 3u32), (6, 7), (8, 7)] {
+        let (Some(b), Some(n)) = (scene.branch(id), scene.obstacle_index(neighbour)) else {
+            continue;
+        };
+        let pose = scene.cutting_pose_at(b, access.ideal_angles(id));
+        let d = scene.obstacles().shapes()[n].obb_distance(&pose.cutter_box(robot));
+        let verdict = access
+            .branches
+            .iter()
+            .find(|(i, _)| i.id == id)
+            .map_or("—", |(i, _)| {
+                if i.pose.chosen.is_some() {
+                    "feasible"
+                } else {
+                    "blocked"
+                }
+            });
+        let _ = writeln!(md, "| {id} | {neighbour} | {:.1} | {verdict} |", d * 1000.0);
     }
     md
 }
@@ -232,7 +310,31 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
         md.push_str(&unreachable.join("\n"));
         md.push('\n');
     }
+    let checked: usize = runs.iter().map(|r| r.rechecked).sum();
+    let failures: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            r.recheck_failures
+                .iter()
+                .map(move |f| format!("- branch {} seed {} {f}", r.study.branch, r.seed))
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nEvery successful path ({checked}) was re-checked densely by `verify::check_cut` (a state every 1 mm of \
+         arm motion: nothing in collision, the branch never in the jaws before the insertion and only through the \
+         mouth during it, the optimiser's 60 mm from the other obstacles up to the pre-cut pose): {} failures.",
+        failures.len()
+    );
+    for f in &failures {
+        let _ = writeln!(md, "{f}");
+    }
     md
+}
+
+/// How many re-checks failed.
+pub fn recheck_failures(runs: &[ArmRun]) -> usize {
+    runs.iter().map(|r| r.recheck_failures.len()).sum()
 }
 
 /// Path-length and planning-time histograms per reachable branch.

@@ -147,6 +147,7 @@ fn montecarlo(
         .context("starting the worker threads")?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let command = std::env::args().skip(1).collect::<Vec<_>>().join(" ");
+    let mut recheck_failures = 0;
     let mut md = format!(
         "# Monte Carlo study\n\nCommand: `cargo xtask {command}`  \nRuns: seeds 1–{runs} per scenario and planner, {jobs} worker thread(s). \
          Any run is replayed by the matching `planfw`/`planarm` command with `--seed`.\n\n"
@@ -225,6 +226,13 @@ fn montecarlo(
             pose_wall.as_secs_f64()
         );
         md += &arm::accessibility_table(&access, &scene, &robot);
+        md += "\n### The paper's Table 2 under our model\n\n\
+               The paper reaches 2 and 6 in the ideal pose and finds 8 blocked by branch 7. The cutter box \
+               alone (200 × 50 × 50 mm) is fixed by the pose whatever the arm does; where it reaches into a \
+               branch (negative) no arm model and no IK solution frees the pose. For 2 the box clears branch 3 \
+               by millimetres and the wrist hits it (the table above); for 8 branch 7 is well clear of the box \
+               and blocks no IK solution of any approach around the branch (`cargo test -p kinoplan-study --test table2`).\n\n";
+        md += &arm::table2_section(&access, &scene, &robot);
         md.push('\n');
         let total = scene.branches.len() as u64 * runs;
         let pb = progress(total, "arm");
@@ -243,6 +251,7 @@ fn montecarlo(
         );
         md += &arm::summary(&rows, &scene, &robot);
         md.push('\n');
+        recheck_failures += arm::recheck_failures(&rows);
         csv += &arm::csv(&rows);
         figures.extend(arm::plots(&rows, &scene, &out)?);
         eprintln!("arm: {} runs in {:.2} s", rows.len(), wall.as_secs_f64());
@@ -266,5 +275,10 @@ fn montecarlo(
         out.display(),
         figures.len()
     );
+    if recheck_failures > 0 {
+        bail!(
+            "{recheck_failures} planned path(s) failed the dense re-check (listed in summary.md)"
+        );
+    }
     Ok(())
 }

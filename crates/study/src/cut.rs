@@ -147,6 +147,19 @@ impl CutPose {
     pub fn tcp_pose(&self, robot: &Robot, retreat: f64) -> Pose {
         self.flange_pose(robot, retreat) * robot.tcp
     }
+
+    /// The whole cutter box at the cut (base frame, m): fixed by the pose
+    /// alone, whatever the arm's configuration, so an obstacle it meets
+    /// blocks the pose for every IK solution and every arm model.
+    pub fn cutter_box(&self, robot: &Robot) -> kinoplan_geom::shapes::Obb {
+        let f = self.flange_pose(robot, 0.0);
+        let c = &robot.collision;
+        kinoplan_geom::shapes::Obb {
+            center: (f * nalgebra::Point3::from(c.tool_center)).coords,
+            rotation: *f.rotation.matrix(),
+            half_extents: c.tool_half_extents,
+        }
+    }
 }
 
 /// The angle `a` wrapped to (−π, π], rad.
@@ -381,6 +394,40 @@ impl Approach {
     /// Its retreat, m.
     pub fn retreat(&self) -> f64 {
         self.line.points[self.pre_cut_index()].0
+    }
+
+    /// This approach with every configuration turned by whole turns so that
+    /// its pre-cut pose is `q`, when `q` is the same configuration as the
+    /// pre-cut pose up to 2π per joint and every turned configuration is
+    /// within `limits`. The arm is in the same place at each point, and each
+    /// motion between points is the same, so everything proved of the
+    /// approach holds for it.
+    pub fn turned_to(&self, q: &Joints, limits: &[(f64, f64); 6]) -> Option<Approach> {
+        let p = self.pre_cut();
+        let mut turns = [0.0; 6];
+        for i in 0..6 {
+            let k = ((q[i] - p[i]) / std::f64::consts::TAU).round();
+            if (q[i] - p[i] - k * std::f64::consts::TAU).abs() > 1e-9 {
+                return None;
+            }
+            turns[i] = k * std::f64::consts::TAU;
+        }
+        let turn = |c: &Joints| -> Option<Joints> {
+            let t: Joints = std::array::from_fn(|i| c[i] + turns[i]);
+            t.iter()
+                .zip(limits)
+                .all(|(v, (lo, hi))| *v >= *lo && *v <= *hi)
+                .then_some(t)
+        };
+        let mut out = self.clone();
+        out.cut = turn(&self.cut)?;
+        for point in &mut out.line.points {
+            point.1 = turn(&point.1)?;
+        }
+        // Exactly `q` at the pre-cut pose.
+        let i = out.pre_cut_index();
+        out.line.points[i].1 = *q;
+        Some(out)
     }
 
     /// The pre-cut configuration that keeps the optimiser's clearance.

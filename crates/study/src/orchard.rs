@@ -132,12 +132,18 @@ struct PlannerTable {
     time_limit_s: f64,
     #[serde(default = "default_max_retreat_mm")]
     max_retreat_mm: f64,
+    #[serde(default = "default_optimize_connect_iterations")]
+    optimize_connect_iterations: usize,
     #[serde(default = "default_rrt_orientation")]
     rrt_orientation: String,
     #[serde(default = "default_optimize_samples")]
     optimize_samples: usize,
     #[serde(default = "default_optimize_aim_mm")]
     optimize_aim_mm: f64,
+}
+
+fn default_optimize_connect_iterations() -> usize {
+    16_000
 }
 
 fn default_max_retreat_mm() -> f64 {
@@ -195,6 +201,10 @@ pub struct PlannerConfig {
     pub max_retreat: f64,
     /// COBYLA's evaluation budget.
     pub optimize_max_evals: usize,
+    /// The iteration budget of the optimiser's feasibility restoration
+    /// (RRT-Connect in the space with the clearance, narrower than the
+    /// others).
+    pub optimize_connect_iterations: usize,
     /// Clearance samples per motion in the optimizer's constraints.
     pub optimize_samples: usize,
     /// The optimizer's constraints ask for this much above the clearance, m.
@@ -239,6 +249,10 @@ impl PlannerConfig {
             ("planner.max_iterations", p.max_iterations),
             ("planner.optimize_waypoints", p.optimize_waypoints),
             ("planner.optimize_max_evals", p.optimize_max_evals),
+            (
+                "planner.optimize_connect_iterations",
+                p.optimize_connect_iterations,
+            ),
             ("planner.trials", p.trials),
         ] {
             if v == 0 {
@@ -287,6 +301,7 @@ impl PlannerConfig {
             approach: p.approach_mm / 1000.0,
             max_retreat,
             optimize_max_evals: p.optimize_max_evals,
+            optimize_connect_iterations: p.optimize_connect_iterations,
             optimize_samples: p.optimize_samples,
             optimize_aim,
             rrt_orientation,

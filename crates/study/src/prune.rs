@@ -377,11 +377,20 @@ pub fn run_trials(
     }
 }
 
-/// The approach whose pre-cut pose is `q`.
-pub(crate) fn approach_ending<'a>(approaches: &'a [Approach], q: &Joints) -> &'a Approach {
+/// The approach whose pre-cut pose is `q`, turned by whole turns of its
+/// joints when `q` is one of its pre-cut pose's other representatives (the
+/// paper's RRT, which follows IK continuously, may arrive with a wrist
+/// turned by 2π).
+pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot) -> Approach {
     approaches
         .iter()
         .find(|a| displacement(&a.pre_cut(), q) < 1e-12)
+        .cloned()
+        .or_else(|| {
+            approaches
+                .iter()
+                .find_map(|a| a.turned_to(q, &robot.limits))
+        })
         .expect("the planners end at a pre-cut pose of some approach")
 }
 
@@ -399,7 +408,7 @@ fn run_methods(
     let approaches = &eval.approaches;
     let goals: Vec<Joints> = approaches.iter().map(Approach::pre_cut).collect();
     let finish = |m: Method, to_pre_cut: Vec<Joints>, ms: f64| -> MethodOutcome {
-        let a = approach_ending(approaches, to_pre_cut.last().expect("a goal"));
+        let a = approach_ending(approaches, to_pre_cut.last().expect("a goal"), robot);
         let pre_cut_index = to_pre_cut.len() - 1;
         let insertion = a.line.insertion(a.pre_cut_index());
         let mut path = to_pre_cut.clone();
@@ -433,9 +442,20 @@ fn run_methods(
         let mut rng = rng_for(seed, Stream::ArmPaperChain);
         let term = cfg.termination();
         let t = Instant::now();
-        // Every approach's pre-cut pose is the same TCP pose (IK branches of
-        // one pose) when all keep the clearance; else the first approach's.
-        let pre_cut_tcp = robot.tcp_pose(&approaches[0].pre_cut());
+        // The RRT follows IK continuously from home, so it aims at the
+        // pre-cut pose of the approach on home's IK branch (the pose search
+        // makes sure there is one that keeps the clearance, for a pose every
+        // method can use); else at the first approach's.
+        let aim = approaches
+            .iter()
+            .find(|a| Some(a.ik_branch) == eval.home_branch && a.line.clear.is_some())
+            .or_else(|| {
+                approaches
+                    .iter()
+                    .find(|a| Some(a.ik_branch) == eval.home_branch)
+            })
+            .unwrap_or(&approaches[0]);
+        let pre_cut_tcp = robot.tcp_pose(&aim.pre_cut());
         let target = pre_cut_tcp.translation.vector;
         let settings = cfg.rrt(&sp.approach.tcp(&home), &target);
         let found = rrt::solve(
@@ -623,7 +643,14 @@ fn run_optimize(
             });
             continue;
         }
-        let r = optimize(&sp.clear, &initial, &settings, &term);
+        // When the proof finds a motion short of the clearance between the
+        // constrained samples, once more with denser samples and a larger aim.
+        let r = optimize(&sp.clear, &initial, &settings, &term).or_else(|e| match e {
+            OptimizeFailure::ClearanceUnmet { .. } => {
+                optimize(&sp.clear, &initial, &settings.stricter(), &term).map_err(|_| e)
+            }
+            e => Err(e),
+        });
         match r {
             Ok(o) => {
                 let mut m = finish(
@@ -644,7 +671,10 @@ fn run_optimize(
     // path is valid, so the optimisation can only shorten it.
     let mut rng = rng_for(seed, Stream::ArmOptimize);
     let planned = connect(
-        cfg.rrt_connect(),
+        RrtConnectSettings {
+            max_iterations: cfg.optimize_connect_iterations,
+            ..cfg.rrt_connect()
+        },
         &sp.clear,
         &home,
         &clear_goals,

@@ -227,7 +227,7 @@ pub fn plan_tour(
                 continue;
             }
         };
-        let approach = approach_ending(&pose.approaches, out.last().expect("a path")).clone();
+        let approach = approach_ending(&pose.approaches, out.last().expect("a path"), robot);
         let t = orchard.obstacle_index(id).expect("a branch");
         let cut_space = ArmSpace::new(robot, orchard.obstacles(), Some(t), cfg.contact_margin);
         let insertion = approach.line.insertion(approach.pre_cut_index());

@@ -6,27 +6,14 @@ mod common;
 
 use common::World;
 use kinoplan_geom::ObstacleId;
-use kinoplan_geom::shapes::Obb;
 use kinoplan_plan::arm::space::Blocker;
 use kinoplan_study::cut::{CutPose, GoalBlock, PoseAngles, Side, evaluate_pose};
 use kinoplan_study::prune::{StudyOptions, prepare_branch};
 use kinoplan_ur5::Body;
 
-/// The whole 200 × 50 × 50 mm cutter box at a cutting pose (it is fixed by
-/// the pose alone, whatever the arm does).
-fn cutter_box(w: &World, pose: &CutPose) -> Obb {
-    let f = pose.flange_pose(&w.robot, 0.0);
-    let c = &w.robot.collision;
-    Obb {
-        center: (f * nalgebra::Point3::from(c.tool_center)).coords,
-        rotation: *f.rotation.matrix(),
-        half_extents: c.tool_half_extents,
-    }
-}
-
 fn box_to_branch(w: &World, pose: &CutPose, id: u32) -> f64 {
     let i = w.scene.obstacle_index(id).unwrap();
-    w.scene.obstacles().shapes()[i].obb_distance(&cutter_box(w, pose))
+    w.scene.obstacles().shapes()[i].obb_distance(&pose.cutter_box(&w.robot))
 }
 
 fn ideal(w: &World, id: u32) -> CutPose {

@@ -56,6 +56,19 @@ pub struct OptimizeSettings {
     pub max_joint_step: f64,
 }
 
+impl OptimizeSettings {
+    /// The same with twice the samples per motion and four times the aim:
+    /// a second attempt when the proof of a result finds a motion short of
+    /// the clearance between the samples.
+    pub fn stricter(&self) -> Self {
+        Self {
+            samples: self.samples * 2,
+            aim: self.aim * 4.0,
+            ..self.clone()
+        }
+    }
+}
+
 impl Default for OptimizeSettings {
     fn default() -> Self {
         Self {

@@ -21,7 +21,7 @@
 //! whose orientation is far from home's).
 
 use kinoplan_geom::{Aabb, Vec3};
-use kinoplan_ur5::ik::displacement;
+use kinoplan_ur5::ik::{displacement, nearest_representative};
 use kinoplan_ur5::{Joints, Pose};
 use nalgebra::{Rotation3, Translation3, UnitQuaternion};
 use rand::{Rng, RngExt};
@@ -85,7 +85,9 @@ struct Node {
 }
 
 /// Plan from `home` to one of `goals` (configurations whose TCP is at
-/// `target` with orientation `cutting`). The path runs home → goal.
+/// `target` with orientation `cutting`). The path runs home → a goal, in the
+/// representative of it (the same configuration up to 2π per joint, within
+/// the limits) nearest the tree node that reaches it.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<R: Rng + ?Sized>(
     space: &ArmSpace,
@@ -133,14 +135,18 @@ pub fn solve<R: Rng + ?Sized>(
             }
         }
     };
+    // A goal is met in whichever of its representatives (the same
+    // configuration up to 2π per joint, within the limits) is nearest the
+    // node: IK followed continuously from home may arrive with a wrist
+    // turned by a whole turn from the goal's own values.
     let try_goals = |nodes: &Vec<Node>, i: usize| -> Option<Joints> {
         let n = &nodes[i];
-        let mut order: Vec<&Joints> = goals.iter().collect();
+        let mut order: Vec<Joints> = goals
+            .iter()
+            .map(|g| nearest_representative(g, &n.q, &robot.limits).unwrap_or(*g))
+            .collect();
         order.sort_by(|x, y| displacement(x, &n.q).total_cmp(&displacement(y, &n.q)));
-        order
-            .into_iter()
-            .copied()
-            .find(|g| space.edge_is_valid(&n.q, g))
+        order.into_iter().find(|g| space.edge_is_valid(&n.q, g))
     };
     // The home configuration may already see a goal.
     if (nodes[0].tcp - target).norm() <= settings.goal_threshold
