@@ -578,3 +578,37 @@ fn tour_writes_its_document_and_figure() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_strict_ideal_pose_leaves_2_and_6_unreachable_with_the_reason() {
+    let o = run(planarm().args([
+        "prune",
+        "--branches",
+        "2,6",
+        "--pose",
+        "ideal",
+        "--json",
+        "--trials",
+        "1",
+    ]));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (b, neighbour) in doc["branches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(["branch 3", "branch 7"])
+    {
+        assert_eq!(b["reachable"], false);
+        assert_eq!(b["pose"]["mode"], "ideal");
+        let why = b["reason"].as_str().unwrap();
+        assert!(
+            why.contains("ideal cutting pose") && why.contains(neighbour),
+            "{why}"
+        );
+        for (_, m) in b["methods"].as_object().unwrap() {
+            assert_eq!(m["success"], false);
+            assert_eq!(m["failure"]["stage"], "unreachable");
+        }
+    }
+}
