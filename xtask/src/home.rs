@@ -42,7 +42,7 @@ pub fn home(top: usize) -> Result<()> {
     let grid = HomeGrid::default();
     let t0 = std::time::Instant::now();
     let all = search(&robot, &scene, &any, &grid);
-    println!(
+    kinoplan_cli::outln!(
         "# The reconstructed home\n\nCommand: `cargo xtask home --top {top}`. {} configurations of {} grid poses meet the criteria \
          (≥ {:.0} mm from the tree, self-clearance ≥ {:.0} mm, nothing below z = 0, |sin θ5|, |sin θ3| ≥ {}, the wrist ≥ {:.0} mm \
          from the base axis, the TCP nearer than {} mm to the cuts of branches {} and {}, branch {} the farthest of {}, {}, {}); \
@@ -64,14 +64,14 @@ pub fn home(top: usize) -> Result<()> {
         wanted.farthest.1[0],
         wanted.farthest.1[1],
         t0.elapsed().as_secs_f64()
-    );
+    )?;
     // The best of each IK branch, and whether the paper's RRT (which
     // follows IK continuously from home, on home's branch) reaches 2, 6, 8.
-    println!(
+    kinoplan_cli::outln!(
         "## The best home of each IK branch, and the paper's RRT from it\n\n\
          RRT and smoothing from that home to the cuts of branches 2, 6 and 8 (searched poses), seeds 1–{TRIALS}: the RRT's successes and the mean smoothed TCP path (the paper: 257 and 382 mm for 2 and 6).\n\n\
          | IK branch | home (deg) | score | TCP (mm) | to the cuts (mm) | clearance (mm) | self (mm) | rrt 2 / 6 / 8 | smoothed 2 / 6 / 8 (mm) |\n|---|---|---|---|---|---|---|---|---|"
-    );
+    )?;
     let best: Vec<(IkBranch, &HomeCandidate)> = IkBranch::all()
         .into_iter()
         .filter_map(|b| all.iter().find(|c| c.ik_branch == Some(b)).map(|c| (b, c)))
@@ -129,14 +129,14 @@ pub fn home(top: usize) -> Result<()> {
         })
         .collect();
     for r in &rows {
-        println!("{}", r.1);
+        kinoplan_cli::outln!("{}", r.1)?;
     }
     let pick = rows
         .iter()
         .filter(|r| r.2 && r.3.is_finite())
         .min_by(|a, b| a.3.total_cmp(&b.3));
     match pick {
-        Some((b, _, _, sum)) => println!(
+        Some((b, _, _, sum)) => kinoplan_cli::outln!(
             "\nOf the IK branches whose best home lets the paper's RRT reach all three cuts in every trial, \
              {} has the shortest smoothed paths to branches 2 and 6 ({sum:.0} mm together): the criteria's IK branch{}.",
             b.label(),
@@ -145,28 +145,28 @@ pub fn home(top: usize) -> Result<()> {
             } else {
                 " would be this one, not the criteria's"
             }
-        ),
-        None => {
-            println!("\nNo IK branch's best home lets the RRT reach all three cuts in every trial.")
-        }
+        )?,
+        None => kinoplan_cli::outln!(
+            "\nNo IK branch's best home lets the RRT reach all three cuts in every trial."
+        )?,
     }
     let label = wanted.ik_branch.map_or("any".into(), |b| b.label());
-    println!(
+    kinoplan_cli::outln!(
         "\n## The best {top} on {label}\n\n| home (deg) | score | TCP (mm) | to the cuts (mm) | clearance (mm) | self (mm) |\n|---|---|---|---|---|---|"
-    );
+    )?;
     let chosen: Vec<&HomeCandidate> = all
         .iter()
         .filter(|c| wanted.ik_branch.is_none() || c.ik_branch == wanted.ik_branch)
         .take(top)
         .collect();
     for c in &chosen {
-        println!("| {}", line(c));
+        kinoplan_cli::outln!("| {}", line(c))?;
     }
     if let Some(first) = chosen.first() {
         let deg = rounded_degrees(&first.q);
         let q = deg.map(f64::to_radians);
         let ok = assess(&robot, &scene, &wanted, &q);
-        println!(
+        kinoplan_cli::outln!(
             "\nFor `[homes]` of configs/orchard.toml (0.1°): `reconstructed = {deg:?}`; rounded, it {}.",
             match ok {
                 Ok(c) => format!(
@@ -175,17 +175,17 @@ pub fn home(top: usize) -> Result<()> {
                 ),
                 Err(e) => format!("fails: {e}"),
             }
-        );
+        )?;
         let shipped = scene.home_for(&robot, Some("reconstructed")).map(|h| h.1);
         if let Ok(s) = shipped {
-            println!(
+            kinoplan_cli::outln!(
                 "The shipped one is {}.",
                 if rounded_degrees(&s) == deg {
                     "this one"
                 } else {
                     "a different one"
                 }
-            );
+            )?;
         }
     }
     Ok(())

@@ -269,7 +269,7 @@ fn montecarlo(
         .with_context(|| format!("cannot write {}", out.display()))?;
     std::fs::write(out.join("runs.csv"), &csv)
         .with_context(|| format!("cannot write {}", out.display()))?;
-    println!("{md}");
+    kinoplan_cli::outln!("{md}")?;
     eprintln!(
         "wrote {}/summary.md, runs.csv and {} SVG plots",
         out.display(),

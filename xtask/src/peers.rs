@@ -36,9 +36,9 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
     match probe {
         Ok(o) if o.status.success() => {}
         _ => {
-            println!(
+            kinoplan_cli::outln!(
                 "peers: skipped: the Python module `ompl` is not importable (install it with `pip install ompl`)."
-            );
+            )?;
             return Ok(());
         }
     }
@@ -142,16 +142,16 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
         }
         rows.push(row);
     }
-    println!(
+    kinoplan_cli::outln!(
         "\nFirst-solution time and length on {} ({runs} runs per planner, seeds 1–{runs}):\n",
         s.name
-    );
-    println!(
+    )?;
+    kinoplan_cli::outln!(
         "| project | planner | solved | median time (ms) | mean time (ms) | mean length (m) |"
-    );
-    println!("|---|---|---|---|---|---|");
+    )?;
+    kinoplan_cli::outln!("|---|---|---|---|---|---|")?;
     for r in &rows {
-        println!(
+        kinoplan_cli::outln!(
             "| {} | {} | {}/{} | {} | {} | {} |",
             r.project,
             r.planner,
@@ -160,11 +160,11 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
             cell(median(&r.times_ms), 2),
             cell(mean(&r.times_ms), 2),
             cell(mean(&r.lengths), 1)
-        );
+        )?;
     }
-    println!(
+    kinoplan_cli::outln!(
         "\nOMPL checks validity at sampled states along its Dubins-airplane curves (Python callback); kinoplan's checks are exact.\n\
          OMPL's goal carries a heading (the start→goal bearing); kinoplan's destination does not."
-    );
+    )?;
     Ok(())
 }

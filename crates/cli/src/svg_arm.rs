@@ -1,8 +1,6 @@
 //! The pruning figure: the tree and the TCP paths in three orthographic
 //! views (top x–y, front x–z, side y–z), millimetres.
 
-use std::path::Path;
-
 use anyhow::{Result, anyhow};
 use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::lerp;
@@ -10,8 +8,6 @@ use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::BranchStudy;
 use kinoplan_ur5::{Joints, Robot};
 use plotters::prelude::*;
-
-use crate::io::write_atomic;
 
 const COLORS: [RGBColor; 4] = [
     RGBColor(214, 39, 40),
@@ -24,15 +20,14 @@ fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing the figure: {e}")
 }
 
-/// Draw the tree and every successful method's TCP path (first trial);
-/// `home` is the configuration the paths start from.
-pub fn write_figure(
-    out: &Path,
+/// The tree and every successful method's TCP path (first trial), as SVG
+/// text; `home` is the configuration the paths start from.
+pub fn render_figure(
     orchard: &Orchard,
     robot: &Robot,
     home: &Joints,
     studies: &[BranchStudy],
-) -> Result<()> {
+) -> Result<String> {
     let mut curves = Vec::new();
     for s in studies {
         for (k, m) in s.trials[0].iter().enumerate() {
@@ -46,21 +41,20 @@ pub fn write_figure(
         }
     }
     let targets: Vec<Vec3> = studies.iter().map(|s| s.target).collect();
-    draw(out, orchard, robot, home, &targets, &curves, "TCP paths")
+    draw(orchard, robot, home, &targets, &curves, "TCP paths")
 }
 
 /// Draw the tree, the cut points `targets` and the TCP curves of `curves`
 /// (label, colour index, joint path whose motions are straight in joint
 /// space) in three orthographic views.
 pub fn draw(
-    out: &Path,
     orchard: &Orchard,
     robot: &Robot,
     home: &Joints,
     targets: &[Vec3],
     curves: &[(String, usize, &[Joints])],
     what: &str,
-) -> Result<()> {
+) -> Result<String> {
     // TCP curves, each motion densified.
     let curves: Vec<(&String, usize, Vec<Vec3>)> = curves
         .iter()
@@ -167,5 +161,5 @@ pub fn draw(
         }
         root.present().map_err(err)?;
     }
-    write_atomic(out, svg.as_bytes())
+    Ok(svg)
 }

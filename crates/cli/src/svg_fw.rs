@@ -5,14 +5,10 @@
 //! change per waypoint against θ_max and φ_max; (d) clearance per waypoint and
 //! per segment against the safety radius.
 
-use std::path::Path;
-
 use anyhow::{Result, anyhow};
 use kinoplan_fixedwing::{PathReport, Scenario, Vec3};
 use kinoplan_geom::{Shape, SignedDistance};
 use plotters::prelude::*;
-
-use crate::io::write_atomic;
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing the figure: {e}")
@@ -27,14 +23,13 @@ fn circle(cx: f64, cy: f64, r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Draw `path` in `scenario` with its `report` into an SVG at `out`.
-pub fn write_figure(
-    out: &Path,
+/// Draw `path` in `scenario` with its `report`: the SVG text.
+pub fn render_figure(
     scenario: &Scenario,
     path: &[Vec3],
     report: &PathReport,
     title: &str,
-) -> Result<()> {
+) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1400, 1000)).into_drawing_area();
@@ -244,5 +239,5 @@ pub fn write_figure(
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    write_atomic(out, svg.as_bytes())
+    Ok(svg)
 }

@@ -29,6 +29,23 @@ use serde::de::DeserializeOwned;
 /// A parsed TOML document (a table of keys).
 pub use toml::Table;
 
+/// The largest magnitude any number in a file may have, in the file's own
+/// units (m, mm, s, degrees, …). Far beyond any physical scene, and small
+/// enough that squares and products of a few of them stay finite, so no
+/// derived quantity overflows.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// `v` as a message shows it: plain for ordinary values, in exponent form
+/// beyond 1e15 or below 1e-6 (a 300-digit number is not a one-line message).
+pub fn show(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-6..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// A configuration error: which file, which key, what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{file}: {key}: {problem}")]
@@ -45,12 +62,67 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// Read a TOML file as text, naming `path` in the error.
+/// The largest input file read, bytes (64 MiB).
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Read an input file as UTF-8 text, naming `path` in the error; `-` reads
+/// standard input. Only regular files (or a symbolic link to one) are read,
+/// never a device, a FIFO or a directory, and at most [`MAX_INPUT_BYTES`]:
+/// neither `/dev/zero` nor a FIFO nobody writes to can make a run read
+/// forever.
 pub fn read_text(path: &Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|e| ConfigError {
-        file: path.display().to_string(),
+    use std::io::Read;
+    let name = path.display().to_string();
+    let err = |problem: String| ConfigError {
+        file: name.clone(),
         key: "(file)".into(),
-        problem: format!("cannot read: {}", one_line(&e.to_string())),
+        problem,
+    };
+    let mut bytes = Vec::new();
+    if path == Path::new("-") {
+        std::io::stdin()
+            .lock()
+            .take(MAX_INPUT_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| {
+                err(format!(
+                    "cannot read standard input: {}",
+                    one_line(&e.to_string())
+                ))
+            })?;
+    } else {
+        let meta = std::fs::metadata(path)
+            .map_err(|e| err(format!("cannot read: {}", one_line(&e.to_string()))))?;
+        if !meta.is_file() {
+            let what = if meta.is_dir() {
+                "a directory"
+            } else {
+                "not a regular file (a device, FIFO or socket)"
+            };
+            return Err(err(format!("cannot read: {what}")));
+        }
+        if meta.len() > MAX_INPUT_BYTES {
+            return Err(err(format!(
+                "is {} bytes, more than the {} MiB an input may have",
+                meta.len(),
+                MAX_INPUT_BYTES >> 20
+            )));
+        }
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(|e| err(format!("cannot read: {}", one_line(&e.to_string()))))?;
+    }
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(err(format!(
+            "is more than the {} MiB an input may have",
+            MAX_INPUT_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        err(format!(
+            "is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
     })
 }
 
@@ -158,12 +230,21 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// `v` must be a finite number.
+    /// `v` must be a finite number of magnitude at most [`MAX_MAGNITUDE`].
     pub fn finite(&self, key: &str, v: f64) -> Result<f64, ConfigError> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
+        if !v.is_finite() {
             Err(self.error(key, format!("must be a finite number, got {v}")))
+        } else if v.abs() > MAX_MAGNITUDE {
+            Err(self.error(
+                key,
+                format!(
+                    "must be at most {} in magnitude, got {}",
+                    show(MAX_MAGNITUDE),
+                    show(v)
+                ),
+            ))
+        } else {
+            Ok(v)
         }
     }
 
@@ -173,7 +254,7 @@ impl<'a> Checker<'a> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must be > 0, got {v}")))
+            Err(self.error(key, format!("must be > 0, got {}", show(v))))
         }
     }
 
@@ -183,23 +264,19 @@ impl<'a> Checker<'a> {
         if v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must be ≥ 0, got {v}")))
+            Err(self.error(key, format!("must be ≥ 0, got {}", show(v))))
         }
     }
 
-    /// Every component finite; errors name the component (`key[i]`).
+    /// Every component finite and of magnitude at most [`MAX_MAGNITUDE`];
+    /// errors name the component (`key[i]`).
     pub fn finite_array<const N: usize>(
         &self,
         key: &str,
         v: [f64; N],
     ) -> Result<[f64; N], ConfigError> {
         for (i, c) in v.iter().enumerate() {
-            if !c.is_finite() {
-                return Err(self.error(
-                    format!("{key}[{i}]"),
-                    format!("must be a finite number, got {c}"),
-                ));
-            }
+            self.finite(&format!("{key}[{i}]"), *c)?;
         }
         Ok(v)
     }

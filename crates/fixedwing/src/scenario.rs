@@ -134,16 +134,17 @@ impl Scenario {
         goal: Vec3,
         shapes: Vec<Shape>,
     ) -> Result<Self, ConfigError> {
+        let c = Checker::new(name);
         let s = Self {
             name: name.to_string(),
             workspace,
             vehicle,
             start,
-            start_heading: start_heading.normalize(),
+            start_heading: start_direction(&c, start_heading)?,
             goal,
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
-        s.check_geometry(&Checker::new(name), start_heading)?;
+        s.check_geometry(&c)?;
         Ok(s)
     }
 
@@ -184,25 +185,18 @@ impl Scenario {
             workspace,
             vehicle,
             start,
-            start_heading: if heading.norm() > 0.0 {
-                heading.normalize()
-            } else {
-                heading
-            },
+            start_heading: start_direction(&c, heading)?,
             goal,
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
-        s.check_geometry(&c, heading)?;
+        s.check_geometry(&c)?;
         Ok(s)
     }
 
-    fn check_geometry(&self, c: &Checker, heading: Vec3) -> Result<(), ConfigError> {
+    fn check_geometry(&self, c: &Checker) -> Result<(), ConfigError> {
         let r = self.vehicle.safety_radius;
-        if heading.norm().is_nan() || heading.norm() <= 1e-12 {
-            return Err(c.error("start.heading", "must be a non-zero vector"));
-        }
         if let Some(climb) = self.vehicle.max_climb {
-            let pitch = yaw_pitch(&heading).1;
+            let pitch = yaw_pitch(&self.start_heading).1;
             if pitch.abs() > climb {
                 return Err(c.error(
                     "start.heading",
@@ -251,9 +245,19 @@ impl Scenario {
     }
 }
 
+/// The unit initial heading (robustly normalised: any non-zero finite
+/// vector gives its direction, however large or small its components).
+fn start_direction(c: &Checker, heading: Vec3) -> Result<Vec3, ConfigError> {
+    kinoplan_geom::unit(&heading)
+        .ok_or_else(|| c.error("start.heading", "must be a non-zero finite vector"))
+}
+
 fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
     c.finite_array(key, v).map(Vec3::from)
 }
+
+/// The shortest axis a cylinder or capsule obstacle may have, m.
+pub const MIN_AXIS_LENGTH: f64 = 1e-6;
 
 fn vehicle(c: &Checker, v: &VehicleTable) -> Result<Vehicle, ConfigError> {
     let speed = c.positive("vehicle.speed", v.speed)?;
@@ -312,6 +316,48 @@ fn vehicle(c: &Checker, v: &VehicleTable) -> Result<Vehicle, ConfigError> {
         max_climb,
         safety_radius,
     };
+    // Derived quantities: every one finite and in range, else name the
+    // inputs that produced it.
+    let inputs = match v.bank_angle_deg {
+        Some(_) => "vehicle.speed, vehicle.bank_angle_deg",
+        None => "vehicle.min_turn_radius",
+    };
+    if !(min_turn_radius.is_finite() && min_turn_radius > 0.0) {
+        return Err(c.error(
+            if v.bank_angle_deg.is_some() {
+                "vehicle.bank_angle_deg"
+            } else {
+                "vehicle.min_turn_radius"
+            },
+            format!(
+                "the minimum turn radius R_min from {inputs} is {}, not a positive finite length",
+                kinoplan_config::show(min_turn_radius)
+            ),
+        ));
+    }
+    let step = out.step();
+    if !(step.is_finite() && step > 0.0) {
+        return Err(c.error(
+            "vehicle.sample_time",
+            format!(
+                "the step r_s = vehicle.speed · vehicle.sample_time = {} is not a positive finite length",
+                kinoplan_config::show(step)
+            ),
+        ));
+    }
+    let (theta, phi) = (out.theta_max(), out.phi_max());
+    if !(theta.is_finite() && theta > 0.0 && phi.is_finite() && phi > 0.0) {
+        return Err(c.error(
+            "vehicle.sample_time",
+            format!(
+                "the turn limits θ_max = r_s / R_min = {} rad and φ_max = θ_max / c = {} rad \
+                 (from vehicle.speed, vehicle.sample_time, {inputs}, vehicle.vertical_turn_divisor) \
+                 must be positive and finite",
+                kinoplan_config::show(theta),
+                kinoplan_config::show(phi)
+            ),
+        ));
+    }
     if out.theta_max() >= std::f64::consts::PI {
         return Err(c.error(
             "vehicle.min_turn_radius",
@@ -346,8 +392,14 @@ fn obstacle(c: &Checker, i: usize, o: &ObstacleTable) -> Result<Shape, ConfigErr
         ObstacleTable::Cylinder { a, b, radius } | ObstacleTable::Capsule { a, b, radius } => {
             let (a, b) = (vec3(c, &k("a"), *a)?, vec3(c, &k("b"), *b)?);
             let radius = c.positive(&k("radius"), *radius)?;
-            if (b - a).norm() <= 0.0 {
-                return Err(c.error(k("b"), "must differ from a (zero-length axis)"));
+            if (b - a).norm() < MIN_AXIS_LENGTH {
+                return Err(c.error(
+                    k("b"),
+                    format!(
+                        "must be at least {MIN_AXIS_LENGTH} m from a (the axis is {} m long)",
+                        kinoplan_config::show((b - a).norm())
+                    ),
+                ));
             }
             if matches!(o, ObstacleTable::Cylinder { .. }) {
                 Shape::Cylinder(Cylinder { a, b, radius })

@@ -42,8 +42,47 @@ pub mod shapes;
 pub use obstacles::{Nearest, ObstacleId, ObstacleSet};
 pub use shapes::{Aabb, Capsule, Cylinder, Obb, Shape, SignedDistance, Sphere, WorkspaceBox};
 
+/// The unit vector along `v`, or `None` when `v` is zero or not finite.
+///
+/// Robust for any finite components: `v` is first divided by its largest
+/// component's magnitude, so neither the squares of huge components (1e200)
+/// overflow nor those of tiny ones (1e-200) underflow, as `v.normalize()`
+/// would (giving a zero or NaN vector).
+pub fn unit(v: &Vec3) -> Option<Vec3> {
+    let m = v.amax();
+    if !m.is_finite() || m == 0.0 {
+        return None;
+    }
+    let w = v / m;
+    Some(w / w.norm())
+}
+
+
 /// A point or vector in 3D, `f64` components.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
 /// A 3×3 rotation matrix (columns are the rotated frame's axes).
 pub type Mat3 = nalgebra::Matrix3<f64>;
+
+#[cfg(test)]
+mod unit_tests {
+    use super::{Vec3, unit};
+
+    #[test]
+    fn unit_survives_extreme_components() {
+        for v in [
+            Vec3::new(0.0, 1e200, 0.0),
+            Vec3::new(1e160, 1e160, 0.0),
+            Vec3::new(1e-200, 0.0, -1e-200),
+            Vec3::new(3.0, 4.0, 0.0),
+        ] {
+            let u = unit(&v).unwrap();
+            assert!((u.norm() - 1.0).abs() < 1e-15, "{v:?}");
+            assert!(u.dot(&(v / v.amax())) > 0.0, "along {v:?}");
+            assert!(u.cross(&(v / v.amax())).norm() < 1e-15, "parallel to {v:?}");
+        }
+        assert!(unit(&Vec3::zeros()).is_none());
+        assert!(unit(&Vec3::new(f64::NAN, 0.0, 0.0)).is_none());
+        assert!(unit(&Vec3::new(f64::INFINITY, 0.0, 0.0)).is_none());
+    }
+}

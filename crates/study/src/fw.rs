@@ -72,12 +72,15 @@ impl FppConfig {
     }
 
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
-        if self.motion_points == 0 {
-            return Err(c.error("fpp.motion_points", "must be ≥ 1"));
-        }
-        if self.max_nodes == 0 {
-            return Err(c.error("fpp.max_nodes", "must be ≥ 1"));
-        }
+        check_count(
+            c,
+            "fpp.motion_points",
+            self.motion_points,
+            1,
+            MAX_MOTION_POINTS,
+        )?;
+        check_count(c, "fpp.max_nodes", self.max_nodes, 1, MAX_NODES)?;
+        check_count(c, "fpp.max_restarts", self.max_restarts, 0, MAX_RESTARTS)?;
         check_time_limit(c, "fpp.time_limit_s", self.time_limit_s)?;
         if let Some(d) = self.merge_distance_m {
             c.non_negative("fpp.merge_distance_m", d)?;
@@ -105,7 +108,8 @@ pub struct RrtStarConfig {
     /// Samples drawn per attempt before giving up on filling the tree
     /// (default 20 × `max_nodes`).
     pub max_samples: Option<usize>,
-    /// Optional wall-clock bound over all attempts, s.
+    /// Wall-clock bound over all attempts, s (default 10 s, a safety net:
+    /// the budgets are the node, sample and re-run counts).
     pub time_limit_s: Option<f64>,
 }
 
@@ -117,7 +121,7 @@ impl Default for RrtStarConfig {
             max_reruns: 100,
             neighbor_radius_m: None,
             max_samples: None,
-            time_limit_s: None,
+            time_limit_s: Some(10.0),
         }
     }
 }
@@ -130,13 +134,17 @@ impl RrtStarConfig {
             goal_bias: self.goal_bias,
             max_reruns: self.max_reruns,
             neighbor_radius: self.neighbor_radius_m.unwrap_or(v.step()),
-            max_samples: self.max_samples.unwrap_or(20 * self.max_nodes),
+            max_samples: self
+                .max_samples
+                .unwrap_or(self.max_nodes.saturating_mul(20).min(MAX_SAMPLES)),
         }
     }
 
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
-        if self.max_nodes < 2 {
-            return Err(c.error("rrtstar.max_nodes", "must be ≥ 2"));
+        check_count(c, "rrtstar.max_nodes", self.max_nodes, 2, MAX_NODES)?;
+        check_count(c, "rrtstar.max_reruns", self.max_reruns, 0, MAX_RESTARTS)?;
+        if let Some(n) = self.max_samples {
+            check_count(c, "rrtstar.max_samples", n, 1, MAX_SAMPLES)?;
         }
         let b = c.finite("rrtstar.goal_bias", self.goal_bias)?;
         if !(0.0..=1.0).contains(&b) {
@@ -146,9 +154,31 @@ impl RrtStarConfig {
             c.positive("rrtstar.neighbor_radius_m", n)?;
         }
         check_time_limit(c, "rrtstar.time_limit_s", self.time_limit_s)?;
-        if self.max_samples == Some(0) {
-            return Err(c.error("rrtstar.max_samples", "must be ≥ 1"));
-        }
+        Ok(())
+    }
+}
+
+/// The most motion points per expansion (`fpp.motion_points`).
+pub const MAX_MOTION_POINTS: usize = 1024;
+/// The most tree nodes (`fpp.max_nodes`, `rrtstar.max_nodes`).
+pub const MAX_NODES: usize = 10_000_000;
+/// The most restarts or re-runs (`fpp.max_restarts`, `rrtstar.max_reruns`).
+pub const MAX_RESTARTS: usize = 1_000_000;
+/// The most samples per RRT* attempt (`rrtstar.max_samples`).
+pub const MAX_SAMPLES: usize = 200_000_000;
+
+fn check_count(
+    c: &Checker,
+    key: &str,
+    v: usize,
+    min: usize,
+    max: usize,
+) -> Result<(), ConfigError> {
+    if v < min {
+        Err(c.error(key, format!("must be ≥ {min}, got {v}")))
+    } else if v > max {
+        Err(c.error(key, format!("must be at most {max}, got {v}")))
+    } else {
         Ok(())
     }
 }
@@ -159,7 +189,10 @@ fn check_time_limit(c: &Checker, key: &str, limit: Option<f64>) -> Result<(), Co
         if t > MAX_TIME_LIMIT_S {
             return Err(c.error(
                 key,
-                format!("must be at most {MAX_TIME_LIMIT_S} s, got {t}"),
+                format!(
+                    "must be at most {MAX_TIME_LIMIT_S} s, got {}",
+                    kinoplan_config::show(t)
+                ),
             ));
         }
     }

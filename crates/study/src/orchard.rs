@@ -416,10 +416,11 @@ impl Orchard {
                 let a = mm(Vec3::from(c.finite_array(&format!("{key}.start_mm"), s)?));
                 let b = mm(Vec3::from(c.finite_array(&format!("{key}.end_mm"), e)?));
                 let d = c.positive(&format!("{key}.diameter_mm"), dia)?;
-                if (b - a).norm() <= 0.0 {
-                    return Err(
-                        c.error(format!("{key}.end_mm"), "has zero length (equals start_mm)")
-                    );
+                if (b - a).norm() < 1e-6 {
+                    return Err(c.error(
+                        format!("{key}.end_mm"),
+                        "must be at least 0.001 mm from start_mm (zero-length axis)",
+                    ));
                 }
                 Ok(Cylinder {
                     a,

@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
-use kinoplan_cli::io::write_atomic;
+use kinoplan_cli::io::{check_writable, is_stdout, one_stdout, write_outputs};
 use kinoplan_cli::tourdoc;
 use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
@@ -117,14 +117,18 @@ fn rows(p: &Pose) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn print_matrix(label: &str, p: &Pose) {
-    println!("{label}:");
+fn print_matrix(label: &str, p: &Pose) -> Result<()> {
+    kinoplan_cli::outln!("{label}:")?;
     for r in rows(p) {
-        println!(
+        kinoplan_cli::outln!(
             "  [{:>10.6} {:>10.6} {:>10.6} {:>10.6}]",
-            r[0], r[1], r[2], r[3]
-        );
+            r[0],
+            r[1],
+            r[2],
+            r[3]
+        )?;
     }
+    Ok(())
 }
 
 fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
@@ -141,13 +145,13 @@ fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
             "tcp": rows(&f.tcp),
             "frames": f.joints.iter().map(rows).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        kinoplan_cli::outln!("{}", serde_json::to_string_pretty(&doc)?)?;
     } else {
-        println!("{} at q = {q:?} rad", r.name);
-        print_matrix("flange (m)", f.flange());
-        print_matrix("tcp (m)", &f.tcp);
+        kinoplan_cli::outln!("{} at q = {q:?} rad", r.name)?;
+        print_matrix("flange (m)", f.flange())?;
+        print_matrix("tcp (m)", &f.tcp)?;
         if !r.within_limits(&q) {
-            println!("note: the configuration is outside the joint limits");
+            kinoplan_cli::outln!("note: the configuration is outside the joint limits")?;
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -221,9 +225,9 @@ fn ik(
             "solutions": list,
             "branches": branches,
         });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        kinoplan_cli::outln!("{}", serde_json::to_string_pretty(&doc)?)?;
     } else {
-        println!(
+        kinoplan_cli::outln!(
             "{}: {} solution(s) for the {} pose{}",
             r.name,
             list.len(),
@@ -233,18 +237,18 @@ fn ik(
             } else {
                 ""
             }
-        );
+        )?;
         for (b, res) in IkBranch::all().iter().zip(&sols.branches) {
             match res {
-                Ok(q) => println!(
+                Ok(q) => kinoplan_cli::outln!(
                     "  {:<28} [{}]",
                     b.label(),
                     q.iter()
                         .map(|v| format!("{v:>9.5}"))
                         .collect::<Vec<_>>()
                         .join(", ")
-                ),
-                Err(e) => println!("  {:<28} none: {e}", b.label()),
+                )?,
+                Err(e) => kinoplan_cli::outln!("  {:<28} none: {e}", b.label())?,
             }
         }
     }
@@ -286,10 +290,11 @@ struct PruneArgs {
     /// Print the JSON document instead of the table.
     #[arg(long)]
     json: bool,
-    /// Write the JSON document here.
+    /// Write the JSON document here (`-`: standard output).
     #[arg(long)]
     output: Option<PathBuf>,
-    /// Draw the tree and the paths (three orthographic views) here.
+    /// Draw the tree and the paths (three orthographic views) here (`-`:
+    /// standard output).
     #[arg(long)]
     svg: Option<PathBuf>,
 }
@@ -340,8 +345,7 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     if trials == 0 {
         bail!("--trials: must be at least 1");
     }
-    kinoplan_cli::io::check_writable(&a.output, "--output")?;
-    kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
+    check_outputs(a.json, &a.output, &a.svg)?;
     let studies: Vec<_> = ids
         .iter()
         .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed, &options))
@@ -352,17 +356,18 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     };
     let doc = armdoc::document(&names, &options, a.seed, trials, &studies);
     let json = serde_json::to_string_pretty(&doc)? + "\n";
-    if let Some(out) = &a.output {
-        write_atomic(out, json.as_bytes())?;
-    }
-    if let Some(out) = &a.svg {
-        kinoplan_cli::svg_arm::write_figure(out, &scene, &robot, &options.home.1, &studies)?;
-    }
-    if a.json {
-        print!("{json}");
-    } else {
-        print!("{}", armdoc::table(&doc));
-    }
+    let svg = match &a.svg {
+        Some(_) => Some(kinoplan_cli::svg_arm::render_figure(
+            &scene,
+            &robot,
+            &options.home.1,
+            &studies,
+        )?),
+        None => None,
+    };
+    emit_outputs(a.json, &a.output, &json, &a.svg, svg.as_deref(), || {
+        armdoc::table(&doc)
+    })?;
     let any_path = studies
         .iter()
         .any(|s| s.trials.iter().flatten().any(|m| m.success));
@@ -400,10 +405,11 @@ struct TourArgs {
     /// Print the JSON document instead of the summary.
     #[arg(long)]
     json: bool,
-    /// Write the JSON document here.
+    /// Write the JSON document here (`-`: standard output).
     #[arg(long)]
     output: Option<PathBuf>,
-    /// Draw the tree and the tour (three orthographic views) here.
+    /// Draw the tree and the tour (three orthographic views) here (`-`:
+    /// standard output).
     #[arg(long)]
     svg: Option<PathBuf>,
 }
@@ -411,8 +417,7 @@ struct TourArgs {
 fn tour(a: TourArgs) -> Result<ExitCode> {
     let (scene, robot, ids, options) =
         setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
-    kinoplan_cli::io::check_writable(&a.output, "--output")?;
-    kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
+    check_outputs(a.json, &a.output, &a.svg)?;
     let t0 = std::time::Instant::now();
     let prepared: Vec<_> = ids
         .iter()
@@ -430,10 +435,8 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
     };
     let doc = tourdoc::document(&names, &options, a.seed, &studies, &planned, ms);
     let json = serde_json::to_string_pretty(&doc)? + "\n";
-    if let Some(out) = &a.output {
-        write_atomic(out, json.as_bytes())?;
-    }
-    if let (Some(out), Ok(t)) = (&a.svg, &planned) {
+    let mut svg = None;
+    if let (Some(_), Ok(t)) = (&a.svg, &planned) {
         let targets: Vec<_> = t
             .cuts
             .iter()
@@ -457,26 +460,66 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
                 &t.path[leg.start_index..=end],
             ));
         }
-        kinoplan_cli::svg_arm::draw(
-            out,
+        svg = Some(kinoplan_cli::svg_arm::draw(
             &scene,
             &robot,
             &options.home.1,
             &targets,
             &curves,
             "the tour's TCP path",
-        )?;
+        )?);
     }
-    if a.json {
-        print!("{json}");
-    } else {
-        print!("{}", tourdoc::table(&doc));
-    }
+    emit_outputs(a.json, &a.output, &json, &a.svg, svg.as_deref(), || {
+        tourdoc::table(&doc)
+    })?;
     match &planned {
         Ok(_) => Ok(ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("planarm: {e}");
             Ok(ExitCode::from(1))
         }
+    }
+}
+
+/// At most one output on standard output, and every output path writable,
+/// before any work.
+fn check_outputs(json: bool, output: &Option<PathBuf>, svg: &Option<PathBuf>) -> Result<()> {
+    let stdout = |p: &Option<PathBuf>| p.as_deref().is_some_and(is_stdout);
+    one_stdout(&[
+        ("--json", json),
+        ("--output -", stdout(output)),
+        ("--svg -", stdout(svg)),
+    ])?;
+    check_writable(output, "--output")?;
+    check_writable(svg, "--svg")
+}
+
+/// Write the document and the figure where asked (all or none), then the
+/// document (`--json`) or the human table on standard output, unless a file
+/// option took it.
+fn emit_outputs(
+    json_flag: bool,
+    output: &Option<PathBuf>,
+    json: &str,
+    svg_path: &Option<PathBuf>,
+    svg: Option<&str>,
+    table: impl FnOnce() -> String,
+) -> Result<()> {
+    let mut outputs: Vec<(&std::path::Path, &[u8])> = Vec::new();
+    if let Some(out) = output {
+        outputs.push((out, json.as_bytes()));
+    }
+    if let (Some(out), Some(svg)) = (svg_path, svg) {
+        outputs.push((out, svg.as_bytes()));
+    }
+    write_outputs(&outputs)?;
+    let taken =
+        output.as_deref().is_some_and(is_stdout) || svg_path.as_deref().is_some_and(is_stdout);
+    if taken {
+        Ok(())
+    } else if json_flag {
+        kinoplan_cli::out!("{json}")
+    } else {
+        kinoplan_cli::out!("{}", table())
     }
 }

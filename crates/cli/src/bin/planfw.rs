@@ -10,8 +10,9 @@ use anyhow::{Context, Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
-use kinoplan_cli::io::write_atomic;
-use kinoplan_cli::svg_fw::write_figure;
+use kinoplan_cli::io::{check_writable, is_stdout, one_stdout, write_outputs};
+use kinoplan_cli::outln;
+use kinoplan_cli::svg_fw::render_figure;
 use kinoplan_fixedwing::{PathReport, Vehicle, validate};
 use kinoplan_plan::PlanError;
 use kinoplan_study::fw::{self, FwPlanner, FwScenario};
@@ -45,7 +46,7 @@ fn planner_parser() -> impl TypedValueParser<Value = FwPlanner> {
 
 #[derive(clap::Args)]
 struct PlanArgs {
-    /// Scenario file (TOML).
+    /// Scenario file (TOML; `-`: standard input).
     #[arg(long)]
     config: PathBuf,
     /// Which planner.
@@ -54,10 +55,11 @@ struct PlanArgs {
     /// Seed of the ChaCha8 random generator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the result document here.
+    /// Write the result document here (`-`: standard output).
     #[arg(long)]
     output: Option<PathBuf>,
-    /// Write the figure (top view, altitude, turns, clearance) here.
+    /// Write the figure (top view, altitude, turns, clearance) here (`-`:
+    /// standard output).
     #[arg(long)]
     svg: Option<PathBuf>,
     /// Print the result document to stdout instead of the summary.
@@ -70,10 +72,11 @@ struct PlanArgs {
 
 #[derive(clap::Args)]
 struct CheckArgs {
-    /// Scenario file (TOML).
+    /// Scenario file (TOML; `-`: standard input).
     #[arg(long)]
     config: PathBuf,
-    /// Result document written by `planfw plan --output`.
+    /// Result document written by `planfw plan --output` (`-`: standard
+    /// input).
     #[arg(long)]
     path: PathBuf,
 }
@@ -110,8 +113,14 @@ fn against_limits(report: &PathReport, v: &Vehicle, d: usize) -> String {
 fn plan(a: PlanArgs) -> Result<ExitCode> {
     let file = FwScenario::load(&a.config)?;
     let s = &file.scenario;
-    kinoplan_cli::io::check_writable(&a.output, "--output")?;
-    kinoplan_cli::io::check_writable(&a.svg, "--svg")?;
+    let stdout = |p: &Option<PathBuf>| p.as_deref().is_some_and(is_stdout);
+    one_stdout(&[
+        ("--json", a.json),
+        ("--output -", stdout(&a.output)),
+        ("--svg -", stdout(&a.svg)),
+    ])?;
+    check_writable(&a.output, "--output")?;
+    check_writable(&a.svg, "--svg")?;
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
         scenario: s.name.clone(),
@@ -177,20 +186,30 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
         }
     }
     let json = serde_json::to_string_pretty(&doc)? + "\n";
+    let svg = match (&a.svg, &figure) {
+        (Some(_), Some((path, report))) => {
+            let title = format!(
+                "{}: {} (seed {}), {:.1} m",
+                s.name, doc.planner, a.seed, report.length
+            );
+            Some(render_figure(s, path, report, &title)?)
+        }
+        _ => None,
+    };
+    let mut outputs: Vec<(&std::path::Path, &[u8])> = Vec::new();
     if let Some(out) = &a.output {
-        write_atomic(out, json.as_bytes())?;
+        outputs.push((out, json.as_bytes()));
     }
-    if let (Some(out), Some((path, report))) = (&a.svg, &figure) {
-        let title = format!(
-            "{}: {} (seed {}), {:.1} m",
-            s.name, doc.planner, a.seed, report.length
-        );
-        write_figure(out, s, path, report, &title)?;
+    if let (Some(out), Some(svg)) = (&a.svg, &svg) {
+        outputs.push((out, svg.as_bytes()));
     }
-    if a.json {
-        print!("{json}");
+    write_outputs(&outputs)?;
+    if stdout(&a.output) || stdout(&a.svg) {
+        // Standard output holds that file and nothing else.
+    } else if a.json {
+        kinoplan_cli::out!("{json}")?;
     } else if let Some((_, report)) = &figure {
-        println!(
+        outln!(
             "{}: {} found a path of {:.1} m with {} waypoints in {:.3} ms ({} iterations, {} nodes, {} restarts/re-runs)",
             s.name,
             doc.planner,
@@ -200,9 +219,9 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             doc.iterations,
             doc.nodes,
             doc.restarts
-        );
+        )?;
         if let Some(sd) = &doc.simplify {
-            println!(
+            outln!(
                 "shortcutting: {:.1} m → {:.1} m ({:.1}% shorter), {} → {} waypoints, {:.3} ms",
                 sd.length_before_m,
                 sd.length_after_m,
@@ -210,9 +229,9 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 sd.waypoints_before,
                 doc.waypoints.len(),
                 sd.simplify_time_ms
-            );
+            )?;
         }
-        println!("flyable: {}", against_limits(report, &s.vehicle, 2));
+        outln!("flyable: {}", against_limits(report, &s.vehicle, 2))?;
     }
     if doc.success {
         Ok(ExitCode::SUCCESS)
@@ -230,17 +249,17 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
     let scenario = FwScenario::load(&a.config)?.scenario;
     let s = &scenario;
     let file = a.path.display().to_string();
-    let text = std::fs::read_to_string(&a.path).with_context(|| format!("{file}: cannot read"))?;
+    let text = kinoplan_config::read_text(&a.path)?;
     let doc: FwPlanDoc =
         serde_json::from_str(&text).with_context(|| format!("{file}: not a {SCHEMA} document"))?;
     if doc.schema != SCHEMA {
         bail!("{file}: schema: expected {SCHEMA:?}, got {:?}", doc.schema);
     }
     if !doc.success {
-        println!(
+        outln!(
             "{file}: the document reports no path ({})",
             doc.reason.as_deref().unwrap_or("no reason given")
-        );
+        )?;
         return Ok(ExitCode::from(1));
     }
     let points = doc.points();
@@ -274,19 +293,19 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
             None => problems.push(format!("{key}: missing")),
         }
     }
-    println!(
+    outln!(
         "{file}: {} waypoints, length {:.3} m, {}",
         points.len(),
         report.length,
         against_limits(&report, &s.vehicle, 4)
-    );
+    )?;
     if problems.is_empty() {
-        println!("flyable: yes");
+        outln!("flyable: yes")?;
         Ok(ExitCode::SUCCESS)
     } else {
-        println!("flyable: no");
+        outln!("flyable: no")?;
         for p in &problems {
-            println!("  {p}");
+            outln!("  {p}")?;
         }
         Ok(ExitCode::from(1))
     }

@@ -90,7 +90,9 @@ pub struct Tree<'a> {
 impl<'a> Tree<'a> {
     /// A tree holding only the start, entered with the initial heading.
     pub fn new(s: &'a Scenario, capacity: usize) -> Self {
-        let mut kd = KdTree::with_capacity(capacity);
+        // Grown as needed beyond a modest start: `capacity` comes from a
+        // user's node budget.
+        let mut kd = KdTree::with_capacity(capacity.min(1 << 16));
         kd.insert(s.start.into(), 0);
         Self {
             space: FwSpace::new(s),
