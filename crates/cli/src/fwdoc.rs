@@ -79,3 +79,33 @@ impl FwPlanDoc {
         self.max_pitch_step_deg = Some(report.max_pitch_step().to_degrees());
     }
 }
+
+/// Read a plan document's `text` (from `file`, for messages): valid JSON of
+/// this schema, a successful plan with at least two waypoints, every
+/// coordinate at most [`kinoplan_config::MAX_MAGNITUDE`] in magnitude.
+/// Errors are one line naming the file and the key.
+pub fn read_document(file: &str, text: &str) -> anyhow::Result<FwPlanDoc> {
+    use anyhow::{Context, bail};
+    let doc: FwPlanDoc =
+        serde_json::from_str(text).with_context(|| format!("{file}: not a {SCHEMA} document"))?;
+    if doc.schema != SCHEMA {
+        bail!("{file}: schema: expected {SCHEMA:?}, got {:?}", doc.schema);
+    }
+    if doc.success && doc.waypoints.len() < 2 {
+        bail!(
+            "{file}: waypoints: a successful plan has at least 2 (start and destination), got {}",
+            doc.waypoints.len()
+        );
+    }
+    for (i, w) in doc.waypoints.iter().enumerate() {
+        for (j, c) in w.iter().enumerate() {
+            if c.abs() > kinoplan_config::MAX_MAGNITUDE {
+                bail!(
+                    "{file}: waypoints[{i}][{j}]: must be at most 1e9 in magnitude, got {}",
+                    kinoplan_config::show(*c)
+                );
+            }
+        }
+    }
+    Ok(doc)
+}

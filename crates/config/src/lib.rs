@@ -33,13 +33,13 @@ pub use toml::Table;
 /// units (m, mm, s, degrees, …). Far beyond any physical scene, and small
 /// enough that squares and products of a few of them stay finite, so no
 /// derived quantity overflows.
-pub const MAX_MAGNITUDE: f64 = 1e9;
+pub const MAX_MAGNITUDE: f64 = 1e9; // the messages say 1e9
 
 /// `v` as a message shows it: plain for ordinary values, in exponent form
-/// beyond 1e15 or below 1e-6 (a 300-digit number is not a one-line message).
+/// from 1e9 or below 1e-6 (a 300-digit number is not a one-line message).
 pub fn show(v: f64) -> String {
     let a = v.abs();
-    if a != 0.0 && a.is_finite() && !(1e-6..1e15).contains(&a) {
+    if a != 0.0 && a.is_finite() && !(1e-6..1e9).contains(&a) {
         format!("{v:e}")
     } else {
         format!("{v}")
@@ -237,11 +237,7 @@ impl<'a> Checker<'a> {
         } else if v.abs() > MAX_MAGNITUDE {
             Err(self.error(
                 key,
-                format!(
-                    "must be at most {} in magnitude, got {}",
-                    show(MAX_MAGNITUDE),
-                    show(v)
-                ),
+                format!("must be at most 1e9 in magnitude, got {}", show(v)),
             ))
         } else {
             Ok(v)

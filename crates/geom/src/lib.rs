@@ -57,7 +57,6 @@ pub fn unit(v: &Vec3) -> Option<Vec3> {
     Some(w / w.norm())
 }
 
-
 /// A point or vector in 3D, `f64` components.
 pub type Vec3 = nalgebra::Vector3<f64>;
 

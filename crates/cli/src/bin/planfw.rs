@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
@@ -250,11 +250,7 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
     let s = &scenario;
     let file = a.path.display().to_string();
     let text = kinoplan_config::read_text(&a.path)?;
-    let doc: FwPlanDoc =
-        serde_json::from_str(&text).with_context(|| format!("{file}: not a {SCHEMA} document"))?;
-    if doc.schema != SCHEMA {
-        bail!("{file}: schema: expected {SCHEMA:?}, got {:?}", doc.schema);
-    }
+    let doc = kinoplan_cli::fwdoc::read_document(&file, &text)?;
     if !doc.success {
         outln!(
             "{file}: the document reports no path ({})",
