@@ -74,8 +74,34 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// RRT* as its tree grows: one tree of 10 000 and one of 80 000 nodes in
+/// scenario 1 (no goal bias, seed 1); per-sample cost = time / samples.
+fn growth(c: &mut Criterion) {
+    let file = FwScenario::load(&config("scenario1.toml")).unwrap();
+    let s = &file.scenario;
+    let mut g = c.benchmark_group("rrtstar_growth");
+    g.sample_size(10);
+    for n in [10_000usize, 80_000] {
+        let set = rrtstar::RrtStarSettings {
+            max_nodes: n,
+            goal_bias: 0.0,
+            max_reruns: 0,
+            neighbor_radius: s.vehicle.step(),
+            max_samples: 100 * n,
+        };
+        g.bench_function(format!("{n}_nodes"), |b| {
+            b.iter(|| {
+                let mut rng = ChaCha8Rng::seed_from_u64(1);
+                rrtstar::grow(black_box(s), &set, &mut rng, &Termination::none()).1
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches, arm_benches);
+criterion_group!(growth_benches, growth);
+criterion_main!(benches, growth_benches, arm_benches);
 
 mod arm {
     use super::*;
