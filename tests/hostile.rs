@@ -246,13 +246,13 @@ fn devices_fifos_and_huge_files_are_refused_without_reading_them() {
     let huge = d.join("huge.toml");
     std::fs::File::create(&huge)
         .unwrap()
-        .set_len(65 << 20)
+        .set_len(129 << 20)
         .unwrap();
     for (input, needle) in [
         (PathBuf::from("/dev/zero"), "not a regular file"),
         (fifo.clone(), "not a regular file"),
         (d.clone(), "a directory"),
-        (huge.clone(), "64 MiB"),
+        (huge.clone(), "128 MiB"),
     ] {
         let t = std::time::Instant::now();
         let o = planfw()

@@ -62,8 +62,9 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// The largest input file read, bytes (64 MiB).
-pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+/// The largest input file read, bytes (128 MiB: a scenario of about 1.7
+/// million spheres).
+pub const MAX_INPUT_BYTES: u64 = 128 << 20;
 
 /// Read an input file as UTF-8 text, naming `path` in the error; `-` reads
 /// standard input. Only regular files (or a symbolic link to one) are read,
@@ -159,6 +160,99 @@ pub fn parse_table(file: &str, text: &str) -> Result<Table, ConfigError> {
         let key = line.map_or("(syntax)".to_string(), |l| format!("line {l}"));
         err(key, format!("TOML syntax error: {}", one_line(e.message())))
     })
+}
+
+/// A file's text with its `[[key]]` tables taken out: what
+/// [`split_array_tables`] returns.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SplitText {
+    /// The rest of the file, every line of a taken table blanked (so line
+    /// numbers are the file's).
+    pub rest: String,
+    /// Each `[[key]]` table: the line of its header (1-based) and its text,
+    /// header included.
+    pub tables: Vec<(usize, std::ops::Range<usize>)>,
+}
+
+/// Take the `[[key]]` tables (e.g. `[[obstacles]]`) out of TOML `text`, to
+/// be read one at a time by [`parse_array_table`]: the TOML reader keeps a
+/// whole document in a model of about 3 KB per small table, so a scenario of
+/// 10⁶ obstacles read as one document needs gigabytes, while read table by
+/// table it needs only its typed values. `None` when the text has no such
+/// table, or when a multi-line string could hide a header (then the file is
+/// read as one document, as before).
+pub fn split_array_tables(text: &str, key: &str) -> Option<SplitText> {
+    if text.contains("\"\"\"") || text.contains("'''") {
+        return None;
+    }
+    let header = format!("[[{key}]]");
+    let uncommented = |line: &str| line.split('#').next().unwrap_or("").trim().to_string();
+    let is_header = |line: &str| uncommented(line) == header;
+    // A table header: `[name]` or `[[name]]` alone on its line (an element
+    // of a multi-line array has a comma or sits inside its array's lines).
+    let starts_table = |line: &str| {
+        let l = uncommented(line);
+        l.starts_with('[') && l.ends_with(']') && !l.contains(',')
+    };
+    let mut rest = String::with_capacity(text.len() / 8);
+    let mut tables = Vec::new();
+    let mut current: Option<(usize, usize)> = None;
+    let mut offset = 0;
+    for (i, line) in text.split_inclusive('\n').enumerate() {
+        if starts_table(line) {
+            if let Some((l, from)) = current.take() {
+                tables.push((l, from..offset));
+            }
+            if is_header(line) {
+                current = Some((i + 1, offset));
+            }
+        }
+        if current.is_some() {
+            rest.push('\n');
+        } else {
+            rest.push_str(line);
+        }
+        offset += line.len();
+    }
+    if let Some((l, from)) = current {
+        tables.push((l, from..text.len()));
+    }
+    (!tables.is_empty()).then_some(SplitText { rest, tables })
+}
+
+/// Read one `[[key]]` table of a [`split_array_tables`] result into `T`:
+/// `text` is the table's text, `line` its header's line in the file and
+/// `index` its place among the `[[key]]` tables. Errors name the file's line
+/// and the key path `key[index].…`, as reading the whole file would.
+pub fn parse_array_table<T: DeserializeOwned>(
+    file: &str,
+    text: &str,
+    line: usize,
+    key: &str,
+    index: usize,
+) -> Result<T, ConfigError> {
+    let mut table: Table = toml::from_str(text).map_err(|e| {
+        let l = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + line);
+        ConfigError {
+            file: file.to_string(),
+            key: l.map_or("(syntax)".to_string(), |l| format!("line {l}")),
+            problem: format!("TOML syntax error: {}", one_line(e.message())),
+        }
+    })?;
+    let prefix = format!("{key}[{index}]");
+    match table.remove(key) {
+        Some(toml::Value::Array(mut a)) if a.len() == 1 => match a.pop() {
+            Some(toml::Value::Table(t)) => from_table(file, t, &prefix),
+            _ => unreachable!("a [[key]] header makes a table"),
+        },
+        _ => Err(ConfigError {
+            file: file.to_string(),
+            key: prefix,
+            problem: "expected one table".into(),
+        }),
+    }
 }
 
 /// Deserialize a table (or the value of one key of a file, `prefix` naming

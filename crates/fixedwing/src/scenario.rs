@@ -13,7 +13,9 @@
 //! clear every obstacle by the safety radius, the initial heading must be a
 //! non-zero vector within the climb bound, radii must be positive.
 
-use kinoplan_config::{Checker, ConfigError, Table, from_table, parse_table};
+use kinoplan_config::{
+    Checker, ConfigError, Table, from_table, parse_array_table, parse_table, split_array_tables,
+};
 use kinoplan_geom::{
     Aabb, Capsule, Cylinder, ObstacleId, ObstacleSet, Shape, SignedDistance, Sphere, Vec3,
     WorkspaceBox,
@@ -112,13 +114,46 @@ impl Scenario {
     /// Parse and validate problem TOML `text` (a scenario file without
     /// planner tables); `file` names it in errors.
     pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
-        Self::from_table(file, parse_table(file, text)?)
+        match split_array_tables(text, "obstacles") {
+            Some(split) => {
+                let table = parse_table(file, &split.rest)?;
+                Self::from_split(file, table, text, &split.tables)
+            }
+            None => Self::from_table(file, parse_table(file, text)?),
+        }
     }
 
     /// Validate the problem tables of a parsed scenario file (any planner
     /// tables already taken out); `file` names it in errors.
     pub fn from_table(file: &str, table: Table) -> Result<Self, ConfigError> {
         let raw: File = from_table(file, table, "")?;
+        Self::build(file, raw)
+    }
+
+    /// As [`Self::from_table`], the `[[obstacles]]` tables read one at a
+    /// time from `text` (`tables`: their header lines and ranges, from
+    /// [`kinoplan_config::split_array_tables`]), so that a file of 10⁶
+    /// obstacles is read in the memory of its typed values.
+    pub fn from_split(
+        file: &str,
+        table: Table,
+        text: &str,
+        tables: &[(usize, std::ops::Range<usize>)],
+    ) -> Result<Self, ConfigError> {
+        if table.contains_key("obstacles") {
+            return Err(Checker::new(file).error(
+                "obstacles",
+                "given both as [[obstacles]] tables and as a key",
+            ));
+        }
+        let mut raw: File = from_table(file, table, "")?;
+        raw.obstacles = tables
+            .iter()
+            .enumerate()
+            .map(|(i, (line, range))| {
+                parse_array_table(file, &text[range.clone()], *line, "obstacles", i)
+            })
+            .collect::<Result<_, _>>()?;
         Self::build(file, raw)
     }
 

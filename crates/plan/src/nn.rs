@@ -114,7 +114,11 @@ impl<const K: usize> KdTree<K> {
     }
 
     fn size_of(&self, n: u32) -> u32 {
-        if n == NONE { 0 } else { self.nodes[n as usize].size }
+        if n == NONE {
+            0
+        } else {
+            self.nodes[n as usize].size
+        }
     }
 
     /// Insert `point` with `item`.

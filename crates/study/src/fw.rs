@@ -6,7 +6,9 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use kinoplan_config::{Checker, ConfigError, parse_table, read_text, take_table};
+use kinoplan_config::{
+    Checker, ConfigError, parse_table, read_text, split_array_tables, take_table,
+};
 use kinoplan_fixedwing::{Scenario, Vec3, Vehicle};
 use kinoplan_plan::fw::fpp::{self, FppSettings, Merge};
 use kinoplan_plan::fw::rrtstar::{self, RrtStarSettings};
@@ -218,10 +220,16 @@ impl FwScenario {
 
     /// Parse and validate scenario TOML `text`; `file` names it in errors.
     pub fn from_toml_str(file: &str, text: &str) -> Result<Self, ConfigError> {
-        let mut table = parse_table(file, text)?;
+        // The [[obstacles]] tables are read one at a time (see
+        // `kinoplan_config::split_array_tables`).
+        let split = split_array_tables(text, "obstacles");
+        let mut table = parse_table(file, split.as_ref().map_or(text, |s| &s.rest))?;
         let fpp: FppConfig = take_table(file, &mut table, "fpp")?.unwrap_or_default();
         let rrtstar: RrtStarConfig = take_table(file, &mut table, "rrtstar")?.unwrap_or_default();
-        let scenario = Scenario::from_table(file, table)?;
+        let scenario = match &split {
+            Some(s) => Scenario::from_split(file, table, text, &s.tables)?,
+            None => Scenario::from_table(file, table)?,
+        };
         let c = Checker::new(file);
         fpp.check(&c)?;
         rrtstar.check(&c)?;
@@ -353,4 +361,59 @@ pub fn run(
         }
     });
     Ok(FwOutcome { plan, simplified })
+}
+
+#[cfg(test)]
+mod split_tests {
+    use super::*;
+
+    /// Reading `[[obstacles]]` table by table gives exactly what reading the
+    /// file as one document gives, errors included.
+    #[test]
+    fn tables_read_one_at_a_time_equal_the_whole_document() {
+        for name in ["scenario1.toml", "scenario2.toml"] {
+            let text = std::fs::read_to_string(kinoplan_testkit::config(name)).unwrap();
+            let split = FwScenario::from_toml_str(name, &text).unwrap();
+            let mut table = parse_table(name, &text).unwrap();
+            let _: Option<FppConfig> = take_table(name, &mut table, "fpp").unwrap();
+            let _: Option<RrtStarConfig> = take_table(name, &mut table, "rrtstar").unwrap();
+            let whole = Scenario::from_table(name, table).unwrap();
+            assert_eq!(
+                split.scenario.obstacles().shapes(),
+                whole.obstacles().shapes()
+            );
+            assert_eq!(split.scenario.start_heading, whole.start_heading);
+        }
+        // A planner table after the obstacles, and an error in the third
+        // obstacle: its key path and line are the whole file's.
+        let text = std::fs::read_to_string(kinoplan_testkit::config("scenario1.toml")).unwrap();
+        let moved = text.replacen("[rrtstar]", "[rrtstar_moved]", 1);
+        let (head, tail) = moved.split_once("[rrtstar_moved]").unwrap();
+        let (rrt, rest) = tail.split_once("\n\n").unwrap();
+        let reordered = format!("{head}{rest}\n[rrtstar]{rrt}\n");
+        let f = FwScenario::from_toml_str("r.toml", &reordered).unwrap();
+        assert_eq!(f.rrtstar.max_nodes, 1000);
+        let n = text.match_indices("\nradius = ").nth(2).unwrap().0 + 1;
+        let line = text[..n].matches('\n').count() + 1;
+        let bad = format!(
+            "{}radius = -1.0{}",
+            &text[..n],
+            &text[n..]
+                .split_once('\n')
+                .map(|(_, r)| format!("\n{r}"))
+                .unwrap()
+        );
+        let e = FwScenario::from_toml_str("b.toml", &bad).unwrap_err();
+        assert_eq!(e.key, "obstacles[2].radius", "{e}");
+        let broken = format!(
+            "{}radius = = 1{}",
+            &text[..n],
+            &text[n..]
+                .split_once('\n')
+                .map(|(_, r)| format!("\n{r}"))
+                .unwrap()
+        );
+        let e = FwScenario::from_toml_str("b.toml", &broken).unwrap_err();
+        assert_eq!(e.key, format!("line {line}"), "{e}");
+    }
 }
