@@ -5,6 +5,7 @@
 //!                        [--planners fpp,rrtstar] [--jobs N] [--out DIR]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
 //! cargo xtask home [--top N]
+//! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K]
 //! ```
 
 mod arm;
@@ -13,6 +14,7 @@ mod home;
 mod peers;
 mod plots;
 mod stats;
+mod stress;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -72,6 +74,22 @@ enum Cmd {
         #[arg(long, default_value_t = 10.0)]
         time_limit: f64,
     },
+    /// FPP against RRT* on generated stress scenarios (markdown report).
+    Stress {
+        /// How many scenarios.
+        #[arg(long, default_value_t = 1000)]
+        scenarios: u64,
+        /// Index of the first.
+        #[arg(long, default_value_t = 0)]
+        first: u64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Override `fpp.resample_closed` (0: FPP as before its restarts
+        /// explored beyond the paper).
+        #[arg(long)]
+        fpp_resample: Option<usize>,
+    },
     /// Reconstruct the pruning paper's home configuration (markdown report).
     Home {
         /// Candidates listed.
@@ -111,6 +129,12 @@ fn run(cli: Cli) -> Result<()> {
             time_limit,
         } => peers::peers(&scenario, runs, time_limit),
         Cmd::Home { top } => home::home(top),
+        Cmd::Stress {
+            scenarios,
+            first,
+            jobs,
+            fpp_resample,
+        } => stress::stress(scenarios, first, jobs, fpp_resample),
     }
 }
 

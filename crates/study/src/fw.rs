@@ -39,6 +39,10 @@ pub struct FppConfig {
     pub merge_distance_m: Option<f64>,
     /// Merge heading difference, degrees (default θ_max / 2).
     pub merge_heading_deg: Option<f64>,
+    /// From the first restart on, a node whose motion points are used up
+    /// draws fresh ones up to this many times before it is closed (beyond
+    /// the paper; `fpp-exact` never does; 0 turns it off).
+    pub resample_closed: usize,
 }
 
 impl Default for FppConfig {
@@ -51,6 +55,7 @@ impl Default for FppConfig {
             node_merging: true,
             merge_distance_m: None,
             merge_heading_deg: None,
+            resample_closed: 8,
         }
     }
 }
@@ -70,6 +75,7 @@ impl FppConfig {
             max_nodes: self.max_nodes,
             max_restarts: self.max_restarts,
             merge: merge.filter(|m| m.distance > 0.0),
+            resample: self.resample_closed,
         }
     }
 
@@ -83,6 +89,7 @@ impl FppConfig {
         )?;
         check_count(c, "fpp.max_nodes", self.max_nodes, 1, MAX_NODES)?;
         check_count(c, "fpp.max_restarts", self.max_restarts, 0, MAX_RESTARTS)?;
+        check_count(c, "fpp.resample_closed", self.resample_closed, 0, 1000)?;
         check_time_limit(c, "fpp.time_limit_s", self.time_limit_s)?;
         if let Some(d) = self.merge_distance_m {
             c.non_negative("fpp.merge_distance_m", d)?;

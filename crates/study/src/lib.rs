@@ -42,5 +42,6 @@ pub mod paper;
 pub mod prune;
 pub mod stats;
 pub mod streams;
+pub mod stress;
 pub mod tour;
 pub mod verify;

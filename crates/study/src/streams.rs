@@ -23,6 +23,8 @@ pub enum Stream {
     ArmOptimize,
     /// A tour's transits (the seed mixed with the pair of places).
     ArmTour,
+    /// The generator of stress scenario `index` (the seed is the index).
+    StressScenario,
 }
 
 impl Stream {
@@ -35,6 +37,7 @@ impl Stream {
             Stream::ArmRrtConnect => 11,
             Stream::ArmOptimize => 12,
             Stream::ArmTour => 13,
+            Stream::StressScenario => 20,
         }
     }
 }
