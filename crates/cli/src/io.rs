@@ -204,6 +204,50 @@ pub fn one_stdout(uses: &[(&str, bool)]) -> Result<()> {
     Ok(())
 }
 
+/// Before any work: at most one of `--json`, `--output -` and `--svg -`
+/// on standard output, and both output paths writable.
+pub fn check_outputs(json: bool, output: &Option<PathBuf>, svg: &Option<PathBuf>) -> Result<()> {
+    let stdout = |p: &Option<PathBuf>| p.as_deref().is_some_and(is_stdout);
+    one_stdout(&[
+        ("--json", json),
+        ("--output -", stdout(output)),
+        ("--svg -", stdout(svg)),
+    ])?;
+    check_writable(output, "--output")?;
+    check_writable(svg, "--svg")
+}
+
+/// Write the document `json` to `output` and the figure `svg` to
+/// `svg_path` where asked (all or none), then on standard output the
+/// document (`json_flag`) or the human `summary`, unless a file option
+/// (`-`) took standard output.
+pub fn emit_outputs(
+    json_flag: bool,
+    output: &Option<PathBuf>,
+    json: &str,
+    svg_path: &Option<PathBuf>,
+    svg: Option<&str>,
+    summary: impl FnOnce() -> String,
+) -> Result<()> {
+    let mut outputs: Vec<(&Path, &[u8])> = Vec::new();
+    if let Some(out) = output {
+        outputs.push((out, json.as_bytes()));
+    }
+    if let (Some(out), Some(svg)) = (svg_path, svg) {
+        outputs.push((out, svg.as_bytes()));
+    }
+    write_outputs(&outputs)?;
+    let taken =
+        output.as_deref().is_some_and(is_stdout) || svg_path.as_deref().is_some_and(is_stdout);
+    if taken {
+        Ok(())
+    } else if json_flag {
+        emit(json)
+    } else {
+        emit(&summary())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

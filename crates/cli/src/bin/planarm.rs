@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
-use kinoplan_cli::io::{check_writable, is_stdout, one_stdout, write_outputs};
+use kinoplan_cli::io::{check_outputs, emit_outputs};
 use kinoplan_cli::tourdoc;
 use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
@@ -478,48 +478,5 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
             eprintln!("planarm: {e}");
             Ok(ExitCode::from(1))
         }
-    }
-}
-
-/// At most one output on standard output, and every output path writable,
-/// before any work.
-fn check_outputs(json: bool, output: &Option<PathBuf>, svg: &Option<PathBuf>) -> Result<()> {
-    let stdout = |p: &Option<PathBuf>| p.as_deref().is_some_and(is_stdout);
-    one_stdout(&[
-        ("--json", json),
-        ("--output -", stdout(output)),
-        ("--svg -", stdout(svg)),
-    ])?;
-    check_writable(output, "--output")?;
-    check_writable(svg, "--svg")
-}
-
-/// Write the document and the figure where asked (all or none), then the
-/// document (`--json`) or the human table on standard output, unless a file
-/// option took it.
-fn emit_outputs(
-    json_flag: bool,
-    output: &Option<PathBuf>,
-    json: &str,
-    svg_path: &Option<PathBuf>,
-    svg: Option<&str>,
-    table: impl FnOnce() -> String,
-) -> Result<()> {
-    let mut outputs: Vec<(&std::path::Path, &[u8])> = Vec::new();
-    if let Some(out) = output {
-        outputs.push((out, json.as_bytes()));
-    }
-    if let (Some(out), Some(svg)) = (svg_path, svg) {
-        outputs.push((out, svg.as_bytes()));
-    }
-    write_outputs(&outputs)?;
-    let taken =
-        output.as_deref().is_some_and(is_stdout) || svg_path.as_deref().is_some_and(is_stdout);
-    if taken {
-        Ok(())
-    } else if json_flag {
-        kinoplan_cli::out!("{json}")
-    } else {
-        kinoplan_cli::out!("{}", table())
     }
 }

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
-use kinoplan_cli::io::{check_writable, is_stdout, one_stdout, write_outputs};
+use kinoplan_cli::io::{check_outputs, emit_outputs};
 use kinoplan_cli::outln;
 use kinoplan_cli::svg_fw::render_figure;
 use kinoplan_fixedwing::{PathReport, Vehicle, validate};
@@ -113,14 +113,7 @@ fn against_limits(report: &PathReport, v: &Vehicle, d: usize) -> String {
 fn plan(a: PlanArgs) -> Result<ExitCode> {
     let file = FwScenario::load(&a.config)?;
     let s = &file.scenario;
-    let stdout = |p: &Option<PathBuf>| p.as_deref().is_some_and(is_stdout);
-    one_stdout(&[
-        ("--json", a.json),
-        ("--output -", stdout(&a.output)),
-        ("--svg -", stdout(&a.svg)),
-    ])?;
-    check_writable(&a.output, "--output")?;
-    check_writable(&a.svg, "--svg")?;
+    check_outputs(a.json, &a.output, &a.svg)?;
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
         scenario: s.name.clone(),
@@ -196,21 +189,13 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
         }
         _ => None,
     };
-    let mut outputs: Vec<(&std::path::Path, &[u8])> = Vec::new();
-    if let Some(out) = &a.output {
-        outputs.push((out, json.as_bytes()));
-    }
-    if let (Some(out), Some(svg)) = (&a.svg, &svg) {
-        outputs.push((out, svg.as_bytes()));
-    }
-    write_outputs(&outputs)?;
-    if stdout(&a.output) || stdout(&a.svg) {
-        // Standard output holds that file and nothing else.
-    } else if a.json {
-        kinoplan_cli::out!("{json}")?;
-    } else if let Some((_, report)) = &figure {
-        outln!(
-            "{}: {} found a path of {:.1} m with {} waypoints in {:.3} ms ({} iterations, {} nodes, {} restarts/re-runs)",
+    emit_outputs(a.json, &a.output, &json, &a.svg, svg.as_deref(), || {
+        let Some((_, report)) = &figure else {
+            // No path: the reason goes to standard error.
+            return String::new();
+        };
+        let mut t = format!(
+            "{}: {} found a path of {:.1} m with {} waypoints in {:.3} ms ({} iterations, {} nodes, {} restarts/re-runs)\n",
             s.name,
             doc.planner,
             report.length,
@@ -219,20 +204,20 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             doc.iterations,
             doc.nodes,
             doc.restarts
-        )?;
+        );
         if let Some(sd) = &doc.simplify {
-            outln!(
-                "shortcutting: {:.1} m → {:.1} m ({:.1}% shorter), {} → {} waypoints, {:.3} ms",
+            t += &format!(
+                "shortcutting: {:.1} m → {:.1} m ({:.1}% shorter), {} → {} waypoints, {:.3} ms\n",
                 sd.length_before_m,
                 sd.length_after_m,
                 100.0 * (1.0 - sd.length_after_m / sd.length_before_m),
                 sd.waypoints_before,
                 doc.waypoints.len(),
                 sd.simplify_time_ms
-            )?;
+            );
         }
-        outln!("flyable: {}", against_limits(report, &s.vehicle, 2))?;
-    }
+        t + &format!("flyable: {}\n", against_limits(report, &s.vehicle, 2))
+    })?;
     if doc.success {
         Ok(ExitCode::SUCCESS)
     } else {
