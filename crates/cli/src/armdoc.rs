@@ -4,13 +4,14 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use kinoplan_plan::arm::trajectory::round_trip;
+use kinoplan_plan::arm::ArmSpace;
+use kinoplan_plan::arm::trajectory::{TimedPath, round_trip, time_with_stops};
 use kinoplan_study::cut::{Feasibility, PoseAngles, wrap};
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::paper::{Table4, table4};
 use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome, StudyOptions};
 use kinoplan_study::stats::Spread;
-use kinoplan_ur5::Joints;
+use kinoplan_ur5::{JOINT_NAMES, Joints};
 use serde::{Deserialize, Serialize};
 
 use crate::text::{BlockerDoc, FailureDoc, goal_block, requested_pose_blocked, unreachable_reason};
@@ -76,8 +77,68 @@ pub struct MethodDoc {
     pub joint_path: Vec<Joints>,
     /// TCP positions of `joint_path`, mm.
     pub tcp_path_mm: Vec<[f64; 3]>,
+    /// `joint_path` timed for a controller (absent on failure).
+    #[serde(default)]
+    pub trajectory: Option<TrajectoryDoc>,
     /// Over all trials.
     pub trials: TrialStats,
+}
+
+/// One timed point of a trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointDoc {
+    /// Time from the start, s.
+    pub t_s: f64,
+    /// Joint positions, rad, in the order of `joint_names`.
+    pub positions: Joints,
+    /// Joint velocities, rad/s (zero: every motion is a cubic that stops at
+    /// its ends).
+    pub velocities: Joints,
+}
+
+/// A joint path timed for execution: the cubic of every motion under the
+/// joint and tool speed limits; a point listed twice in a row is a stop
+/// (the cut's dwell).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryDoc {
+    /// UR joint names, base to wrist.
+    pub joint_names: Vec<String>,
+    /// The points, from home back to home.
+    pub points: Vec<PointDoc>,
+}
+
+impl TrajectoryDoc {
+    /// The document form of `t`.
+    pub fn of(t: &TimedPath) -> Self {
+        Self {
+            joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            points: t
+                .points
+                .iter()
+                .zip(&t.times)
+                .map(|(q, &t_s)| PointDoc {
+                    t_s,
+                    positions: *q,
+                    velocities: [0.0; 6],
+                })
+                .collect(),
+        }
+    }
+
+    /// Back to a [`TimedPath`].
+    pub fn timed(&self) -> TimedPath {
+        TimedPath {
+            points: self.points.iter().map(|p| p.positions).collect(),
+            times: self.points.iter().map(|p| p.t_s).collect(),
+        }
+    }
+}
+
+/// `path` (home → cut) as the timed round trip home → cut, dwell, → home.
+pub fn round_trip_timed(names: &SceneNames, path: &[Joints]) -> TimedPath {
+    let space = ArmSpace::new(names.robot, names.orchard.obstacles(), None, 0.0);
+    let full = round_trip(path);
+    time_with_stops(&space, &full, &[(path.len() - 1, names.orchard.dwell)])
 }
 
 /// One IK branch of the cutting pose.
@@ -238,6 +299,9 @@ pub fn document(
                         pre_cut_index: first.pre_cut_index,
                         retreat_mm: finite(first.retreat * 1000.0),
                         optimize_start: first.optimize_start.map(|o| o.name().to_string()),
+                        trajectory: first
+                            .success
+                            .then(|| TrajectoryDoc::of(&round_trip_timed(names, &first.path))),
                         joint_path,
                         tcp_path_mm,
                         trials: stats(&all),

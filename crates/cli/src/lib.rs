@@ -16,6 +16,7 @@
 
 pub mod armargs;
 pub mod armdoc;
+pub mod export;
 pub mod fwdoc;
 pub mod io;
 pub mod svg_arm;

@@ -8,7 +8,10 @@ use kinoplan_study::tour::{Tour, TourFailure};
 use kinoplan_ur5::Joints;
 use serde::{Deserialize, Serialize};
 
-use crate::armdoc::{GoalDoc, PoseDoc, goal_docs, mm3, pose_doc};
+use kinoplan_plan::arm::ArmSpace;
+use kinoplan_plan::arm::trajectory::time_with_stops;
+
+use crate::armdoc::{GoalDoc, PoseDoc, TrajectoryDoc, goal_docs, mm3, pose_doc};
 use crate::text::unreachable_reason;
 
 /// Schema tag of [`TourDoc`].
@@ -117,6 +120,10 @@ pub struct TourDoc {
     pub joint_path: Vec<Joints>,
     /// TCP positions of `joint_path`, mm.
     pub tcp_path_mm: Vec<[f64; 3]>,
+    /// `joint_path` timed for a controller, a stop of `dwell_s` at each cut
+    /// (absent without a tour).
+    #[serde(default)]
+    pub trajectory: Option<TrajectoryDoc>,
 }
 
 fn place(id: Option<u32>) -> String {
@@ -168,6 +175,7 @@ pub fn document(
         compute_time_ms,
         joint_path: Vec::new(),
         tcp_path_mm: Vec::new(),
+        trajectory: None,
     };
     let t = match tour {
         Ok(t) => t,
@@ -224,6 +232,13 @@ pub fn document(
     }
     doc.path_length_mm = Some(t.path_length * 1000.0);
     doc.min_clearance_mm = Some(t.min_clearance * 1000.0);
+    let space = ArmSpace::new(robot, names.orchard.obstacles(), None, 0.0);
+    let stops: Vec<(usize, f64)> = t
+        .cuts
+        .iter()
+        .map(|c| (c.cut_index, names.orchard.dwell))
+        .collect();
+    doc.trajectory = Some(TrajectoryDoc::of(&time_with_stops(&space, &t.path, &stops)));
     doc.joint_path = t.path.clone();
     doc.tcp_path_mm = t
         .path

@@ -46,6 +46,17 @@ pub use fk::{Frames, Pose};
 pub use ik::{BranchFailure, IkBranch, IkSolutions};
 pub use robot::Robot;
 
+/// The joint names of Universal Robots' controllers and ROS drivers, base
+/// to wrist (the order of [`Joints`]).
+pub const JOINT_NAMES: [&str; 6] = [
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+];
+
 /// A joint configuration, radians, joint 1 first.
 pub type Joints = [f64; 6];
 

@@ -39,6 +39,9 @@ enum Cmd {
     /// Prune a whole tree: one trajectory home → every reachable cut →
     /// home, in the order of least move time.
     Tour(TourArgs),
+    /// A planned trajectory (from a `prune` or `tour` document) as URScript,
+    /// CSV, a ROS JointTrajectory or JSON.
+    Export(ExportArgs),
     /// Forward kinematics: flange and TCP poses of a configuration.
     Fk {
         /// Six joint angles, radians, comma-separated.
@@ -83,6 +86,7 @@ fn main() -> ExitCode {
     let result = match Cli::parse().cmd {
         Cmd::Prune(a) => prune(a),
         Cmd::Tour(a) => tour(a),
+        Cmd::Export(a) => export(a),
         Cmd::Fk {
             joints,
             robot,
@@ -479,4 +483,115 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
             Ok(ExitCode::from(1))
         }
     }
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// A document written by `planarm prune --output` or `planarm tour
+    /// --output` (`-`: standard input).
+    #[arg(long)]
+    document: PathBuf,
+    /// For a prune document: the branch (default: its only one).
+    #[arg(long)]
+    branch: Option<u32>,
+    /// For a prune document: the method (default: its only successful one).
+    #[arg(long)]
+    method: Option<String>,
+    /// urscript, csv, ros-joint-trajectory or json.
+    #[arg(long, value_parser = ["urscript", "csv", "ros-joint-trajectory", "json"])]
+    format: String,
+    /// CSV sampling rate, Hz (500: the UR5e controller's servo rate).
+    #[arg(long, default_value_t = 500.0)]
+    rate: f64,
+    /// Write here (default `-`: standard output).
+    #[arg(long)]
+    output: Option<PathBuf>,
+}
+
+fn export(a: ExportArgs) -> Result<ExitCode> {
+    use kinoplan_cli::armdoc::TrajectoryDoc;
+    use kinoplan_cli::export::{Format, render};
+    let output = a.output.clone().unwrap_or_else(|| PathBuf::from("-"));
+    kinoplan_cli::io::check_writable(&Some(output.clone()), "--output")?;
+    let file = a.document.display().to_string();
+    let text = kinoplan_config::read_text(&a.document)?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{file}: not a JSON document: {e}"))?;
+    let trajectory = |v: &serde_json::Value, whose: &str| -> Result<TrajectoryDoc> {
+        match v.get("trajectory") {
+            Some(t) if !t.is_null() => serde_json::from_value(t.clone())
+                .map_err(|e| anyhow::anyhow!("{file}: {whose}.trajectory: {e}")),
+            _ => bail!("{file}: {whose}: no trajectory (no path was found)"),
+        }
+    };
+    let (traj, what) = match doc.get("schema").and_then(|s| s.as_str()) {
+        Some(armdoc::SCHEMA) => {
+            let branches = doc["branches"].as_array().cloned().unwrap_or_default();
+            let b = match a.branch {
+                Some(id) => branches
+                    .iter()
+                    .find(|b| b["branch"].as_u64() == Some(u64::from(id)))
+                    .ok_or_else(|| anyhow::anyhow!("--branch: {file} has no branch {id}"))?,
+                None if branches.len() == 1 => &branches[0],
+                None => bail!(
+                    "--branch: {file} has {} branches: choose one",
+                    branches.len()
+                ),
+            };
+            let id = b["branch"].as_u64().unwrap_or(0);
+            let methods = b["methods"].as_object().cloned().unwrap_or_default();
+            let ok: Vec<&String> = methods
+                .iter()
+                .filter(|(_, m)| m["success"] == true)
+                .map(|(k, _)| k)
+                .collect();
+            let name = match &a.method {
+                Some(m) => m.clone(),
+                None if ok.len() == 1 => ok[0].clone(),
+                None => bail!(
+                    "--method: branch {id} of {file} has paths by {}: choose one",
+                    if ok.is_empty() {
+                        "no method".to_string()
+                    } else {
+                        ok.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+                    }
+                ),
+            };
+            let Some(m) = methods.get(&name) else {
+                bail!("--method: branch {id} of {file} has no method {name:?}");
+            };
+            let whose = format!("branches[branch {id}].methods.{name}");
+            (
+                trajectory(m, &whose)?,
+                format!(
+                    "planarm export of {file}: branch {id}, {name}, {} {}",
+                    doc["robot"].as_str().unwrap_or("?"),
+                    doc["scene"].as_str().unwrap_or("?")
+                ),
+            )
+        }
+        Some(tourdoc::SCHEMA) => {
+            if a.branch.is_some() || a.method.is_some() {
+                bail!("--branch/--method: {file} is a tour: it has one trajectory");
+            }
+            (
+                trajectory(&doc, "(tour)")?,
+                format!(
+                    "planarm export of {file}: the tour of {} cuts, {} {}",
+                    doc["order"].as_array().map(|o| o.len()).unwrap_or(0),
+                    doc["robot"].as_str().unwrap_or("?"),
+                    doc["scene"].as_str().unwrap_or("?")
+                ),
+            )
+        }
+        other => bail!(
+            "{file}: schema: expected {:?} or {:?}, got {other:?}",
+            armdoc::SCHEMA,
+            tourdoc::SCHEMA
+        ),
+    };
+    let format = Format::from_name(&a.format).expect("clap checks the names");
+    let text = render(&traj, &what, format, a.rate)?;
+    kinoplan_cli::io::write_outputs(&[(&output, text.as_bytes())])?;
+    Ok(ExitCode::SUCCESS)
 }

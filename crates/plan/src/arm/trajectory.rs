@@ -96,3 +96,69 @@ pub fn round_trip(path: &[Joints]) -> Vec<Joints> {
     out.extend(path.iter().rev().skip(1));
     out
 }
+
+/// A path timed for execution: each configuration with its time from the
+/// start, s. Consecutive motions are the cubic of [`time_path`] (zero
+/// velocity at every configuration); a configuration listed twice in a row
+/// is a stop (the cut's dwell) from the first time to the second.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimedPath {
+    /// The configurations, rad.
+    pub points: Vec<Joints>,
+    /// Their times from the start, s, non-decreasing.
+    pub times: Vec<f64>,
+}
+
+impl TimedPath {
+    /// Total duration, s.
+    pub fn duration(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0)
+    }
+
+    /// Position (rad) and velocity (rad/s) at time `t` (clamped to the
+    /// path's span).
+    pub fn sample(&self, t: f64) -> (Joints, Joints) {
+        let n = self.points.len();
+        if n == 0 {
+            return ([0.0; 6], [0.0; 6]);
+        }
+        let t = t.clamp(0.0, self.duration());
+        // The motion k → k + 1 whose span holds t.
+        let k = match self.times.partition_point(|&x| x <= t) {
+            0 => 0,
+            i => (i - 1).min(n.saturating_sub(2)),
+        };
+        if n == 1 || self.times[k + 1] <= self.times[k] {
+            return (self.points[k.min(n - 1)], [0.0; 6]);
+        }
+        let d = self.times[k + 1] - self.times[k];
+        let tau = ((t - self.times[k]) / d).clamp(0.0, 1.0);
+        let s = tau * tau * (3.0 - 2.0 * tau);
+        let ds = 6.0 * tau * (1.0 - tau) / d;
+        let (a, b) = (self.points[k], self.points[k + 1]);
+        (lerp(&a, &b, s), std::array::from_fn(|j| (b[j] - a[j]) * ds))
+    }
+}
+
+/// Time `path` for execution with a stop of `dwell` s after each index of
+/// `stops` (the configuration is repeated, so the stop shows as two points).
+pub fn time_with_stops(space: &ArmSpace, path: &[Joints], stops: &[(usize, f64)]) -> TimedPath {
+    let mut points = Vec::with_capacity(path.len() + stops.len());
+    let mut times = Vec::with_capacity(path.len() + stops.len());
+    let mut t = 0.0;
+    for (i, q) in path.iter().enumerate() {
+        if i > 0 {
+            t += segment_time(space, &path[i - 1], q);
+        }
+        points.push(*q);
+        times.push(t);
+        for &(k, dwell) in stops {
+            if k == i {
+                t += dwell;
+                points.push(*q);
+                times.push(t);
+            }
+        }
+    }
+    TimedPath { points, times }
+}

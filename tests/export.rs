@@ -1,0 +1,391 @@
+//! `planarm export` read back by readers that are not its writer: the
+//! URScript's statements, the CSV's rows, the ROS YAML (by PyYAML when the
+//! Python in `KINOPLAN_PYTHON` or `python3` has it — `.ci/run` installs it —
+//! and always by a line reader), and the JSON; each against the document's
+//! own trajectory, its move time and the robot's speed limits.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use kinoplan_plan::arm::trajectory::TimedPath;
+use kinoplan_ur5::{JOINT_NAMES, Robot};
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn planarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_planarm"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+/// A prune document for branch 8 by optimize and rrtconnect, and its path.
+fn prune_document(dir: &Path) -> (PathBuf, Value) {
+    let doc = dir.join("prune.json");
+    let o = planarm(&[
+        "prune",
+        "--branches",
+        "8",
+        "--trials",
+        "1",
+        "--method",
+        "optimize,rrtconnect",
+        "--output",
+        doc.to_str().unwrap(),
+    ]);
+    stdout(&o);
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    (doc, v)
+}
+
+fn timed(v: &Value) -> TimedPath {
+    let pts = v["trajectory"]["points"].as_array().unwrap();
+    TimedPath {
+        points: pts
+            .iter()
+            .map(|p| serde_json::from_value(p["positions"].clone()).unwrap())
+            .collect(),
+        times: pts.iter().map(|p| p["t_s"].as_f64().unwrap()).collect(),
+    }
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kinoplan-export-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_document_trajectory_is_the_joint_path_timed() {
+    let d = scratch("doc");
+    let (_, v) = prune_document(&d);
+    for name in ["optimize", "rrtconnect"] {
+        let m = &v["branches"][0]["methods"][name];
+        let jp: Vec<[f64; 6]> = serde_json::from_value(m["joint_path"].clone()).unwrap();
+        let t = timed(m);
+        // The joint path with the cut listed twice (arrival, departure).
+        let cut = jp.len() / 2;
+        let mut want = jp.clone();
+        want.insert(cut, jp[cut]);
+        assert_eq!(t.points, want, "{name}");
+        assert!(t.times.windows(2).all(|w| w[1] >= w[0]));
+        let dwell = v["dwell_s"].as_f64().unwrap();
+        assert!((t.times[cut + 1] - t.times[cut] - dwell).abs() < 1e-12);
+        let total = m["move_time_s"].as_f64().unwrap();
+        assert!(
+            (t.duration() - total).abs() < 1e-9,
+            "{name}: {} vs {total}",
+            t.duration()
+        );
+        let names: Vec<String> =
+            serde_json::from_value(m["trajectory"]["joint_names"].clone()).unwrap();
+        assert_eq!(names, JOINT_NAMES);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn urscript_has_one_movej_per_motion_and_the_documents_timing() {
+    let d = scratch("ur");
+    let (doc, v) = prune_document(&d);
+    let m = &v["branches"][0]["methods"]["optimize"];
+    let t = timed(m);
+    let text = stdout(&planarm(&[
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--method",
+        "optimize",
+        "--format",
+        "urscript",
+    ]));
+    let lines: Vec<&str> = text.lines().map(str::trim).collect();
+    assert!(lines.contains(&"def kinoplan_path():") && lines.contains(&"kinoplan_path()"));
+    let movej: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| l.starts_with("movej("))
+        .collect();
+    let sleeps: Vec<f64> = lines
+        .iter()
+        .filter_map(|l| l.strip_prefix("sleep(")?.strip_suffix(')')?.parse().ok())
+        .collect();
+    let motions = t.points.windows(2).filter(|w| w[0] != w[1]).count();
+    assert_eq!(
+        movej.len(),
+        1 + motions,
+        "the first move and one per motion"
+    );
+    assert_eq!(sleeps, vec![v["dwell_s"].as_f64().unwrap()]);
+    let times: Vec<f64> = movej[1..]
+        .iter()
+        .map(|l| {
+            let t = l.split("t=").nth(1).unwrap();
+            t[..t.find(',').unwrap()].parse().unwrap()
+        })
+        .collect();
+    let sum: f64 = times.iter().sum::<f64>() + sleeps.iter().sum::<f64>();
+    let total = m["move_time_s"].as_f64().unwrap();
+    assert!((sum - total).abs() < 1e-4, "{sum} vs {total}");
+    // Each target is the document's configuration (to the 6 decimals written).
+    let targets: Vec<&[f64; 6]> = t
+        .points
+        .windows(2)
+        .filter(|w| w[0] != w[1])
+        .map(|w| &w[1])
+        .collect();
+    for (l, q) in movej[1..].iter().zip(targets) {
+        let inner = &l[l.find('[').unwrap() + 1..l.find(']').unwrap()];
+        let got: Vec<f64> = inner
+            .split(',')
+            .map(|x| x.trim().parse().unwrap())
+            .collect();
+        assert!(got.iter().zip(q).all(|(a, b)| (a - b).abs() <= 5e-7), "{l}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn csv_rows_follow_the_cubic_within_the_speed_limits() {
+    let d = scratch("csv");
+    let (doc, v) = prune_document(&d);
+    let m = &v["branches"][0]["methods"]["rrtconnect"];
+    let t = timed(m);
+    let text = stdout(&planarm(&[
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--method",
+        "rrtconnect",
+        "--format",
+        "csv",
+        "--rate",
+        "250",
+    ]));
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 13);
+    assert_eq!(header[0], "t_s");
+    assert_eq!(&header[1..7], &JOINT_NAMES);
+    let robot = Robot::load(&root().join("configs/ur5e.toml")).unwrap();
+    let rows: Vec<Vec<f64>> = rows
+        .map(|r| r.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let total = m["move_time_s"].as_f64().unwrap();
+    assert!(
+        (rows.last().unwrap()[0] - total).abs() < 1e-6,
+        "ends at the move time"
+    );
+    assert_eq!(rows.len(), (total * 250.0).floor() as usize + 2);
+    for (k, r) in rows.iter().enumerate() {
+        if k + 1 < rows.len() {
+            assert!(
+                (r[0] - k as f64 / 250.0).abs() < 1e-6,
+                "row {k} at 4 ms steps"
+            );
+        }
+        let (q, _) = t.sample(r[0]);
+        for j in 0..6 {
+            assert!((r[1 + j] - q[j]).abs() < 1e-6, "row {k} joint {j}");
+            assert!(
+                r[7 + j].abs() <= robot.max_velocity[j] * (1.0 + 1e-9),
+                "row {k}: joint {j} at {} rad/s",
+                r[7 + j]
+            );
+        }
+    }
+    // The velocities are the positions' derivative (central differences,
+    // over windows inside one motion).
+    let inside = |a: f64, b: f64| t.times.iter().all(|&x| x <= a || x >= b);
+    let mut compared = 0;
+    for w in rows
+        .windows(3)
+        .filter(|w| w[2][0] - w[0][0] > 1e-4 && inside(w[0][0], w[2][0]))
+    {
+        compared += 1;
+        for j in 0..6 {
+            let fd = (w[2][1 + j] - w[0][1 + j]) / (w[2][0] - w[0][0]);
+            assert!(
+                (fd - w[1][7 + j]).abs() < 0.05 * robot.max_velocity[j],
+                "at {} s",
+                w[1][0]
+            );
+        }
+    }
+    assert!(compared > rows.len() / 2, "{compared} windows compared");
+    let first = &rows[0];
+    let home: Vec<f64> = serde_json::from_value(v["home"].clone()).unwrap();
+    assert!(
+        first[1..7]
+            .iter()
+            .zip(&home)
+            .all(|(a, b)| (a - b).abs() < 1e-9)
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A `trajectory_msgs/JointTrajectory` YAML read line by line:
+/// (joint names, [(positions, velocities, seconds)]).
+type Points = Vec<(Vec<f64>, Vec<f64>, f64)>;
+
+fn read_ros_yaml(text: &str) -> (Vec<String>, Points) {
+    let list = |s: &str| -> Vec<f64> {
+        let s = s.trim().trim_start_matches('[').trim_end_matches(']');
+        s.split(',').map(|x| x.trim().parse().unwrap()).collect()
+    };
+    let mut names = Vec::new();
+    let mut points: Points = Vec::new();
+    for line in text.lines() {
+        let l = line.trim();
+        if let Some(n) = l.strip_prefix("joint_names:") {
+            names = n
+                .trim()
+                .trim_matches(|c| c == '[' || c == ']')
+                .split(',')
+                .map(|s| s.trim().to_string())
+                .collect();
+        } else if let Some(p) = l.strip_prefix("- positions:") {
+            points.push((list(p), Vec::new(), f64::NAN));
+        } else if let Some(v) = l.strip_prefix("velocities:") {
+            points.last_mut().unwrap().1 = list(v);
+        } else if let Some(t) = l.strip_prefix("time_from_start:") {
+            let t = t.trim().trim_matches(|c| c == '{' || c == '}');
+            let mut sec = 0.0;
+            let mut nsec = 0.0;
+            for kv in t.split(',') {
+                let (k, v) = kv.split_once(':').unwrap();
+                match k.trim() {
+                    "sec" => sec = v.trim().parse().unwrap(),
+                    "nanosec" => nsec = v.trim().parse().unwrap(),
+                    other => panic!("{other}"),
+                }
+            }
+            points.last_mut().unwrap().2 = sec + nsec * 1e-9;
+        }
+    }
+    (names, points)
+}
+
+#[test]
+fn the_ros_trajectory_reads_back() {
+    let d = scratch("ros");
+    let tour = d.join("tour.json");
+    stdout(&planarm(&[
+        "tour",
+        "--branches",
+        "8,3",
+        "--output",
+        tour.to_str().unwrap(),
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&tour).unwrap()).unwrap();
+    let t = timed(&v);
+    let yaml = d.join("tour.yaml");
+    stdout(&planarm(&[
+        "export",
+        "--document",
+        tour.to_str().unwrap(),
+        "--format",
+        "ros-joint-trajectory",
+        "--output",
+        yaml.to_str().unwrap(),
+    ]));
+    let text = std::fs::read_to_string(&yaml).unwrap();
+    let (names, points) = read_ros_yaml(&text);
+    assert_eq!(names, JOINT_NAMES);
+    assert_eq!(points.len(), t.points.len(), "every point, a stop as two");
+    assert!(
+        points.windows(2).all(|w| w[1].2 > w[0].2),
+        "time_from_start increases"
+    );
+    for ((p, vel, s), (q, ts)) in points.iter().zip(t.points.iter().zip(&t.times)) {
+        assert!(p.iter().zip(q).all(|(a, b)| (a - b).abs() <= 5e-7));
+        assert!(vel.iter().all(|x| *x == 0.0));
+        assert!((s - ts).abs() < 1e-9);
+    }
+    let total = v["total_move_time_s"].as_f64().unwrap();
+    assert!(
+        (points.last().unwrap().2 - total).abs() < 1e-6,
+        "the tour's move time"
+    );
+    // And by PyYAML, where the Python has it.
+    let python = std::env::var("KINOPLAN_PYTHON").unwrap_or_else(|_| "python3".into());
+    let check = format!(
+        "import sys, yaml\nd = yaml.safe_load(open(sys.argv[1]))\nassert d['joint_names'] == {:?}\nts = [p['time_from_start']['sec'] + p['time_from_start']['nanosec'] * 1e-9 for p in d['points']]\nassert all(b > a for a, b in zip(ts, ts[1:]))\nassert abs(ts[-1] - {total}) < 1e-6\nassert all(len(p['positions']) == 6 for p in d['points'])\nprint(len(d['points']))",
+        JOINT_NAMES
+    );
+    let has_yaml = Command::new(&python)
+        .args(["-c", "import yaml"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if std::env::var("KINOPLAN_PYTHON").is_ok() {
+        assert!(has_yaml, "KINOPLAN_PYTHON={python} has PyYAML");
+    }
+    if has_yaml {
+        let o = Command::new(&python)
+            .arg("-c")
+            .arg(&check)
+            .arg(&yaml)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "PyYAML: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(
+            String::from_utf8_lossy(&o.stdout).trim(),
+            points.len().to_string()
+        );
+    }
+    // The JSON export is the document's trajectory.
+    let json = stdout(&planarm(&[
+        "export",
+        "--document",
+        tour.to_str().unwrap(),
+        "--format",
+        "json",
+    ]));
+    let back: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, v["trajectory"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn export_needs_a_choice_when_the_document_has_several() {
+    let d = scratch("choice");
+    let (doc, _) = prune_document(&d);
+    let o = planarm(&[
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("--method") && e.contains("optimize") && e.trim_end().lines().count() == 1,
+        "{e}"
+    );
+    let o = planarm(&[
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--method",
+        "rrt",
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}
