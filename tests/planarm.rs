@@ -612,3 +612,38 @@ fn the_strict_ideal_pose_leaves_2_and_6_unreachable_with_the_reason() {
         }
     }
 }
+
+#[test]
+fn fk_prints_urs_pose_form_and_ik_near_returns_that_configuration() {
+    let q = [0.1, -1.2, 1.3, -0.4, 1.1, 0.2];
+    let joints = q.map(|v| v.to_string()).join(",");
+    let o = run(planarm().args(["fk", "--joints", &joints, "--json"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (key, tcp) in [("flange_pose", false), ("tcp_pose", true)] {
+        let pose: Vec<f64> = serde_json::from_value(doc[key].clone()).unwrap();
+        let arg = pose
+            .iter()
+            .map(|v| format!("{v:.12}"))
+            .collect::<Vec<_>>()
+            .join(",");
+        let mut cmd = planarm();
+        cmd.args(["ik", "--pose", &arg, "--near", &joints, "--json"]);
+        if tcp {
+            cmd.arg("--tcp");
+        }
+        let o = run(&mut cmd);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let back: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let near: [f64; 6] = serde_json::from_value(back["nearest"].clone()).unwrap();
+        assert!(
+            near.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9),
+            "{key}: {near:?}"
+        );
+    }
+    // Degrees and millimetres are flagged on standard error.
+    let o = run(planarm().args(["fk", "--joints", "90,0,0,0,0,0"]));
+    assert!(stderr(&o).contains("radians, not degrees"));
+    let o = run(planarm().args(["ik", "--pose", "300,200,400,0,3.14,0"]));
+    assert!(stderr(&o).contains("metres, not millimetres"));
+}

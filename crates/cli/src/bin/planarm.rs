@@ -73,6 +73,11 @@ enum Cmd {
         /// θ6 to use at a wrist singularity, rad.
         #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
         prefer_theta6: f64,
+        /// Only the solution nearest this configuration (six angles, rad),
+        /// each joint turned by whole turns within the limits (URScript's
+        /// `get_inverse_kin(pose, qnear)`).
+        #[arg(long, allow_hyphen_values = true)]
+        near: Option<String>,
         /// Robot file (default configs/ur5e.toml).
         #[arg(long)]
         robot: Option<PathBuf>,
@@ -97,9 +102,10 @@ fn main() -> ExitCode {
             matrix,
             tcp,
             prefer_theta6,
+            near,
             robot,
             json,
-        } => ik(pose, matrix, tcp, prefer_theta6, robot, json),
+        } => ik(pose, matrix, tcp, prefer_theta6, near, robot, json),
     };
     match result {
         Ok(code) => code,
@@ -139,6 +145,7 @@ fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
     let r = load_robot(robot)?;
     let q = numbers("--joints", joints, &[6])?;
     let q: [f64; 6] = q.try_into().expect("six values");
+    warn_degrees(&q);
     let f = r.frames(&q);
     if as_json {
         let doc = json!({
@@ -147,6 +154,8 @@ fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
             "joints": q,
             "flange": rows(f.flange()),
             "tcp": rows(&f.tcp),
+            "flange_pose": ur_pose(f.flange()),
+            "tcp_pose": ur_pose(&f.tcp),
             "frames": f.joints.iter().map(rows).collect::<Vec<_>>(),
         });
         kinoplan_cli::outln!("{}", serde_json::to_string_pretty(&doc)?)?;
@@ -154,6 +163,18 @@ fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
         kinoplan_cli::outln!("{} at q = {q:?} rad", r.name)?;
         print_matrix("flange (m)", f.flange())?;
         print_matrix("tcp (m)", &f.tcp)?;
+        let show = |p: &Pose| {
+            ur_pose(p)
+                .iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        kinoplan_cli::outln!(
+            "flange pose (x,y,z m, rx,ry,rz rotation vector; for `planarm ik --pose`): {}",
+            show(f.flange())
+        )?;
+        kinoplan_cli::outln!("tcp pose (for `planarm ik --tcp --pose`): {}", show(&f.tcp))?;
         if !r.within_limits(&q) {
             kinoplan_cli::outln!("note: the configuration is outside the joint limits")?;
         }
@@ -161,9 +182,26 @@ fn fk(joints: &str, robot: Option<PathBuf>, as_json: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// UR's pose form of `p`: x, y, z (m) and the rotation vector (rad).
+fn ur_pose(p: &Pose) -> [f64; 6] {
+    let t = p.translation.vector;
+    let r = p.rotation.scaled_axis();
+    [t.x, t.y, t.z, r.x, r.y, r.z]
+}
+
+/// Joint angles beyond ±2π (the UR5e's limits are ±2π) are likely degrees.
+fn warn_degrees(q: &[f64; 6]) {
+    if q.iter().any(|v| v.abs() > std::f64::consts::TAU + 1e-9) {
+        eprintln!("planarm: warning: joint values beyond ±2π: these are radians, not degrees");
+    }
+}
+
 fn parse_target(pose: Option<String>, matrix: Option<String>) -> Result<(Pose, serde_json::Value)> {
     if let Some(p) = pose {
         let v = numbers("--pose", &p, &[6])?;
+        if v[..3].iter().any(|x| x.abs() > 5.0) {
+            eprintln!("planarm: warning: a position beyond 5 m: these are metres, not millimetres");
+        }
         let t = from_rotation_vector(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
         return Ok((t, json!(v)));
     }
@@ -192,11 +230,13 @@ fn parse_target(pose: Option<String>, matrix: Option<String>) -> Result<(Pose, s
     Ok((t, json!(v)))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn ik(
     pose: Option<String>,
     matrix: Option<String>,
     tcp: bool,
     pref: f64,
+    near: Option<String>,
     robot: Option<PathBuf>,
     as_json: bool,
 ) -> Result<ExitCode> {
@@ -204,12 +244,54 @@ fn ik(
     if !pref.is_finite() {
         bail!("--prefer-theta6: must be a finite number");
     }
+    let near: Option<[f64; 6]> = match &near {
+        Some(raw) => {
+            let q: [f64; 6] = numbers("--near", raw, &[6])?
+                .try_into()
+                .expect("six values");
+            warn_degrees(&q);
+            Some(q)
+        }
+        None => None,
+    };
     let (target, given) = parse_target(pose, matrix)?;
     let sols = if tcp {
         r.ik_tcp(&target, pref)
     } else {
         r.ik_flange(&target, pref)
     };
+    if let Some(q0) = near {
+        let best = sols.nearest(&q0, &r.limits);
+        if as_json {
+            let doc = json!({
+                "schema": "kinoplan.arm.ik/1",
+                "robot": r.name,
+                "target": if tcp { "tcp" } else { "flange" },
+                "pose": given,
+                "near": q0,
+                "nearest": best,
+                "wrist_singular": sols.wrist_singular,
+            });
+            kinoplan_cli::outln!("{}", serde_json::to_string_pretty(&doc)?)?;
+        } else {
+            match &best {
+                Some(q) => kinoplan_cli::outln!(
+                    "{}: the solution nearest the given configuration: [{}]",
+                    r.name,
+                    q.iter()
+                        .map(|v| format!("{v:.6}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )?,
+                None => kinoplan_cli::outln!("{}: no solution within the joint limits", r.name)?,
+            }
+        }
+        return Ok(if best.is_some() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
+    }
     let list = sols.solutions();
     if as_json {
         let branches: Vec<_> = IkBranch::all()
