@@ -7,8 +7,11 @@ use kinoplan_ur5::fk::{from_rotation_vector, pose_error};
 use kinoplan_ur5::{Robot, Vec3};
 use serde_json::Value;
 
+/// planarm run from the repository's root, as the README runs it.
 fn planarm() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_planarm"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_planarm"));
+    c.current_dir(config(".."));
+    c
 }
 
 fn config(name: &str) -> PathBuf {
@@ -646,4 +649,27 @@ fn fk_prints_urs_pose_form_and_ik_near_returns_that_configuration() {
     assert!(stderr(&o).contains("radians, not degrees"));
     let o = run(planarm().args(["ik", "--pose", "300,200,400,0,3.14,0"]));
     assert!(stderr(&o).contains("metres, not millimetres"));
+}
+
+#[test]
+fn without_a_configs_directory_the_built_in_copies_are_used_and_said() {
+    let elsewhere = std::env::temp_dir().join(format!("kinoplan-elsewhere-{}", std::process::id()));
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let fk = |dir: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_planarm"))
+            .current_dir(dir)
+            .args(["fk", "--joints", "0.1,-1.2,1.3,-0.4,1.1,0.2", "--json"])
+            .output()
+            .unwrap()
+    };
+    let here = fk(&elsewhere);
+    assert!(here.status.success(), "{}", stderr(&here));
+    assert!(stderr(&here).contains("built-in copy of kinoplan's ur5e.toml"));
+    let at_root = fk(&config("..").canonicalize().unwrap());
+    assert_eq!(
+        here.stdout, at_root.stdout,
+        "the built-in robot is the shipped one"
+    );
+    assert!(at_root.stderr.is_empty());
+    std::fs::remove_dir_all(&elsewhere).unwrap();
 }

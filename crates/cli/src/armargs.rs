@@ -29,21 +29,67 @@ pub fn numbers(flag: &str, raw: &str, allowed: &[usize]) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// A config path: as given, or the default name under `configs/` of the
-/// working directory, falling back to the repository's `configs/` (so that
-/// `cargo run` works from anywhere in the checkout).
-pub fn config_path(given: Option<&Path>, default_name: &str) -> PathBuf {
+/// Where a configuration comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConfigSource {
+    /// A file (given, or `configs/NAME` of the working directory).
+    File(PathBuf),
+    /// The copy of the shipped `configs/NAME` built into the program: no
+    /// file was given and the working directory has no `configs/NAME`.
+    Builtin {
+        /// The file's name.
+        name: &'static str,
+        /// Its text.
+        text: &'static str,
+    },
+}
+
+/// The shipped configurations built into the programs, so that an installed
+/// `planarm` (`cargo install --path crates/cli`) runs anywhere.
+const BUILTIN: [(&str, &str); 3] = [
+    (
+        "orchard.toml",
+        include_str!("../../../configs/orchard.toml"),
+    ),
+    ("ur5e.toml", include_str!("../../../configs/ur5e.toml")),
+    ("ur5.toml", include_str!("../../../configs/ur5.toml")),
+];
+
+/// A configuration: as given, else `configs/NAME` of the working directory,
+/// else the built-in copy of the shipped one (never a path of the machine
+/// the program was built on).
+pub fn config_path(given: Option<&Path>, default_name: &str) -> ConfigSource {
     if let Some(p) = given {
-        return p.to_path_buf();
+        return ConfigSource::File(p.to_path_buf());
     }
     let local = Path::new("configs").join(default_name);
     if local.exists() {
-        return local;
+        return ConfigSource::File(local);
     }
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../configs")
-        .join(default_name);
-    if repo.exists() { repo } else { local }
+    match BUILTIN.iter().find(|(n, _)| *n == default_name) {
+        Some((name, text)) => ConfigSource::Builtin { name, text },
+        None => ConfigSource::File(local),
+    }
+}
+
+impl ConfigSource {
+    /// Read it with `from_file` or `from_text` (file name, text); the
+    /// built-in copy is announced on standard error.
+    pub fn load<T, E>(
+        &self,
+        from_file: impl FnOnce(&Path) -> Result<T, E>,
+        from_text: impl FnOnce(&str, &str) -> Result<T, E>,
+    ) -> Result<T, E> {
+        match self {
+            ConfigSource::File(p) => from_file(p),
+            ConfigSource::Builtin { name, text } => {
+                eprintln!(
+                    "planarm: no configs/{name} here: using the built-in copy of kinoplan's {name}"
+                );
+                from_text(&format!("(built-in) {name}"), text)
+            }
+        }
+    }
 }
 
 /// Parse `--branches`: `all` (every branch of `known`, in its order) or

@@ -117,7 +117,7 @@ fn main() -> ExitCode {
 }
 
 fn load_robot(path: Option<PathBuf>) -> Result<Robot> {
-    Ok(Robot::load(&config_path(path.as_deref(), "ur5e.toml"))?)
+    Ok(config_path(path.as_deref(), "ur5e.toml").load(Robot::load, Robot::from_toml_str)?)
 }
 
 fn rows(p: &Pose) -> Vec<Vec<f64>> {
@@ -394,7 +394,8 @@ fn setup(
     pose: &str,
     home: Option<&str>,
 ) -> Result<(Orchard, Robot, Vec<u32>, StudyOptions)> {
-    let scene = Orchard::load(&config_path(scene.as_deref(), "orchard.toml"))?;
+    let scene = config_path(scene.as_deref(), "orchard.toml")
+        .load(Orchard::load, Orchard::from_toml_str)?;
     let robot = load_robot(robot)?;
     let known: Vec<u32> = scene.branches.iter().map(|b| b.id).collect();
     let ids = branch_list(branches, &known)?;
