@@ -18,6 +18,7 @@ pub mod armargs;
 pub mod armdoc;
 pub mod export;
 pub mod fwdoc;
+pub mod fwexport;
 pub mod io;
 pub mod svg_arm;
 pub mod svg_fw;

@@ -35,6 +35,15 @@ struct File {
     goal: GoalTable,
     #[serde(default)]
     obstacles: Vec<ObstacleTable>,
+    origin: Option<OriginTable>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OriginTable {
+    lat_deg: f64,
+    lon_deg: f64,
+    alt_m: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -107,6 +116,9 @@ pub struct Scenario {
     pub start_heading: Vec3,
     /// Destination, m.
     pub goal: Vec3,
+    /// Where the local frame is on the Earth (`[origin]`): x east, y north,
+    /// z up, z = 0 at the origin's height above the WGS-84 ellipsoid.
+    pub origin: Option<crate::geodetic::Geodetic>,
     obstacles: ObstacleSet,
 }
 
@@ -177,6 +189,7 @@ impl Scenario {
             start,
             start_heading: start_direction(&c, start_heading)?,
             goal,
+            origin: None,
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
         s.check_geometry(&c)?;
@@ -222,6 +235,10 @@ impl Scenario {
             start,
             start_heading: start_direction(&c, heading)?,
             goal,
+            origin: match &raw.origin {
+                None => None,
+                Some(o) => Some(origin(&c, o)?),
+            },
             obstacles: ObstacleSet::new(shapes, Some(workspace)),
         };
         s.check_geometry(&c)?;
@@ -289,6 +306,25 @@ fn start_direction(c: &Checker, heading: Vec3) -> Result<Vec3, ConfigError> {
 
 fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
     c.finite_array(key, v).map(Vec3::from)
+}
+
+fn origin(c: &Checker, o: &OriginTable) -> Result<crate::geodetic::Geodetic, ConfigError> {
+    let lat = c.finite("origin.lat_deg", o.lat_deg)?;
+    if !(-90.0..=90.0).contains(&lat) {
+        return Err(c.error("origin.lat_deg", format!("must be in [-90, 90], got {lat}")));
+    }
+    let lon = c.finite("origin.lon_deg", o.lon_deg)?;
+    if !(-180.0..=180.0).contains(&lon) {
+        return Err(c.error(
+            "origin.lon_deg",
+            format!("must be in [-180, 180], got {lon}"),
+        ));
+    }
+    Ok(crate::geodetic::Geodetic {
+        lat_deg: lat,
+        lon_deg: lon,
+        alt_m: c.finite("origin.alt_m", o.alt_m)?,
+    })
 }
 
 /// The shortest axis a cylinder or capsule obstacle may have, m.

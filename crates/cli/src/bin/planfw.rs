@@ -34,6 +34,9 @@ enum Cmd {
     Plan(PlanArgs),
     /// Verify a result document against a scenario, independently of the planner.
     Check(CheckArgs),
+    /// A checked plan as a QGroundControl mission, a MAVLink WPL file,
+    /// GeoJSON, KML or CSV.
+    Export(ExportArgs),
 }
 
 /// `--planner`: the names and descriptions of [`FwPlanner`].
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Plan(a) => plan(a),
         Cmd::Check(a) => check(a),
+        Cmd::Export(a) => export(a),
     };
     match result {
         Ok(code) => code,
@@ -290,4 +294,48 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
         }
         Ok(ExitCode::from(1))
     }
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// Scenario file (TOML; `-`: standard input); the geodetic formats need
+    /// its `[origin]`.
+    #[arg(long)]
+    config: PathBuf,
+    /// Result document written by `planfw plan --output` (`-`: standard
+    /// input).
+    #[arg(long)]
+    path: PathBuf,
+    /// qgc-plan, mavlink-wpl, geojson, kml or csv.
+    #[arg(long, value_parser = ["qgc-plan", "mavlink-wpl", "geojson", "kml", "csv"])]
+    format: String,
+    /// Write here (default `-`: standard output).
+    #[arg(long)]
+    output: Option<PathBuf>,
+}
+
+fn export(a: ExportArgs) -> Result<ExitCode> {
+    use kinoplan_cli::fwexport::{FwFormat, render};
+    let output = a.output.clone().unwrap_or_else(|| PathBuf::from("-"));
+    kinoplan_cli::io::check_writable(&Some(output.clone()), "--output")?;
+    let scenario = FwScenario::load(&a.config)?.scenario;
+    let file = a.path.display().to_string();
+    let doc = kinoplan_cli::fwdoc::read_document(&file, &kinoplan_config::read_text(&a.path)?)?;
+    if !doc.success {
+        bail!("{file}: the document reports no path: nothing to export");
+    }
+    let points = doc.points();
+    // Only a path the validator accepts leaves kinoplan.
+    let report = validate(&scenario, &points);
+    if let Some(v) = report.violations.first() {
+        bail!("{file}: not flyable in {}: {v}", a.config.display());
+    }
+    let format = FwFormat::from_name(&a.format).expect("clap checks the names");
+    let what = format!(
+        "planfw export of {file}: {} by {}, seed {}",
+        doc.scenario, doc.planner, doc.seed
+    );
+    let text = render(&scenario, &points, &report, format, &what)?;
+    kinoplan_cli::io::write_outputs(&[(&output, text.as_bytes())])?;
+    Ok(ExitCode::SUCCESS)
 }

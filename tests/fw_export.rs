@@ -1,0 +1,325 @@
+//! `planfw export` read back by readers that are not its writer: the
+//! `.plan` and GeoJSON by a JSON parser, the WPL by splitting its rows, the
+//! KML by Python's XML parser, the CSV by splitting, and every geodetic
+//! position converted back to local metres, by this crate's WGS-84 and, in
+//! CI, by pymap3d (an independent implementation; `KINOPLAN_PYTHON`): all
+//! within 0.01 m of the plan's waypoints.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use kinoplan_fixedwing::Vec3;
+use kinoplan_fixedwing::geodetic::{Geodetic, geodetic_to_enu};
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn planfw(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_planfw"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+const ORIGIN: Geodetic = Geodetic {
+    lat_deg: 47.397742,
+    lon_deg: 8.545594,
+    alt_m: 488.0,
+};
+
+/// The plan of scenario 1 (its document and waypoints).
+fn plan(dir: &Path) -> (PathBuf, Vec<Vec3>) {
+    let doc = dir.join("plan.json");
+    ok(planfw(&[
+        "plan",
+        "--config",
+        "configs/scenario1.toml",
+        "--output",
+        doc.to_str().unwrap(),
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    let w: Vec<[f64; 3]> = serde_json::from_value(v["waypoints"].clone()).unwrap();
+    (doc, w.into_iter().map(Vec3::from).collect())
+}
+
+fn export(doc: &Path, format: &str) -> String {
+    ok(planfw(&[
+        "export",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        format,
+    ]))
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kinoplan-fwx-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every `(lat, lon, height)` back to local metres, by this crate and by
+/// pymap3d when the Python has it, against `want`.
+fn back_to_local(points: &[[f64; 3]], want: &[Vec3], what: &str) {
+    assert_eq!(points.len(), want.len(), "{what}");
+    for (g, w) in points.iter().zip(want) {
+        let p = geodetic_to_enu(
+            &ORIGIN,
+            &Geodetic {
+                lat_deg: g[0],
+                lon_deg: g[1],
+                alt_m: g[2],
+            },
+        );
+        assert!((p - w).norm() < 0.01, "{what}: {p:?} vs {w:?}");
+    }
+    let python = std::env::var("KINOPLAN_PYTHON").unwrap_or_else(|_| "python3".into());
+    let has = Command::new(&python)
+        .args(["-c", "import pymap3d"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if std::env::var("KINOPLAN_PYTHON").is_ok() {
+        assert!(has, "KINOPLAN_PYTHON={python} has pymap3d");
+    }
+    if has {
+        let input = serde_json::to_string(&(
+            points,
+            want.iter().map(|w| [w.x, w.y, w.z]).collect::<Vec<_>>(),
+        ))
+        .unwrap();
+        let script = format!(
+            "import json, sys, pymap3d\npts, want = json.loads(sys.stdin.read())\nworst = 0\nfor g, w in zip(pts, want):\n    e, n, u = pymap3d.geodetic2enu(g[0], g[1], g[2], {}, {}, {})\n    worst = max(worst, ((e - w[0])**2 + (n - w[1])**2 + (u - w[2])**2) ** 0.5)\nassert worst < 0.01, worst\nprint(worst)",
+            ORIGIN.lat_deg, ORIGIN.lon_deg, ORIGIN.alt_m
+        );
+        let mut child = Command::new(&python)
+            .args(["-c", &script])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        use std::io::Write;
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "{what}: pymap3d: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+#[test]
+fn qgc_plan_and_wpl_missions_fly_the_plan() {
+    let d = scratch("qgc");
+    let (doc, w) = plan(&d);
+    let plan: Value = serde_json::from_str(&export(&doc, "qgc-plan")).unwrap();
+    assert_eq!(plan["fileType"], "Plan");
+    assert_eq!(plan["version"], 1);
+    let m = &plan["mission"];
+    assert_eq!(m["cruiseSpeed"], 15.0);
+    let home: [f64; 3] = serde_json::from_value(m["plannedHomePosition"].clone()).unwrap();
+    let items = m["items"].as_array().unwrap();
+    assert_eq!(items.len(), w.len() - 1);
+    let mut pts = vec![home];
+    for it in items {
+        assert_eq!(
+            (
+                it["type"].as_str(),
+                it["command"].as_u64(),
+                it["frame"].as_u64()
+            ),
+            (Some("SimpleItem"), Some(16), Some(3))
+        );
+        let p = it["params"].as_array().unwrap();
+        pts.push([
+            p[4].as_f64().unwrap(),
+            p[5].as_f64().unwrap(),
+            home[2] + p[6].as_f64().unwrap(),
+        ]);
+    }
+    back_to_local(&pts, &w, "qgc-plan");
+    let circles = plan["geoFence"]["circles"].as_array().unwrap();
+    assert!(
+        !circles.is_empty(),
+        "the spheres at flight level are fenced"
+    );
+    assert!(
+        circles
+            .iter()
+            .all(|c| c["inclusion"] == false && c["circle"]["radius"].as_f64().unwrap() > 0.0)
+    );
+    // The WPL: a header, then index, current, frame, command, p1–p4, lat, lon, alt, autocontinue.
+    let wpl = export(&doc, "mavlink-wpl");
+    let mut lines = wpl.lines();
+    assert_eq!(lines.next(), Some("QGC WPL 110"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split('\t').collect()).collect();
+    assert_eq!(rows.len(), w.len());
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 12, "row {i}");
+        assert_eq!(r[0], i.to_string());
+        assert_eq!(
+            (r[1], r[2], r[3]),
+            if i == 0 {
+                ("1", "0", "16")
+            } else {
+                ("0", "3", "16")
+            }
+        );
+        let (lat, lon, alt): (f64, f64, f64) = (
+            r[8].parse().unwrap(),
+            r[9].parse().unwrap(),
+            r[10].parse().unwrap(),
+        );
+        let h = if i == 0 { alt } else { pts[0][2] + alt };
+        pts.push([lat, lon, h]);
+    }
+    back_to_local(&pts, &w, "mavlink-wpl");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn geojson_and_kml_draw_the_plan_on_the_map() {
+    let d = scratch("geo");
+    let (doc, w) = plan(&d);
+    let g: Value = serde_json::from_str(&export(&doc, "geojson")).unwrap();
+    assert_eq!(g["type"], "FeatureCollection");
+    let features = g["features"].as_array().unwrap();
+    assert_eq!(features[0]["geometry"]["type"], "LineString");
+    let coords: Vec<[f64; 3]> =
+        serde_json::from_value(features[0]["geometry"]["coordinates"].clone()).unwrap();
+    back_to_local(
+        &coords
+            .iter()
+            .map(|c| [c[1], c[0], c[2]])
+            .collect::<Vec<_>>(),
+        &w,
+        "geojson",
+    );
+    for f in &features[1..] {
+        assert_eq!(f["geometry"]["type"], "Polygon");
+        let ring = f["geometry"]["coordinates"][0].as_array().unwrap();
+        assert!(
+            ring.len() >= 4 && ring.first() == ring.last(),
+            "a closed ring"
+        );
+    }
+    assert!(features.len() > 1, "obstacle footprints");
+    // The KML through Python's XML parser (the standard library).
+    let kml = d.join("plan.kml");
+    std::fs::write(&kml, export(&doc, "kml")).unwrap();
+    let script = "import sys, json, xml.etree.ElementTree as ET\nns = {'k': 'http://www.opengis.net/kml/2.2'}\nroot = ET.parse(sys.argv[1]).getroot()\nline = root.find('.//k:LineString', ns)\nassert line.find('k:altitudeMode', ns).text == 'absolute'\npts = [[float(v) for v in c.split(',')] for c in line.find('k:coordinates', ns).text.split()]\nprint(json.dumps([[p[1], p[0], p[2]] for p in pts]))";
+    let o = Command::new("python3")
+        .args(["-c", script])
+        .arg(&kml)
+        .output()
+        .expect("python3 is on every machine");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pts: Vec<[f64; 3]> = serde_json::from_slice(&o.stdout).unwrap();
+    back_to_local(&pts, &w, "kml");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn csv_rows_are_the_waypoints_with_their_headings_and_clearances() {
+    let d = scratch("csv");
+    let (doc, w) = plan(&d);
+    let text = export(&doc, "csv");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("index,x_m,y_m,z_m,lat_deg,lon_deg,alt_m,heading_deg,pitch_deg,clearance_m")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), w.len());
+    let mut geo = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0] as usize, i);
+        assert!((Vec3::new(r[1], r[2], r[3]) - w[i]).norm() < 1e-3);
+        geo.push([r[4], r[5], r[6]]);
+        let dvec = if i + 1 < w.len() {
+            w[i + 1] - w[i]
+        } else {
+            w[i] - w[i - 1]
+        };
+        let heading = dvec.x.atan2(dvec.y).to_degrees().rem_euclid(360.0);
+        assert!((r[7] - heading).abs() < 1e-3, "row {i}: compass heading");
+        assert!(
+            r[9] >= 10.0 - 1e-3,
+            "row {i}: clearance {} below the safety radius",
+            r[9]
+        );
+    }
+    back_to_local(&geo, &w, "csv");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn geodetic_formats_need_an_origin_and_a_flyable_path() {
+    let d = scratch("bad");
+    let (doc, _) = plan(&d);
+    let text = std::fs::read_to_string(root().join("configs/scenario1.toml")).unwrap();
+    let start = text.find("[origin]").unwrap();
+    let end = start + text[start..].find("[workspace]").unwrap();
+    let no_origin = d.join("no-origin.toml");
+    std::fs::write(&no_origin, format!("{}{}", &text[..start], &text[end..])).unwrap();
+    let o = planfw(&[
+        "export",
+        "--config",
+        no_origin.to_str().unwrap(),
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        "kml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("[origin]"));
+    // CSV without an origin: the geodetic columns empty.
+    let o = planfw(&[
+        "export",
+        "--config",
+        no_origin.to_str().unwrap(),
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert!(ok(o).lines().nth(1).unwrap().contains(",,,"));
+    // A document that is not flyable in the scenario is not exported.
+    let o = planfw(&[
+        "export",
+        "--config",
+        "configs/scenario2.toml",
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not flyable"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
