@@ -488,3 +488,64 @@ fn enclosed_destination_fails_within_budget() {
     assert!(doc["nodes"].as_u64().unwrap() <= 20000);
     assert!(doc["waypoints"].as_array().unwrap().is_empty());
 }
+
+#[test]
+fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
+    let d = tmpdir("minimal");
+    let full = d.join("plan.json");
+    let o = run(planfw()
+        .args(["plan", "--config"])
+        .arg(config("scenario1.toml"))
+        .arg("--output")
+        .arg(&full));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&full).unwrap()).unwrap();
+    assert!(
+        v["scenario_fnv1a64"]
+            .as_str()
+            .is_some_and(|h| h.len() == 16)
+    );
+    // Only the schema and the waypoints: flyability alone is checked.
+    let minimal = d.join("minimal.json");
+    let doc = serde_json::json!({"schema": v["schema"], "waypoints": v["waypoints"]});
+    std::fs::write(&minimal, doc.to_string()).unwrap();
+    let o = run(planfw()
+        .args(["check", "--config"])
+        .arg(config("scenario1.toml"))
+        .arg("--path")
+        .arg(&minimal));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("flyable: yes") && out.contains("minimal document"),
+        "{out}"
+    );
+    // The same path is not flyable in scenario 2, and the warning says why
+    // that may be.
+    let o = run(planfw()
+        .args(["check", "--config"])
+        .arg(config("scenario2.toml"))
+        .arg("--path")
+        .arg(&full));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("planned for scenario \"scenario1\""),
+        "{}",
+        stderr(&o)
+    );
+    // An edited copy of scenario 1 (same name): a different version.
+    let edited = d.join("s1.toml");
+    let text = std::fs::read_to_string(config("scenario1.toml")).unwrap();
+    std::fs::write(
+        &edited,
+        text.replace("safety_radius = 10.0", "safety_radius = 9.0"),
+    )
+    .unwrap();
+    let o = run(planfw()
+        .args(["check", "--config"])
+        .arg(&edited)
+        .arg("--path")
+        .arg(&full));
+    assert!(stderr(&o).contains("a different version"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&d).unwrap();
+}

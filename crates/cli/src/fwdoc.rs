@@ -22,18 +22,29 @@ pub struct SimplifyDoc {
 /// The document `planfw plan` prints with `--json` and writes with `--output`.
 ///
 /// Field order is the schema's. On failure `success` is false, `reason` says
-/// why, `waypoints` is empty and the path measurements are null.
+/// why, `waypoints` is empty and the path measurements are null. Read back
+/// (`planfw check`, `planfw export`), only `schema` and `waypoints` are
+/// required: a minimal document from another tool is a successful plan with
+/// no claims.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FwPlanDoc {
     /// Always [`SCHEMA`].
     pub schema: String,
     /// Scenario name.
+    #[serde(default)]
     pub scenario: String,
-    /// Planner name.
+    /// FNV-1a (64-bit, hex) of the scenario file's text: `planfw check`
+    /// warns when the file it is given differs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_fnv1a64: Option<String>,
+    /// Planner name (empty in a minimal document).
+    #[serde(default)]
     pub planner: String,
     /// Seed of the ChaCha8 generator.
+    #[serde(default)]
     pub seed: u64,
-    /// Was a path found?
+    /// Was a path found? (A minimal document is a path.)
+    #[serde(default = "yes")]
     pub success: bool,
     /// Why not, when no path was found.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -41,12 +52,16 @@ pub struct FwPlanDoc {
     /// Path length, m.
     pub length_m: Option<f64>,
     /// Wall-clock planning time, ms (shortcutting excluded).
+    #[serde(default)]
     pub plan_time_ms: f64,
     /// Planner iterations.
+    #[serde(default)]
     pub iterations: usize,
     /// Nodes created.
+    #[serde(default)]
     pub nodes: usize,
     /// FPP restarts or RRT* re-runs.
+    #[serde(default)]
     pub restarts: usize,
     /// Waypoints from the start to the destination, m.
     pub waypoints: Vec<[f64; 3]>,
@@ -59,6 +74,21 @@ pub struct FwPlanDoc {
     /// Shortcutting, when requested.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simplify: Option<SimplifyDoc>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// FNV-1a, 64-bit, of `text`, as 16 hex digits (a content fingerprint, not
+/// a cryptographic hash).
+pub fn fnv1a64(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 impl FwPlanDoc {

@@ -115,12 +115,14 @@ fn against_limits(report: &PathReport, v: &Vehicle, d: usize) -> String {
 }
 
 fn plan(a: PlanArgs) -> Result<ExitCode> {
-    let file = FwScenario::load(&a.config)?;
+    let text = kinoplan_config::read_text(&a.config)?;
+    let file = FwScenario::from_toml_str(&a.config.display().to_string(), &text)?;
     let s = &file.scenario;
     check_outputs(a.json, &a.output, &a.svg)?;
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
         scenario: s.name.clone(),
+        scenario_fnv1a64: Some(kinoplan_cli::fwdoc::fnv1a64(&text)),
         planner: a.planner.name().into(),
         seed: a.seed,
         success: false,
@@ -235,11 +237,28 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
 }
 
 fn check(a: CheckArgs) -> Result<ExitCode> {
-    let scenario = FwScenario::load(&a.config)?.scenario;
+    let config_text = kinoplan_config::read_text(&a.config)?;
+    let config = a.config.display().to_string();
+    let scenario = FwScenario::from_toml_str(&config, &config_text)?.scenario;
     let s = &scenario;
     let file = a.path.display().to_string();
     let text = kinoplan_config::read_text(&a.path)?;
     let doc = kinoplan_cli::fwdoc::read_document(&file, &text)?;
+    // A document planned for another scenario (or another version of this
+    // one) is still checked, against the one given, with a warning.
+    if !doc.scenario.is_empty() && doc.scenario != s.name {
+        eprintln!(
+            "planfw: warning: {file} was planned for scenario {:?}, {config} is {:?}",
+            doc.scenario, s.name
+        );
+    } else if let Some(h) = &doc.scenario_fnv1a64
+        && *h != kinoplan_cli::fwdoc::fnv1a64(&config_text)
+    {
+        eprintln!("planfw: warning: {file} was planned for a different version of {config}");
+    }
+    // A minimal document (schema and waypoints: another tool's) makes no
+    // claims: only flyability is checked.
+    let minimal = doc.planner.is_empty();
     if !doc.success {
         outln!(
             "{file}: the document reports no path ({})",
@@ -275,14 +294,20 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
             Some(c) => problems.push(format!(
                 "{key}: the document claims {c}, measured {measured}"
             )),
+            None if minimal => {}
             None => problems.push(format!("{key}: missing")),
         }
     }
     outln!(
-        "{file}: {} waypoints, length {:.3} m, {}",
+        "{file}: {} waypoints, length {:.3} m, {}{}",
         points.len(),
         report.length,
-        against_limits(&report, &s.vehicle, 4)
+        against_limits(&report, &s.vehicle, 4),
+        if minimal {
+            " (a minimal document: no claims to check)"
+        } else {
+            ""
+        }
     )?;
     if problems.is_empty() {
         outln!("flyable: yes")?;
