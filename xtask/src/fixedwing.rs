@@ -161,8 +161,14 @@ pub fn csv(rows: &[FwRow]) -> String {
 /// The Markdown tables, one per scenario (the paper's Tables 1 and 2).
 pub fn summary(rows: &[FwRow], scenarios: &[FwScenario], planners: &[FwPlanner]) -> String {
     let mut md = String::new();
-    for (k, s) in scenarios.iter().map(|f| &f.scenario).enumerate() {
-        let _ = writeln!(md, "### {} (the paper's Table {})\n", s.name, k + 1);
+    for s in scenarios.iter().map(|f| &f.scenario) {
+        // Only the shipped reconstructions are the paper's tables.
+        let label = match s.name.as_str() {
+            "scenario1" => " (the paper's Table 1)",
+            "scenario2" => " (the paper's Table 2)",
+            _ => "",
+        };
+        let _ = writeln!(md, "### {}{label}\n", s.name);
         md.push_str("| planner | runs | success | mean time (ms) | median time (ms) | mean L (m) | var L (m²) | mean re-runs | min clearance (m) | max yaw step (°) | flyable |\n");
         md.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
         for &p in planners {

@@ -3,6 +3,7 @@
 //! ```text
 //! cargo xtask montecarlo --runs 100 [--suite fixedwing|arm|all] [--scenario FILE]...
 //!                        [--planners fpp,rrtstar] [--jobs N] [--out DIR]
+//!                        [--scene ORCHARD.toml] [--robot ROBOT.toml]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
 //! cargo xtask home [--top N]
 //! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K]
@@ -26,7 +27,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use kinoplan_study::fw::{FwPlanner, FwScenario};
 
 #[derive(Parser)]
-#[command(name = "xtask", about = "kinoplan batch studies")]
+#[command(name = "xtask", version, about = "kinoplan batch studies")]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -61,6 +62,12 @@ enum Cmd {
         /// Output directory.
         #[arg(long, default_value = "target/montecarlo")]
         out: PathBuf,
+        /// Orchard scene of the arm suite (default configs/orchard.toml).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Robot of the arm suite (default configs/ur5e.toml).
+        #[arg(long)]
+        robot: Option<PathBuf>,
     },
     /// Compare with OMPL (Python wheels) on one scenario's obstacles.
     Peers {
@@ -122,7 +129,9 @@ fn run(cli: Cli) -> Result<()> {
             planners,
             jobs,
             out,
-        } => montecarlo(runs, suite, scenario, planners, jobs, out),
+            scene,
+            robot,
+        } => montecarlo(runs, suite, scenario, planners, jobs, out, scene, robot),
         Cmd::Peers {
             scenario,
             runs,
@@ -150,6 +159,7 @@ fn progress(total: u64, label: &str) -> ProgressBar {
     pb
 }
 
+#[allow(clippy::too_many_arguments)]
 fn montecarlo(
     runs: u64,
     suite: Suite,
@@ -157,6 +167,8 @@ fn montecarlo(
     planners: Vec<String>,
     jobs: Option<usize>,
     out: PathBuf,
+    scene: Option<PathBuf>,
+    robot: Option<PathBuf>,
 ) -> Result<()> {
     if runs == 0 {
         bail!("--runs must be at least 1");
@@ -231,9 +243,12 @@ fn montecarlo(
         );
     }
     if matches!(suite, Suite::Arm | Suite::All) {
-        let scene =
-            kinoplan_study::orchard::Orchard::load(&repo_root().join("configs/orchard.toml"))?;
-        let robot = kinoplan_ur5::Robot::load(&repo_root().join("configs/ur5e.toml"))?;
+        let scene = kinoplan_study::orchard::Orchard::load(
+            &scene.unwrap_or_else(|| repo_root().join("configs/orchard.toml")),
+        )?;
+        let robot = kinoplan_ur5::Robot::load(
+            &robot.unwrap_or_else(|| repo_root().join("configs/ur5e.toml")),
+        )?;
         let options = kinoplan_study::prune::StudyOptions::defaults(&scene, &robot);
         let t = Instant::now();
         let access = pool.install(|| arm::accessibility(&scene, &robot, &options));
