@@ -6,8 +6,8 @@
 //!   after the start, in `MAV_FRAME_GLOBAL_RELATIVE_ALT` (3, height above
 //!   the start, which is the planned home, along the ellipsoid's normal), `cruiseSpeed` the vehicle's,
 //!   and the obstacles that reach the flight's altitude band as `geoFence`
-//!   exclusion circles (spheres) and polygons (the footprint of a box, or the
-//!   bounding footprint of a cylinder or capsule);
+//!   exclusion circles (spheres) and polygons (the outline seen from above of
+//!   a box, a cylinder or a capsule, when its height range meets the band);
 //! * `mavlink-wpl`: the `QGC WPL 110` text mission (ArduPilot Mission
 //!   Planner, MAVProxy): row 0 the home (absolute altitude), then the
 //!   waypoints, relative altitude;
@@ -72,14 +72,6 @@ enum Footprint {
 
 fn footprints(s: &Scenario, band: (f64, f64)) -> Vec<(usize, &'static str, Footprint)> {
     let mut out = Vec::new();
-    let boxed = |lo: Vec3, hi: Vec3| {
-        Footprint::Polygon(vec![
-            Vec3::new(lo.x, lo.y, 0.0),
-            Vec3::new(hi.x, lo.y, 0.0),
-            Vec3::new(hi.x, hi.y, 0.0),
-            Vec3::new(lo.x, hi.y, 0.0),
-        ])
-    };
     for (i, sh) in s.obstacles().shapes().iter().enumerate() {
         let (kind, lo, hi) = match sh {
             Shape::Sphere(sp) => {
@@ -99,24 +91,21 @@ fn footprints(s: &Scenario, band: (f64, f64)) -> Vec<(usize, &'static str, Footp
             Shape::Aabb(b) => ("box", b.min, b.max),
             Shape::Cylinder(c) => {
                 let r = Vec3::repeat(c.radius);
-                (
-                    "cylinder (bounding footprint)",
-                    c.a.inf(&c.b) - r,
-                    c.a.sup(&c.b) + r,
-                )
+                ("cylinder", c.a.inf(&c.b) - r, c.a.sup(&c.b) + r)
             }
             Shape::Capsule(c) => {
                 let r = Vec3::repeat(c.radius);
-                (
-                    "capsule (bounding footprint)",
-                    c.a.inf(&c.b) - r,
-                    c.a.sup(&c.b) + r,
-                )
+                ("capsule", c.a.inf(&c.b) - r, c.a.sup(&c.b) + r)
             }
             _ => continue,
         };
         if lo.z <= band.1 && hi.z >= band.0 {
-            out.push((i, kind, boxed(lo, hi)));
+            // The outline seen from above (the figure's).
+            let outline = crate::svg_fw::footprint(sh)
+                .into_iter()
+                .map(|(x, y)| Vec3::new(x, y, 0.0))
+                .collect();
+            out.push((i, kind, Footprint::Polygon(outline)));
         }
     }
     out

@@ -23,6 +23,80 @@ fn circle(cx: f64, cy: f64, r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise.
+fn hull(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut lower: Vec<(f64, f64)> = Vec::new();
+    for &p in &pts {
+        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
+            lower.pop();
+        }
+        lower.push(p);
+    }
+    let mut upper: Vec<(f64, f64)> = Vec::new();
+    for &p in pts.iter().rev() {
+        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 0.0 {
+            upper.pop();
+        }
+        upper.push(p);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
+}
+
+/// An obstacle's outline seen from above (x, y, m): a sphere's circle, a
+/// box's rectangle, a capsule's stadium (the hull of its end circles), a
+/// cylinder's hull of its two projected end discs (ellipses when tilted).
+pub fn footprint(s: &Shape) -> Vec<(f64, f64)> {
+    const N: usize = 72;
+    match s {
+        Shape::Sphere(sp) => circle(sp.center.x, sp.center.y, sp.radius),
+        Shape::Capsule(c) => hull(
+            circle(c.a.x, c.a.y, c.radius)
+                .into_iter()
+                .chain(circle(c.b.x, c.b.y, c.radius))
+                .collect(),
+        ),
+        Shape::Cylinder(c) => {
+            let u = (c.b - c.a).normalize();
+            let any = if u.x.abs() < 0.9 {
+                Vec3::x()
+            } else {
+                Vec3::y()
+            };
+            let e1 = u.cross(&any).normalize();
+            let e2 = u.cross(&e1);
+            let mut pts = Vec::with_capacity(2 * N);
+            for end in [c.a, c.b] {
+                for k in 0..N {
+                    let t = k as f64 / N as f64 * std::f64::consts::TAU;
+                    let p = end + (e1 * t.cos() + e2 * t.sin()) * c.radius;
+                    pts.push((p.x, p.y));
+                }
+            }
+            hull(pts)
+        }
+        other => {
+            let b = other.aabb();
+            vec![
+                (b.min.x, b.min.y),
+                (b.max.x, b.min.y),
+                (b.max.x, b.max.y),
+                (b.min.x, b.max.y),
+            ]
+        }
+    }
+}
+
 /// Draw `path` in `scenario` with its `report`: the SVG text.
 pub fn render_figure(
     scenario: &Scenario,
@@ -52,18 +126,7 @@ pub fn render_figure(
             .draw()
             .map_err(err)?;
         for s in scenario.obstacles().shapes() {
-            let outline = match s {
-                Shape::Sphere(sp) => circle(sp.center.x, sp.center.y, sp.radius),
-                other => {
-                    let b = other.aabb();
-                    vec![
-                        (b.min.x, b.min.y),
-                        (b.max.x, b.min.y),
-                        (b.max.x, b.max.y),
-                        (b.min.x, b.max.y),
-                    ]
-                }
-            };
+            let outline = footprint(s);
             c.draw_series(std::iter::once(Polygon::new(
                 outline,
                 RGBColor(150, 150, 150).mix(0.5).filled(),
@@ -240,4 +303,64 @@ pub fn render_figure(
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinoplan_geom::{Aabb, Capsule, Cylinder, Sphere};
+
+    fn area(p: &[(f64, f64)]) -> f64 {
+        let n = p.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (p[i], p[(i + 1) % n]);
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum::<f64>()
+            .abs()
+            / 2.0
+    }
+
+    /// The outlines have the areas of the true footprints (to the polygon's
+    /// sampling), not of bounding squares.
+    #[test]
+    fn footprints_are_the_shapes_seen_from_above() {
+        let pi = std::f64::consts::PI;
+        let close = |a: f64, b: f64| (a - b).abs() < 0.005 * b;
+        let sphere = Shape::Sphere(Sphere {
+            center: Vec3::new(5.0, 5.0, 3.0),
+            radius: 10.0,
+        });
+        assert!(close(area(&footprint(&sphere)), pi * 100.0));
+        let vertical = Shape::Cylinder(Cylinder {
+            a: Vec3::zeros(),
+            b: Vec3::new(0.0, 0.0, 50.0),
+            radius: 10.0,
+        });
+        assert!(close(area(&footprint(&vertical)), pi * 100.0));
+        let level = Shape::Cylinder(Cylinder {
+            a: Vec3::zeros(),
+            b: Vec3::new(100.0, 0.0, 0.0),
+            radius: 10.0,
+        });
+        assert!(
+            close(area(&footprint(&level)), 2000.0),
+            "{}",
+            area(&footprint(&level))
+        );
+        let diagonal = Shape::Capsule(Capsule {
+            a: Vec3::zeros(),
+            b: Vec3::new(100.0, 100.0, 20.0),
+            radius: 10.0,
+        });
+        let stadium = 20.0 * 100.0 * 2f64.sqrt() + pi * 100.0;
+        assert!(
+            close(area(&footprint(&diagonal)), stadium),
+            "{} vs {stadium}",
+            area(&footprint(&diagonal))
+        );
+        let b = Shape::Aabb(Aabb::new(Vec3::zeros(), Vec3::new(30.0, 20.0, 5.0)));
+        assert!(close(area(&footprint(&b)), 600.0));
+    }
 }
