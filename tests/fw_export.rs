@@ -323,3 +323,139 @@ fn geodetic_formats_need_an_origin_and_a_flyable_path() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("not flyable"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `planfw plan --thin --curve`: the thinned waypoints pass `planfw check`;
+/// the document's curve, rebuilt here from its arcs' centre, start, normal
+/// and sweep alone, is continuous in position and direction from the start's
+/// heading to the destination, its arcs are at least R_min where the
+/// document says so, every piece is clear; the WPL mission carries the
+/// document's acceptance radii (rounded up to the mm), and the CSV of the
+/// curve is spaced as asked.
+#[test]
+fn thinned_plan_and_its_flyable_curve() {
+    let dir = scratch("curve");
+    let doc = dir.join("plan.json");
+    let summary = ok(planfw(&[
+        "plan",
+        "--config",
+        "configs/scenario1.toml",
+        "--thin",
+        "2",
+        "--curve",
+        "--output",
+        doc.to_str().unwrap(),
+    ]));
+    assert!(summary.contains("thinning (≤ 2 m): "), "{summary}");
+    ok(planfw(&[
+        "check",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        doc.to_str().unwrap(),
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    let n = v["waypoints"].as_array().unwrap().len();
+    let thin = &v["thin"];
+    assert!(n < thin["waypoints_before"].as_u64().unwrap() as usize);
+    assert!(thin["max_deviation_m"].as_f64().unwrap() <= 2.0);
+    let c = &v["curve"];
+    let r_min = c["r_min_m"].as_f64().unwrap();
+    let vec3 = |x: &Value| {
+        Vec3::new(
+            x[0].as_f64().unwrap(),
+            x[1].as_f64().unwrap(),
+            x[2].as_f64().unwrap(),
+        )
+    };
+    let mut at = vec3(&v["waypoints"][0]);
+    let mut dir_in: Option<Vec3> = None;
+    let mut arcs = 0;
+    let mut smallest = f64::INFINITY;
+    let mut length = 0.0;
+    for p in c["pieces"].as_array().unwrap() {
+        assert!(p["clearance_m"].as_f64().unwrap() >= 10.0, "{p}");
+        let (a, b, d0, d1) = match p["kind"].as_str().unwrap() {
+            "line" => {
+                let (a, b) = (vec3(&p["from"]), vec3(&p["to"]));
+                length += (b - a).norm();
+                let d = (b - a).normalize();
+                (a, b, d, d)
+            }
+            "arc" => {
+                arcs += 1;
+                let (centre, start, normal) =
+                    (vec3(&p["center"]), vec3(&p["start"]), vec3(&p["normal"]));
+                let r = p["radius_m"].as_f64().unwrap();
+                let sweep = p["sweep_deg"].as_f64().unwrap().to_radians();
+                smallest = smallest.min(r);
+                length += r * sweep;
+                let u = (start - centre) / r;
+                assert!((u.norm() - 1.0).abs() < 1e-9);
+                let w = normal.cross(&u);
+                let end = centre + r * (u * sweep.cos() + w * sweep.sin());
+                assert!((end - vec3(&p["end"])).norm() < 1e-6, "{p}");
+                (start, end, w, w * sweep.cos() - u * sweep.sin())
+            }
+            k => panic!("unknown piece {k}"),
+        };
+        assert!((a - at).norm() < 1e-6, "gap before {p}");
+        if let Some(d) = dir_in {
+            assert!((d - d0).norm() < 1e-6, "kink before {p}");
+        }
+        at = b;
+        dir_in = Some(d1);
+    }
+    let goal = vec3(v["waypoints"].as_array().unwrap().last().unwrap());
+    assert!((at - goal).norm() < 1e-6);
+    assert!(arcs > 5);
+    assert!((length - c["length_m"].as_f64().unwrap()).abs() < 1e-6);
+    assert_eq!(c["radius_ok"].as_bool().unwrap(), smallest >= r_min - 1e-9);
+    assert!(smallest >= 0.9 * r_min);
+    // The mission's acceptance radii are the document's.
+    let accept: Vec<f64> = serde_json::from_value(c["acceptance_radius_m"].clone()).unwrap();
+    assert_eq!(accept.len(), n);
+    let wpl = export(&doc, "mavlink-wpl");
+    let rows: Vec<&str> = wpl.lines().skip(1).collect();
+    assert_eq!(rows.len(), n);
+    for (i, row) in rows.iter().enumerate() {
+        let p2: f64 = row.split('\t').nth(5).unwrap().parse().unwrap();
+        let want = if i + 1 == n {
+            0.0
+        } else {
+            (accept[i] * 1e3).ceil() / 1e3
+        };
+        assert!((p2 - want).abs() < 1e-9, "row {i}: {p2} vs {want}");
+        assert!(p2 <= 0.5 * r_min);
+    }
+    assert!(accept.iter().any(|a| *a > 1.0));
+    // The curve as CSV, ≤ 5 m apart.
+    let csv = ok(planfw(&[
+        "export",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        "csv",
+        "--curve-spacing",
+        "5",
+    ]));
+    let pts: Vec<Vec3> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l
+                .split(',')
+                .skip(1)
+                .take(3)
+                .map(|x| x.parse().unwrap())
+                .collect();
+            Vec3::new(f[0], f[1], f[2])
+        })
+        .collect();
+    assert!(pts.len() as f64 >= c["length_m"].as_f64().unwrap() / 5.0);
+    for w in pts.windows(2) {
+        assert!((w[1] - w[0]).norm() <= 5.0 + 1e-3);
+    }
+    assert!((pts[pts.len() - 1] - goal).norm() < 1e-3);
+}

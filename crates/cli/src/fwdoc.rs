@@ -1,6 +1,8 @@
 //! The fixed-wing result document, `"schema": "kinoplan.fixedwing.plan/1"`.
 
-use kinoplan_fixedwing::{PathReport, Vec3};
+use kinoplan_fixedwing::curve::{Curve, Kept, Piece};
+use kinoplan_fixedwing::{PathReport, Scenario, Vec3};
+use kinoplan_geom::ObstacleId;
 use serde::{Deserialize, Serialize};
 
 /// Schema tag of [`FwPlanDoc`].
@@ -17,6 +19,108 @@ pub struct SimplifyDoc {
     pub waypoints_before: usize,
     /// Time spent shortcutting, ms.
     pub simplify_time_ms: f64,
+}
+
+/// What waypoint thinning did (present when `--thin` was given).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThinDoc {
+    /// Largest allowed distance from a removed waypoint to its replacing
+    /// segment, m.
+    pub tolerance_m: f64,
+    /// Largest distance actually used, m.
+    pub max_deviation_m: f64,
+    /// Waypoints before thinning.
+    pub waypoints_before: usize,
+    /// Length before thinning, m.
+    pub length_before_m: f64,
+}
+
+/// One piece of the flyable curve, in order of flight.
+///
+/// An arc's point at angle `s ∈ [0, sweep]` is
+/// `center + R (u cos s + v sin s)` with `u = (start − center)/R` and
+/// `v = normal × u` (the direction of travel at `start`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PieceDoc {
+    /// A straight line.
+    Line {
+        /// First point, m.
+        from: [f64; 3],
+        /// Last point, m.
+        to: [f64; 3],
+        /// Exact minimum clearance, m.
+        clearance_m: f64,
+    },
+    /// A circular arc replacing a corner.
+    Arc {
+        /// Index of the waypoint whose corner it replaces (0: the start's
+        /// heading change).
+        corner: usize,
+        /// Centre, m.
+        center: [f64; 3],
+        /// Radius, m.
+        radius_m: f64,
+        /// First point, m.
+        start: [f64; 3],
+        /// Last point, m.
+        end: [f64; 3],
+        /// Unit normal of the arc's plane; the arc turns counter-clockwise
+        /// about it.
+        normal: [f64; 3],
+        /// Swept angle, degrees.
+        sweep_deg: f64,
+        /// Certified minimum clearance, m (exact for spheres and walls,
+        /// within `tolerance_m` below the exact value otherwise).
+        clearance_m: f64,
+    },
+}
+
+/// A corner left as a polyline corner, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeptCornerDoc {
+    /// Waypoint index.
+    pub index: usize,
+    /// The corner's 3D turn, degrees.
+    pub turn_deg: f64,
+    /// Why no fillet was made there.
+    pub reason: String,
+}
+
+/// The flyable curve (present when `--curve` was given): circular fillets
+/// at the polyline's corners (`kinoplan_fixedwing::curve`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurveDoc {
+    /// Length, m.
+    pub length_m: f64,
+    /// The vehicle's minimum turn radius R_min, m.
+    pub r_min_m: f64,
+    /// Smallest arc radius, m (null without arcs).
+    pub min_radius_m: Option<f64>,
+    /// Are all arcs at least R_min?
+    pub radius_ok: bool,
+    /// Bank angle the tightest arc needs at the vehicle's speed, degrees.
+    pub max_bank_deg: f64,
+    /// Certified minimum clearance over the whole curve, m.
+    pub min_clearance_m: f64,
+    /// Largest |pitch| on the curve, degrees.
+    pub max_pitch_deg: f64,
+    /// Largest amount by which an arc's clearance to a box, cylinder or
+    /// capsule may be under-stated, m.
+    pub tolerance_m: f64,
+    /// Per waypoint, the acceptance radius at which an autopilot that starts
+    /// the turn on arrival flies the fillet: the tangent length, m (0 at the
+    /// start, the destination and kept corners).
+    pub acceptance_radius_m: Vec<f64>,
+    /// The first waypoint the start's turn reaches: its arc from the start's
+    /// heading, then a line to this waypoint (1 unless the polyline's first
+    /// turn is sharper than an R_min arc can fly; the waypoints before it are
+    /// passed by).
+    pub start_joins_waypoint: usize,
+    /// The corners left as polyline corners.
+    pub kept_corners: Vec<KeptCornerDoc>,
+    /// Lines and arcs from the start to the destination.
+    pub pieces: Vec<PieceDoc>,
 }
 
 /// The document `planfw plan` prints with `--json` and writes with `--output`.
@@ -74,6 +178,104 @@ pub struct FwPlanDoc {
     /// Shortcutting, when requested.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simplify: Option<SimplifyDoc>,
+    /// Waypoint thinning, when requested.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thin: Option<ThinDoc>,
+    /// The flyable curve, when requested.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curve: Option<CurveDoc>,
+}
+
+impl CurveDoc {
+    /// The document form of `c`, a curve of `scenario`.
+    pub fn new(c: &Curve, scenario: &Scenario, n_waypoints: usize) -> Self {
+        let v3 = |p: &Vec3| [p.x, p.y, p.z];
+        let mut acceptance = vec![0.0; n_waypoints];
+        for k in &c.corners {
+            if k.index > 0 && k.index < n_waypoints {
+                acceptance[k.index] = k.tangent_length;
+            }
+        }
+        let name = |o: Option<ObstacleId>| match o {
+            Some(ObstacleId::Shape(i)) => format!("obstacle {i}"),
+            Some(ObstacleId::Walls) => "the workspace walls".to_string(),
+            None => "nothing".to_string(),
+        };
+        let kept_corners = c
+            .kept()
+            .map(|k| KeptCornerDoc {
+                index: k.index,
+                turn_deg: k.turn.to_degrees(),
+                reason: match k.kept.expect("a kept corner") {
+                    Kept::Clearance {
+                        clearance,
+                        obstacle,
+                    } => format!(
+                        "the fillet would pass {clearance:.3} m from {} (< {} m)",
+                        name(obstacle),
+                        scenario.vehicle.safety_radius
+                    ),
+                    Kept::Climb { pitch } => format!(
+                        "the fillet would pitch {:.3}° (beyond the climb bound)",
+                        pitch.to_degrees()
+                    ),
+                    Kept::InsideTurn => {
+                        "the first waypoint lies inside the start's R_min turning circle".into()
+                    }
+                },
+            })
+            .collect();
+        let pieces = c
+            .pieces
+            .iter()
+            .map(|p| match *p {
+                Piece::Line {
+                    from,
+                    to,
+                    clearance,
+                } => PieceDoc::Line {
+                    from: v3(&from),
+                    to: v3(&to),
+                    clearance_m: clearance,
+                },
+                Piece::Arc {
+                    corner,
+                    arc,
+                    clearance,
+                } => PieceDoc::Arc {
+                    corner,
+                    center: v3(&arc.center),
+                    radius_m: arc.radius,
+                    start: v3(&arc.start()),
+                    end: v3(&arc.end()),
+                    normal: v3(&arc.normal()),
+                    sweep_deg: arc.sweep.to_degrees(),
+                    clearance_m: clearance,
+                },
+            })
+            .collect();
+        Self {
+            length_m: c.length,
+            r_min_m: c.r_min,
+            min_radius_m: c.min_radius.is_finite().then_some(c.min_radius),
+            radius_ok: c.radius_ok(),
+            max_bank_deg: c.max_bank.to_degrees(),
+            min_clearance_m: c.min_clearance,
+            max_pitch_deg: c.max_pitch.to_degrees(),
+            tolerance_m: c.settings.tolerance,
+            acceptance_radius_m: acceptance,
+            start_joins_waypoint: c
+                .corners
+                .iter()
+                .filter(|k| k.passed_by_start)
+                .map(|k| k.index + 1)
+                .max()
+                .unwrap_or(1)
+                .min(n_waypoints.saturating_sub(1)),
+            kept_corners,
+            pieces,
+        }
+    }
 }
 
 fn yes() -> bool {

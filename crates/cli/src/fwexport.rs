@@ -28,6 +28,7 @@
 use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
+use kinoplan_fixedwing::curve::{CurveSettings, fillet};
 use kinoplan_fixedwing::geodetic::{Geodetic, enu_to_geodetic};
 use kinoplan_fixedwing::{PathReport, Scenario, Vec3};
 use kinoplan_geom::Shape;
@@ -136,16 +137,59 @@ fn heading_pitch(d: &Vec3) -> (f64, f64) {
 
 /// `path` (checked by `report`) of scenario `s` in `format`; `what` names
 /// the source in headers.
+///
+/// The mission formats (`qgc-plan`, `mavlink-wpl`) carry the validated
+/// waypoints, each with the acceptance radius (MAVLink's `param2` of
+/// `MAV_CMD_NAV_WAYPOINT`) at which an autopilot that starts the turn on
+/// arrival flies the R_min fillet of [`kinoplan_fixedwing::curve`]. With
+/// `curve_spacing`, the point formats (`geojson`, `kml`, `csv`) carry the
+/// flyable curve instead, sampled at most that many metres apart, every
+/// sample's clearance the certified clearance of its piece.
 pub fn render(
     s: &Scenario,
     path: &[Vec3],
     report: &PathReport,
     format: FwFormat,
     what: &str,
+    curve_spacing: Option<f64>,
 ) -> Result<String> {
     if path.len() < 2 {
         bail!("the plan has fewer than two waypoints");
     }
+    let curve = fillet(s, path, &CurveSettings::default());
+    let mut acceptance = vec![0.0; path.len()];
+    for c in &curve.corners {
+        if c.index > 0 && c.index + 1 < path.len() {
+            acceptance[c.index] = c.tangent_length;
+        }
+    }
+    // The points written by the point formats, with the clearance of what
+    // leaves each.
+    let (points, clearances): (Vec<Vec3>, Vec<f64>) = match curve_spacing {
+        None => (
+            path.to_vec(),
+            (0..path.len())
+                .map(|i| {
+                    report
+                        .segments
+                        .get(i)
+                        .map_or(report.point_clearance[i], |g| g.clearance)
+                })
+                .collect(),
+        ),
+        Some(spacing) => curve
+            .sample_indexed(spacing)
+            .into_iter()
+            .map(|(q, i)| (q, curve.pieces[i].clearance()))
+            .unzip(),
+    };
+    if curve_spacing.is_some() && matches!(format, FwFormat::QgcPlan | FwFormat::MavlinkWpl) {
+        bail!(
+            "--curve-spacing: the mission formats carry the waypoints and their acceptance radii (the autopilot flies the fillets); sample the curve only for geojson, kml or csv"
+        );
+    }
+    let path_in = path;
+    let path = &points[..];
     let origin = s.origin;
     let need_origin = || -> Result<Geodetic> {
         origin.ok_or_else(|| anyhow::anyhow!("{}: the scenario has no [origin] (lat_deg, lon_deg, alt_m): this format is geodetic", s.name))
@@ -172,10 +216,7 @@ pub fn render(
                     p - path[i - 1]
                 };
                 let (h, pitch) = heading_pitch(&d);
-                let clearance = report
-                    .segments
-                    .get(i)
-                    .map_or(report.point_clearance[i], |g| g.clearance);
+                let clearance = clearances[i];
                 let geo = origin.map(|o| enu_to_geodetic(&o, p));
                 let _ = writeln!(
                     out,
@@ -191,19 +232,20 @@ pub fn render(
         }
         FwFormat::QgcPlan => {
             let o = need_origin()?;
-            let home = enu_to_geodetic(&o, &path[0]);
-            let items: Vec<serde_json::Value> = path[1..]
+            let home = enu_to_geodetic(&o, &path_in[0]);
+            let items: Vec<serde_json::Value> = path_in[1..]
                 .iter()
                 .enumerate()
                 .map(|(k, p)| {
                     let g = enu_to_geodetic(&o, p);
+                    let accept = (acceptance[k + 1] * 1e3).ceil() / 1e3;
                     serde_json::json!({
                         "type": "SimpleItem",
                         "autoContinue": true,
                         "command": 16,
                         "doJumpId": k + 1,
                         "frame": 3,
-                        "params": [0, 0, 0, null, g.lat_deg, g.lon_deg, g.alt_m - home.alt_m],
+                        "params": [0, accept, 0, null, g.lat_deg, g.lon_deg, g.alt_m - home.alt_m],
                         "Altitude": g.alt_m - home.alt_m,
                         "AltitudeMode": 1,
                         "AMSLAltAboveTerrain": null
@@ -253,9 +295,10 @@ pub fn render(
         FwFormat::MavlinkWpl => {
             let o = need_origin()?;
             let _ = writeln!(out, "QGC WPL 110");
-            let home = enu_to_geodetic(&o, &path[0]);
-            for (i, p) in path.iter().enumerate() {
+            let home = enu_to_geodetic(&o, &path_in[0]);
+            for (i, p) in path_in.iter().enumerate() {
                 let g = enu_to_geodetic(&o, p);
+                let accept = (acceptance[i] * 1e3).ceil() / 1e3;
                 // index, current, frame, command, p1–p4, lat, lon, alt, autocontinue
                 let (current, frame, alt) = if i == 0 {
                     (1, 0, g.alt_m)
@@ -266,7 +309,7 @@ pub fn render(
                 };
                 let _ = writeln!(
                     out,
-                    "{i}\t{current}\t{frame}\t16\t0\t0\t0\t0\t{:.9}\t{:.9}\t{alt:.4}\t1",
+                    "{i}\t{current}\t{frame}\t16\t0\t{accept}\t0\t0\t{:.9}\t{:.9}\t{alt:.4}\t1",
                     g.lat_deg, g.lon_deg
                 );
             }
@@ -279,7 +322,7 @@ pub fn render(
             };
             let mut features = vec![serde_json::json!({
                 "type": "Feature",
-                "properties": {"name": s.name, "kind": "path", "source": what, "length_m": report.length},
+                "properties": {"name": s.name, "kind": "path", "source": what, "length_m": if curve_spacing.is_some() { curve.length } else { report.length }},
                 "geometry": {"type": "LineString", "coordinates": path.iter().map(geo).collect::<Vec<_>>()}
             })];
             for (i, kind, f) in footprints(s, band) {

@@ -102,6 +102,7 @@ pub fn render_figure(
     scenario: &Scenario,
     path: &[Vec3],
     report: &PathReport,
+    curve: Option<&[Vec3]>,
     title: &str,
 ) -> Result<String> {
     let mut svg = String::new();
@@ -138,6 +139,14 @@ pub fn render_figure(
             BLUE.stroke_width(2),
         ))
         .map_err(err)?;
+        if let Some(curve) = curve {
+            // The flyable curve (fillets), over the polyline.
+            c.draw_series(LineSeries::new(
+                curve.iter().map(|p| (p.x, p.y)),
+                RGBColor(0, 150, 60).stroke_width(2),
+            ))
+            .map_err(err)?;
+        }
         c.draw_series(std::iter::once(Cross::new(
             (scenario.start.x, scenario.start.y),
             8,

@@ -38,6 +38,7 @@
 //! assert!(!validate(&s, &[s.start, Vec3::new(50.0, 65.0, 50.0), s.goal]).flyable());
 //! ```
 
+pub mod curve;
 pub mod geodetic;
 pub mod heading;
 pub mod scenario;

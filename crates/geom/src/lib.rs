@@ -33,12 +33,14 @@
 //! assert!(set.segment_is_clear(&Vec3::zeros(), &Vec3::new(10.0, 0.0, 0.0), 0.4));
 //! ```
 
+pub mod arc;
 pub mod bvh;
 pub mod gjk;
 pub mod kernels;
 pub mod obstacles;
 pub mod shapes;
 
+pub use arc::Arc3;
 pub use obstacles::{Nearest, ObstacleId, ObstacleSet};
 pub use shapes::{Aabb, Capsule, Cylinder, Obb, Shape, SignedDistance, Sphere, WorkspaceBox};
 

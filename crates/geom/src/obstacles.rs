@@ -1,6 +1,7 @@
 //! Obstacle sets: shapes plus optional workspace walls, behind a BVH.
 
 use crate::Vec3;
+use crate::arc::Arc3;
 use crate::bvh::{Bvh, SegmentQuery};
 use crate::shapes::{Obb, Shape, SignedDistance, WorkspaceBox};
 
@@ -108,6 +109,30 @@ impl ObstacleSet {
                     self.shapes[i].segment_distance_below(a, b, bound)
                 }
             },
+            best.distance,
+        );
+        if let Some(i) = item {
+            best = best.min_with(d, ObstacleId::Shape(i));
+        }
+        best
+    }
+
+    /// Minimum over the arc of the signed distance to the nearest obstacle or
+    /// wall: exact for spheres and the walls, a certified lower bound within
+    /// `tolerance` for the other shapes (see [`Arc3::shape_distance_below`]).
+    /// Never over-estimates the clearance.
+    pub fn arc_clearance(&self, arc: &Arc3, tolerance: f64) -> Nearest {
+        let mut best = Nearest {
+            distance: f64::INFINITY,
+            obstacle: None,
+        };
+        if let Some(w) = &self.walls {
+            best = best.min_with(arc.walls_distance(w), ObstacleId::Walls);
+        }
+        let q = arc.aabb();
+        let (d, item) = self.bvh.nearest(
+            &q,
+            |i, bound| arc.shape_distance_below(&self.shapes[i], tolerance, bound),
             best.distance,
         );
         if let Some(i) = item {

@@ -9,10 +9,11 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
-use kinoplan_cli::fwdoc::{FwPlanDoc, SCHEMA, SimplifyDoc};
+use kinoplan_cli::fwdoc::{CurveDoc, FwPlanDoc, SCHEMA, SimplifyDoc, ThinDoc};
 use kinoplan_cli::io::{check_outputs, emit_outputs};
 use kinoplan_cli::outln;
 use kinoplan_cli::svg_fw::render_figure;
+use kinoplan_fixedwing::curve::CurveSettings;
 use kinoplan_fixedwing::{PathReport, Vehicle, validate};
 use kinoplan_plan::PlanError;
 use kinoplan_study::fw::{self, FwPlanner, FwScenario};
@@ -71,6 +72,15 @@ struct PlanArgs {
     /// Shorten the path by turn-feasible shortcutting (reported before/after).
     #[arg(long)]
     simplify: bool,
+    /// Keep only the turning points: drop waypoints within TOL metres of the
+    /// straight segment that replaces them, every new segment re-validated.
+    #[arg(long, value_name = "TOL")]
+    thin: Option<f64>,
+    /// Add the flyable curve to the document: circular fillets of R_min at
+    /// the corners, their clearance certified, and the autopilot acceptance
+    /// radius of every waypoint.
+    #[arg(long)]
+    curve: bool,
 }
 
 #[derive(clap::Args)]
@@ -119,6 +129,11 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
     let file = FwScenario::from_toml_str(&a.config.display().to_string(), &text)?;
     let s = &file.scenario;
     check_outputs(a.json, &a.output, &a.svg)?;
+    if let Some(t) = a.thin
+        && !(t.is_finite() && (0.0..=kinoplan_config::MAX_MAGNITUDE).contains(&t))
+    {
+        bail!("--thin: must be a distance in metres, 0 to 1e9, got {t}");
+    }
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
         scenario: s.name.clone(),
@@ -137,6 +152,8 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
         max_yaw_step_deg: None,
         max_pitch_step_deg: None,
         simplify: None,
+        thin: None,
+        curve: None,
     };
     let mut figure = None;
     match fw::run(&file, a.planner, a.seed, a.simplify) {
@@ -166,13 +183,40 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             if let Some(sd) = &mut doc.simplify {
                 sd.length_after_m = report.length;
             }
+            let (path, report) = match a.thin {
+                None => (path, report),
+                Some(tolerance) => {
+                    let space = kinoplan_plan::fw::space::FwSpace::new(s);
+                    let settings = kinoplan_plan::fw::thin::ThinSettings { tolerance };
+                    let t = kinoplan_plan::fw::thin::thin(&space, &path, &settings);
+                    let thinned = validate(s, &t.path);
+                    if let Some(v) = thinned.violations.first() {
+                        bail!(
+                            "internal error: thinning produced a path the validator rejects: {v}"
+                        );
+                    }
+                    doc.thin = Some(ThinDoc {
+                        tolerance_m: tolerance,
+                        max_deviation_m: t.max_deviation,
+                        waypoints_before: path.len(),
+                        length_before_m: report.length,
+                    });
+                    (t.path, thinned)
+                }
+            };
+            let curve = a
+                .curve
+                .then(|| kinoplan_fixedwing::curve::fillet(s, &path, &CurveSettings::default()));
+            if let Some(c) = &curve {
+                doc.curve = Some(CurveDoc::new(c, s, path.len()));
+            }
             doc.success = true;
             doc.plan_time_ms = r.stats.elapsed.as_secs_f64() * 1e3;
             doc.iterations = r.stats.iterations;
             doc.nodes = r.stats.nodes;
             doc.restarts = r.stats.restarts;
             doc.set_path(&path, &report);
-            figure = Some((path, report));
+            figure = Some((path, report, curve.map(|c| c.sample(5.0))));
         }
         Err(e) => {
             if let PlanError::NoPath { stats, .. } = &e {
@@ -186,17 +230,17 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
     }
     let json = serde_json::to_string_pretty(&doc)? + "\n";
     let svg = match (&a.svg, &figure) {
-        (Some(_), Some((path, report))) => {
+        (Some(_), Some((path, report, curve))) => {
             let title = format!(
                 "{}: {} (seed {}), {:.1} m",
                 s.name, doc.planner, a.seed, report.length
             );
-            Some(render_figure(s, path, report, &title)?)
+            Some(render_figure(s, path, report, curve.as_deref(), &title)?)
         }
         _ => None,
     };
     emit_outputs(a.json, &a.output, &json, &a.svg, svg.as_deref(), || {
-        let Some((_, report)) = &figure else {
+        let Some((_, report, _)) = &figure else {
             // No path: the reason goes to standard error.
             return String::new();
         };
@@ -221,6 +265,40 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 doc.waypoints.len(),
                 sd.simplify_time_ms
             );
+        }
+        if let Some(td) = &doc.thin {
+            t += &format!(
+                "thinning (≤ {} m): {} → {} waypoints, largest deviation {:.3} m\n",
+                td.tolerance_m,
+                td.waypoints_before,
+                doc.waypoints.len(),
+                td.max_deviation_m
+            );
+        }
+        if let Some(c) = &doc.curve {
+            let arcs = c
+                .pieces
+                .iter()
+                .filter(|p| matches!(p, kinoplan_cli::fwdoc::PieceDoc::Arc { .. }))
+                .count();
+            t += &format!(
+                "curve: {:.1} m, {arcs} arcs, {} corners kept; smallest radius {} (R_min {} m{}), bank {:.2}°; certified clearance {:.3} m; acceptance radius up to {:.2} m\n",
+                c.length_m,
+                c.kept_corners.len(),
+                c.min_radius_m
+                    .map_or("none".to_string(), |r| format!("{r:.2} m")),
+                c.r_min_m,
+                if c.radius_ok { "" } else { ": below it" },
+                c.max_bank_deg,
+                c.min_clearance_m,
+                c.acceptance_radius_m.iter().copied().fold(0.0, f64::max)
+            );
+            for k in &c.kept_corners {
+                t += &format!(
+                    "  corner {} ({:.2}°) kept: {}\n",
+                    k.index, k.turn_deg, k.reason
+                );
+            }
         }
         t + &format!("flyable: {}\n", against_limits(report, &s.vehicle, 2))
     })?;
@@ -337,11 +415,21 @@ struct ExportArgs {
     /// Write here (default `-`: standard output).
     #[arg(long)]
     output: Option<PathBuf>,
+    /// geojson, kml, csv: write the flyable curve (R_min fillets, clearance
+    /// certified) sampled at most this many metres apart instead of the
+    /// waypoints.
+    #[arg(long, value_name = "M")]
+    curve_spacing: Option<f64>,
 }
 
 fn export(a: ExportArgs) -> Result<ExitCode> {
     use kinoplan_cli::fwexport::{FwFormat, render};
     let output = a.output.clone().unwrap_or_else(|| PathBuf::from("-"));
+    if let Some(m) = a.curve_spacing
+        && !(m.is_finite() && (0.01..=kinoplan_config::MAX_MAGNITUDE).contains(&m))
+    {
+        bail!("--curve-spacing: must be a distance in metres, 0.01 to 1e9, got {m}");
+    }
     kinoplan_cli::io::check_writable(&Some(output.clone()), "--output")?;
     let scenario = FwScenario::load(&a.config)?.scenario;
     let file = a.path.display().to_string();
@@ -360,7 +448,7 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
         "planfw export of {file}: {} by {}, seed {}",
         doc.scenario, doc.planner, doc.seed
     );
-    let text = render(&scenario, &points, &report, format, &what)?;
+    let text = render(&scenario, &points, &report, format, &what, a.curve_spacing)?;
     kinoplan_cli::io::write_outputs(&[(&output, text.as_bytes())])?;
     Ok(ExitCode::SUCCESS)
 }

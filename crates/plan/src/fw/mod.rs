@@ -5,9 +5,11 @@
 //! * [`space`]: the state validity checker and motion validator;
 //! * [`fpp`]: the paper's planner, Algorithms 1–3;
 //! * [`rrtstar`]: the paper's baseline, a turn-constrained 3D RRT*;
-//! * [`shortcut`]: turn-feasible shortcutting, usable on any planner's path.
+//! * [`shortcut`]: turn-feasible shortcutting, usable on any planner's path;
+//! * [`thin`]: waypoint thinning (only the turning points kept).
 
 pub mod fpp;
 pub mod rrtstar;
 pub mod shortcut;
 pub mod space;
+pub mod thin;

@@ -1,0 +1,119 @@
+//! Property tests of waypoint thinning and of the flyable curve on FPP's
+//! paths through random scenarios.
+
+mod common;
+
+use common::random_scenario;
+use kinoplan_fixedwing::curve::{CurveSettings, Piece, fillet};
+use kinoplan_fixedwing::{Vec3, validate};
+use kinoplan_geom::SignedDistance;
+use kinoplan_plan::Termination;
+use kinoplan_plan::fw::fpp::{FppSettings, solve};
+use kinoplan_plan::fw::space::FwSpace;
+use kinoplan_plan::fw::thin::{ThinSettings, thin};
+use kinoplan_testkit::check_counting;
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Thinning keeps a path flyable and within its tolerance, never adds
+/// waypoints; the curve through it is continuous in position and direction
+/// (G1), starts along the start's heading, ends at the destination, and its
+/// certified clearance is a lower bound of the clearance at dense samples
+/// and at least the safety radius on every piece it reports.
+#[test]
+fn thinned_paths_and_their_curves_are_safe() {
+    let cases = 64;
+    let exercised = check_counting(
+        file!(),
+        cases,
+        (random_scenario(), 0u64..1000, 0.0..4.0f64),
+        |(rs, seed, tolerance)| {
+            let s = rs.build();
+            prop_assume!(s.is_some(), "start and goal coincide");
+            let s = s.unwrap();
+            let settings = FppSettings {
+                max_nodes: 20_000,
+                max_restarts: 5,
+                ..FppSettings::default()
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let Ok(r) = solve(&s, &settings, &mut rng, &Termination::none()) else {
+                return Ok(false);
+            };
+            let space = FwSpace::new(&s);
+            let t = thin(&space, &r.path, &ThinSettings { tolerance });
+            let rep = validate(&s, &t.path);
+            prop_assert!(rep.flyable(), "{:?}", rep.violations);
+            prop_assert!(t.path.len() <= r.path.len());
+            prop_assert!(t.max_deviation <= tolerance + 1e-12);
+
+            let c = fillet(&s, &t.path, &CurveSettings::default());
+            let safety = s.vehicle.safety_radius;
+            let mut at = s.start;
+            let mut dir: Option<Vec3> = None;
+            for p in &c.pieces {
+                let (a, b, d_in, d_out, clearance) = match *p {
+                    Piece::Line {
+                        from,
+                        to,
+                        clearance,
+                    } => {
+                        let d = (to - from).normalize();
+                        (from, to, d, d, clearance)
+                    }
+                    Piece::Arc { arc, clearance, .. } => {
+                        prop_assert!(arc.radius > 0.0);
+                        (
+                            arc.start(),
+                            arc.end(),
+                            arc.tangent(0.0),
+                            arc.tangent(arc.sweep),
+                            clearance,
+                        )
+                    }
+                };
+                prop_assert!((a - at).norm() < 1e-6, "gap {}", (a - at).norm());
+                match dir {
+                    Some(d) if c.kept().count() == 0 => {
+                        prop_assert!((d - d_in).norm() < 1e-6, "kink {:?} {:?}", d, d_in)
+                    }
+                    None if c.corners[0].kept.is_none() => {
+                        prop_assert!((d_in - s.start_heading).norm() < 1e-6)
+                    }
+                    _ => {}
+                }
+                prop_assert!(clearance >= safety - 1e-9, "piece clearance {clearance}");
+                // Dense samples: the certified value never exceeds them.
+                let sampled = (0..=200)
+                    .map(|k| {
+                        let f = k as f64 / 200.0;
+                        let q = match *p {
+                            Piece::Line { from, to, .. } => from + (to - from) * f,
+                            Piece::Arc { arc, .. } => arc.point(arc.sweep * f),
+                        };
+                        let walls = s.workspace.point_distance(&q);
+                        s.obstacles()
+                            .shapes()
+                            .iter()
+                            .map(|sh| sh.point_distance(&q))
+                            .fold(walls, f64::min)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                prop_assert!(clearance <= sampled + 1e-9, "{clearance} > {sampled}");
+                at = b;
+                dir = Some(d_out);
+            }
+            prop_assert!((at - s.goal).norm() < 1e-6);
+            prop_assert!(c.min_clearance >= safety - 1e-9);
+            // Arcs are R_min wherever their tangents fit; never far below.
+            prop_assert!(
+                c.min_radius >= 0.5 * s.vehicle.min_turn_radius,
+                "{}",
+                c.min_radius
+            );
+            Ok(true)
+        },
+    );
+    assert!(exercised >= 48, "only {exercised} of {cases} exercised");
+}
