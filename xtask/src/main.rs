@@ -103,6 +103,13 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         top: usize,
     },
+    /// Write the result documents' JSON Schemas (generated from the Rust
+    /// types) to docs/schemas/.
+    Schemas {
+        /// Only compare: fail if a published schema differs.
+        #[arg(long)]
+        check: bool,
+    },
 }
 
 /// The repository root (this crate lives in `xtask/`).
@@ -138,6 +145,7 @@ fn run(cli: Cli) -> Result<()> {
             time_limit,
         } => peers::peers(&scenario, runs, time_limit),
         Cmd::Home { top } => home::home(top),
+        Cmd::Schemas { check } => schemas(check),
         Cmd::Stress {
             scenarios,
             first,
@@ -145,6 +153,31 @@ fn run(cli: Cli) -> Result<()> {
             fpp_resample,
         } => stress::stress(scenarios, first, jobs, fpp_resample),
     }
+}
+
+/// `cargo xtask schemas`: write (or, with `check`, compare) docs/schemas/.
+fn schemas(check: bool) -> Result<()> {
+    let dir = repo_root().join("docs/schemas");
+    std::fs::create_dir_all(&dir)?;
+    let mut stale = Vec::new();
+    for (file, _, text) in kinoplan_cli::schemas::all() {
+        let path = dir.join(file);
+        if check {
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                stale.push(file);
+            }
+        } else {
+            std::fs::write(&path, text)?;
+            println!("wrote docs/schemas/{file}");
+        }
+    }
+    if !stale.is_empty() {
+        anyhow::bail!(
+            "docs/schemas: {} differ from the Rust types; run `cargo xtask schemas`",
+            stale.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn progress(total: u64, label: &str) -> ProgressBar {

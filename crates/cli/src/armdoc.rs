@@ -24,7 +24,7 @@ fn finite(x: f64) -> Option<f64> {
 }
 
 /// Statistics of one method over the trials.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrialStats {
     /// Trials run.
     pub runs: usize,
@@ -39,7 +39,7 @@ pub struct TrialStats {
 }
 
 /// One method's result for a branch (the first trial's path).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MethodDoc {
     /// Did the first trial find a path?
     pub success: bool,
@@ -85,7 +85,7 @@ pub struct MethodDoc {
 }
 
 /// One timed point of a trajectory.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PointDoc {
     /// Time from the start, s.
     pub t_s: f64,
@@ -99,7 +99,7 @@ pub struct PointDoc {
 /// A joint path timed for execution: the cubic of every motion under the
 /// joint and tool speed limits; a point listed twice in a row is a stop
 /// (the cut's dwell).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrajectoryDoc {
     /// UR joint names, base to wrist.
     pub joint_names: Vec<String>,
@@ -142,7 +142,7 @@ pub fn round_trip_timed(names: &SceneNames, path: &[Joints]) -> TimedPath {
 }
 
 /// One IK branch of the cutting pose.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GoalDoc {
     /// shoulder ± wrist ± elbow ±.
     pub ik_branch: String,
@@ -156,7 +156,7 @@ pub struct GoalDoc {
 }
 
 /// The angles of a cutting pose.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct AnglesDoc {
     /// φ: the approach turned about the branch axis from horizontal, degrees
     /// (> 0: upwards).
@@ -178,7 +178,7 @@ impl AnglesDoc {
 }
 
 /// How the cutting pose of a branch was chosen.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PoseDoc {
     /// `ideal` (the pose asked for, strictly) or `search`.
     pub mode: String,
@@ -200,7 +200,7 @@ pub struct PoseDoc {
 }
 
 /// One branch.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BranchDoc {
     /// Branch number.
     pub branch: u32,
@@ -220,7 +220,7 @@ pub struct BranchDoc {
 }
 
 /// The document of `planarm prune`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PruneDoc {
     /// Always [`SCHEMA`].
     pub schema: String,

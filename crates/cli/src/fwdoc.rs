@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 pub const SCHEMA: &str = "kinoplan.fixedwing.plan/1";
 
 /// What shortcutting did to a path (present when `--simplify` was given).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SimplifyDoc {
     /// Length of the planner's path, m.
     pub length_before_m: f64,
@@ -22,7 +22,7 @@ pub struct SimplifyDoc {
 }
 
 /// What waypoint thinning did (present when `--thin` was given).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ThinDoc {
     /// Largest allowed distance from a removed waypoint to its replacing
     /// segment, m.
@@ -40,7 +40,7 @@ pub struct ThinDoc {
 /// An arc's point at angle `s ∈ [0, sweep]` is
 /// `center + R (u cos s + v sin s)` with `u = (start − center)/R` and
 /// `v = normal × u` (the direction of travel at `start`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PieceDoc {
     /// A straight line.
@@ -77,7 +77,7 @@ pub enum PieceDoc {
 }
 
 /// A corner left as a polyline corner, and why.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct KeptCornerDoc {
     /// Waypoint index.
     pub index: usize,
@@ -89,7 +89,7 @@ pub struct KeptCornerDoc {
 
 /// The flyable curve (present when `--curve` was given): circular fillets
 /// at the polyline's corners (`kinoplan_fixedwing::curve`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CurveDoc {
     /// Length, m.
     pub length_m: f64,
@@ -130,7 +130,7 @@ pub struct CurveDoc {
 /// (`planfw check`, `planfw export`), only `schema` and `waypoints` are
 /// required: a minimal document from another tool is a successful plan with
 /// no claims.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FwPlanDoc {
     /// Always [`SCHEMA`].
     pub schema: String,

@@ -106,7 +106,7 @@ pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<Stri
 }
 
 /// What blocks a goal configuration, as data (`"kind"` says which).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum BlockerDoc {
     /// IK: the wrist centre is inside the shoulder's unreachable cylinder.
@@ -258,7 +258,7 @@ impl BlockerDoc {
 }
 
 /// Why a method found no path, as data.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FailureDoc {
     /// Where it failed: `unreachable`, `rrt`, `smooth`, `optimize`, `rrtconnect`.
     pub stage: String,
@@ -267,7 +267,7 @@ pub struct FailureDoc {
 }
 
 /// The cause of a method's failure.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum CauseDoc {
     /// A budget ran out: `nodes`, `restarts`, `iterations` or `time` (s).

@@ -18,7 +18,7 @@ use crate::text::unreachable_reason;
 pub const SCHEMA: &str = "kinoplan.arm.tour/1";
 
 /// One cut of the tour, in the order visited.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CutDoc {
     /// Branch number.
     pub branch: u32,
@@ -38,7 +38,7 @@ pub struct CutDoc {
 }
 
 /// A requested branch the tour leaves out.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct UnreachableDoc {
     /// Branch number.
     pub branch: u32,
@@ -51,7 +51,7 @@ pub struct UnreachableDoc {
 }
 
 /// One transit of the tour.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LegDoc {
     /// `home` or `branch N` (its pre-cut pose).
     pub from: String,
@@ -70,7 +70,7 @@ pub struct LegDoc {
 }
 
 /// The document of `planarm tour`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TourDoc {
     /// Always [`SCHEMA`].
     pub schema: String,

@@ -37,7 +37,9 @@ pub fn std_dev(v: &[f64]) -> f64 {
 /// Mean, sample standard deviation and coefficient of variation of a sample,
 /// each `None` where it is undefined (empty sample; a single value has no
 /// deviation) or not finite.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct Spread {
     /// Mean.
     pub mean: Option<f64>,
