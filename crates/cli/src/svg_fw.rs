@@ -53,6 +53,28 @@ fn hull(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     lower
 }
 
+/// The colour of the flyable curve.
+const CURVE: RGBColor = RGBColor(0, 150, 60);
+
+/// Grey-blue shade of an altitude fraction `f` (0 floor, 1 ceiling): light
+/// low, dark high.
+fn altitude_shade(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(lerp(200.0, 40.0), lerp(205.0, 55.0), lerp(215.0, 95.0))
+}
+
+/// The outline of a capsule of radius `r` around the segment `a`–`b`
+/// (already projected to the drawing plane): the hull of its end circles.
+pub fn stadium(a: (f64, f64), b: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    hull(
+        circle(a.0, a.1, r)
+            .into_iter()
+            .chain(circle(b.0, b.1, r))
+            .collect(),
+    )
+}
+
 /// An obstacle's outline seen from above (x, y, m): a sphere's circle, a
 /// box's rectangle, a capsule's stadium (the hull of its end circles), a
 /// cylinder's hull of its two projected end discs (ellipses when tilted).
@@ -60,12 +82,7 @@ pub fn footprint(s: &Shape) -> Vec<(f64, f64)> {
     const N: usize = 72;
     match s {
         Shape::Sphere(sp) => circle(sp.center.x, sp.center.y, sp.radius),
-        Shape::Capsule(c) => hull(
-            circle(c.a.x, c.a.y, c.radius)
-                .into_iter()
-                .chain(circle(c.b.x, c.b.y, c.radius))
-                .collect(),
-        ),
+        Shape::Capsule(c) => stadium((c.a.x, c.a.y), (c.b.x, c.b.y), c.radius),
         Shape::Cylinder(c) => {
             let u = (c.b - c.a).normalize();
             let any = if u.x.abs() < 0.9 {
@@ -113,10 +130,13 @@ pub fn render_figure(
         let panels = root.split_evenly((2, 2));
         let ws = &scenario.workspace;
 
-        // (a) top view.
-        let mut c = ChartBuilder::on(&panels[0])
+        // (a) top view, its legend beside it.
+        let (top_area, legend_area) =
+            panels[0].split_horizontally(panels[0].dim_in_pixel().0 - 175);
+        let mut c = ChartBuilder::on(&top_area)
             .caption("(a) top view", ("sans-serif", 18))
             .margin(12)
+            .margin_right(24)
             .x_label_area_size(36)
             .y_label_area_size(56)
             .build_cartesian_2d(ws.min.x..ws.max.x, ws.min.y..ws.max.y)
@@ -124,13 +144,20 @@ pub fn render_figure(
         c.configure_mesh()
             .x_desc("x (m)")
             .y_desc("y (m)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
             .draw()
             .map_err(err)?;
-        for s in scenario.obstacles().shapes() {
+        // Obstacles shaded by the altitude they reach: the darker, the
+        // higher its top (from the workspace floor to its ceiling).
+        let shade = |top: f64| altitude_shade((top - ws.min.z) / (ws.max.z - ws.min.z));
+        let mut order: Vec<&Shape> = scenario.obstacles().shapes().iter().collect();
+        order.sort_by(|a, b| a.aabb().max.z.total_cmp(&b.aabb().max.z));
+        for s in order {
             let outline = footprint(s);
             c.draw_series(std::iter::once(Polygon::new(
                 outline,
-                RGBColor(150, 150, 150).mix(0.5).filled(),
+                shade(s.aabb().max.z).mix(0.75).filled(),
             )))
             .map_err(err)?;
         }
@@ -143,7 +170,7 @@ pub fn render_figure(
             // The flyable curve (fillets), over the polyline.
             c.draw_series(LineSeries::new(
                 curve.iter().map(|p| (p.x, p.y)),
-                RGBColor(0, 150, 60).stroke_width(2),
+                CURVE.stroke_width(2),
             ))
             .map_err(err)?;
         }
@@ -159,6 +186,43 @@ pub fn render_figure(
             BLACK.stroke_width(3),
         )))
         .map_err(err)?;
+        let mut l = ChartBuilder::on(&legend_area)
+            .margin_top(60)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+            .map_err(err)?;
+        let nothing = || std::iter::empty::<Circle<(f64, f64), i32>>();
+        l.draw_series(nothing())
+            .map_err(err)?
+            .label("start")
+            .legend(|(x, y)| Cross::new((x + 7, y), 6, RED.stroke_width(3)));
+        l.draw_series(nothing())
+            .map_err(err)?
+            .label("destination")
+            .legend(|(x, y)| Cross::new((x + 7, y), 6, BLACK.stroke_width(3)));
+        l.draw_series(nothing())
+            .map_err(err)?
+            .label("waypoints")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], BLUE.stroke_width(2)));
+        if curve.is_some() {
+            l.draw_series(nothing())
+                .map_err(err)?
+                .label("flyable curve")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], CURVE.stroke_width(2)));
+        }
+        for (frac, what) in [(0.0, "floor"), (0.5, "mid"), (1.0, "ceiling")] {
+            let z = ws.min.z + frac * (ws.max.z - ws.min.z);
+            let col = altitude_shade(frac).mix(0.75);
+            l.draw_series(nothing())
+                .map_err(err)?
+                .label(format!("obstacle top {z:.0} m ({what})"))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled()));
+        }
+        l.configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
 
         // (b) altitude profile.
         let mut along = vec![0.0];
@@ -176,6 +240,8 @@ pub fn render_figure(
         c.configure_mesh()
             .x_desc("distance flown (m)")
             .y_desc("z (m)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
             .draw()
             .map_err(err)?;
         c.draw_series(LineSeries::new(
@@ -203,11 +269,13 @@ pub fn render_figure(
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..n, 0.0..theta * 1.2)
+            // Headroom above θ_max for the legend: no turn reaches it.
+            .build_cartesian_2d(0.0..n, 0.0..theta * 1.75)
             .map_err(err)?;
         c.configure_mesh()
             .x_desc("waypoint")
             .y_desc("degrees")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .draw()
             .map_err(err)?;
         c.draw_series(LineSeries::new(
@@ -249,6 +317,7 @@ pub fn render_figure(
         .label("φ_max")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], MAGENTA));
         c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
@@ -261,7 +330,8 @@ pub fn render_figure(
             .copied()
             .filter(|d| d.is_finite())
             .fold(r * 2.0, f64::max)
-            * 1.05;
+            // Headroom above every value for the legend.
+            * 1.6;
         let m = path.len().max(2) as f64;
         let mut c = ChartBuilder::on(&panels[3])
             .caption(
@@ -276,6 +346,7 @@ pub fn render_figure(
         c.configure_mesh()
             .x_desc("waypoint")
             .y_desc("m")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .draw()
             .map_err(err)?;
         c.draw_series(LineSeries::new(
@@ -305,6 +376,7 @@ pub fn render_figure(
             .label("safety radius")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
         c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

@@ -553,6 +553,10 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
             &options.home.1,
             &targets,
             &curves,
+            &doc.cuts
+                .iter()
+                .map(|c| t.path[c.cut_index])
+                .collect::<Vec<_>>(),
             "the tour's TCP path",
         )?);
     }
