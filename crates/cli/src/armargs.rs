@@ -81,10 +81,16 @@ impl ConfigSource {
         from_text: impl FnOnce(&str, &str) -> Result<T, E>,
     ) -> Result<T, E> {
         match self {
-            ConfigSource::File(p) => from_file(p),
+            ConfigSource::File(p) => {
+                crate::log::detail("planarm", &format!("loading {}", p.display()));
+                from_file(p)
+            }
             ConfigSource::Builtin { name, text } => {
-                eprintln!(
-                    "planarm: no configs/{name} here: using the built-in copy of kinoplan's {name}"
+                crate::log::warn(
+                    "planarm",
+                    &format!(
+                        "no configs/{name} here: using the built-in copy of kinoplan's {name}"
+                    ),
                 );
                 from_text(&format!("(built-in) {name}"), text)
             }

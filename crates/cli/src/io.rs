@@ -25,8 +25,13 @@ pub const BROKEN_PIPE_EXIT: i32 = 141;
 /// Write `text` to standard output; a closed pipe ends the program quietly
 /// with [`BROKEN_PIPE_EXIT`], any other failure is returned.
 pub fn emit(text: &str) -> Result<()> {
+    emit_bytes(text.as_bytes())
+}
+
+/// [`emit`] for bytes.
+pub fn emit_bytes(bytes: &[u8]) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+    match out.write_all(bytes).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
             std::process::exit(BROKEN_PIPE_EXIT)
@@ -219,8 +224,8 @@ pub fn check_outputs(json: bool, output: &Option<PathBuf>, svg: &Option<PathBuf>
 
 /// Write the document `json` to `output` and the figure `svg` to
 /// `svg_path` where asked (all or none), then on standard output the
-/// document (`json_flag`) or the human `summary`, unless a file option
-/// (`-`) took standard output.
+/// document (`json_flag`) or the human `summary` (not with `-q`), unless a
+/// file option (`-`) took standard output.
 pub fn emit_outputs(
     json_flag: bool,
     output: &Option<PathBuf>,
@@ -243,6 +248,8 @@ pub fn emit_outputs(
         Ok(())
     } else if json_flag {
         emit(json)
+    } else if crate::log::quiet() {
+        Ok(())
     } else {
         emit(&summary())
     }

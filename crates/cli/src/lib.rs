@@ -20,6 +20,7 @@ pub mod export;
 pub mod fwdoc;
 pub mod fwexport;
 pub mod io;
+pub mod log;
 pub mod schemas;
 pub mod svg_arm;
 pub mod svg_fw;

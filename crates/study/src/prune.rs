@@ -284,8 +284,57 @@ pub fn study_branch(
     seed: u64,
     options: &StudyOptions,
 ) -> BranchStudy {
+    study_branch_observed(
+        orchard,
+        robot,
+        id,
+        methods,
+        trials,
+        seed,
+        options,
+        &mut |_| {},
+    )
+}
+
+/// A step of [`study_branch_observed`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudyStep {
+    /// The cutting pose is chosen.
+    Pose,
+    /// Trial `k` (from 0) is done.
+    Trial(usize),
+}
+
+/// [`study_branch`], calling `observe` after the pose search and after each
+/// trial (for a progress display; the study is the same).
+#[allow(clippy::too_many_arguments)]
+pub fn study_branch_observed(
+    orchard: &Orchard,
+    robot: &Robot,
+    id: u32,
+    methods: &[Method],
+    trials: usize,
+    seed: u64,
+    options: &StudyOptions,
+    observe: &mut dyn FnMut(StudyStep),
+) -> BranchStudy {
     let prepared = prepare_branch(orchard, robot, id, options);
-    run_trials(orchard, robot, &prepared, methods, trials, seed, options)
+    observe(StudyStep::Pose);
+    let mut study = run_trials(orchard, robot, &prepared, methods, 0, seed, options);
+    for k in 0..trials {
+        let one = run_trials(
+            orchard,
+            robot,
+            &prepared,
+            methods,
+            1,
+            seed + k as u64,
+            options,
+        );
+        study.trials.extend(one.trials);
+        observe(StudyStep::Trial(k));
+    }
+    study
 }
 
 /// A branch with its cutting pose chosen: what every trial of the branch

@@ -14,7 +14,9 @@ use kinoplan_cli::tourdoc;
 use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
-use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials, study_branch};
+use kinoplan_study::prune::{
+    Method, StudyOptions, StudyStep, prepare_branch, run_trials, study_branch_observed,
+};
 use kinoplan_study::tour::plan_tour;
 use kinoplan_ur5::fk::{Pose, from_rotation_vector};
 use kinoplan_ur5::{IkBranch, Robot, Vec3};
@@ -28,12 +30,28 @@ use serde_json::json;
     about = "UR5e kinematics and collision-free pruning paths"
 )]
 struct Cli {
+    /// No warnings, notices or summary on the terminal (errors and the
+    /// reason of a failure are still printed; outputs are still written).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Details on standard error: the files loaded, derived quantities and
+    /// settings.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff; `| man -l -`).
+    Man,
     /// The pruning study: reach each branch's cut, by each method.
     Prune(PruneArgs),
     /// Prune a whole tree: one trajectory home → every reachable cut →
@@ -88,7 +106,23 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
-    let result = match Cli::parse().cmd {
+    let cli = Cli::parse();
+    kinoplan_cli::log::set(cli.quiet, cli.verbose);
+    let result = match cli.cmd {
+        Cmd::Completions { shell } => {
+            use clap::CommandFactory;
+            kinoplan_cli::io::emit_bytes(&kinoplan_cli::log::completions(
+                &mut Cli::command(),
+                shell,
+            ))
+            .map(|_| ExitCode::SUCCESS)
+        }
+        Cmd::Man => {
+            use clap::CommandFactory;
+            kinoplan_cli::log::man_page(Cli::command())
+                .and_then(|m| kinoplan_cli::io::emit_bytes(&m))
+                .map(|_| ExitCode::SUCCESS)
+        }
         Cmd::Prune(a) => prune(a),
         Cmd::Tour(a) => tour(a),
         Cmd::Export(a) => export(a),
@@ -192,7 +226,10 @@ fn ur_pose(p: &Pose) -> [f64; 6] {
 /// Joint angles beyond ±2π (the UR5e's limits are ±2π) are likely degrees.
 fn warn_degrees(q: &[f64; 6]) {
     if q.iter().any(|v| v.abs() > std::f64::consts::TAU + 1e-9) {
-        eprintln!("planarm: warning: joint values beyond ±2π: these are radians, not degrees");
+        kinoplan_cli::log::warn(
+            "planarm",
+            "warning: joint values beyond ±2π: these are radians, not degrees",
+        );
     }
 }
 
@@ -200,7 +237,10 @@ fn parse_target(pose: Option<String>, matrix: Option<String>) -> Result<(Pose, s
     if let Some(p) = pose {
         let v = numbers("--pose", &p, &[6])?;
         if v[..3].iter().any(|x| x.abs() > 5.0) {
-            eprintln!("planarm: warning: a position beyond 5 m: these are metres, not millimetres");
+            kinoplan_cli::log::warn(
+                "planarm",
+                "warning: a position beyond 5 m: these are metres, not millimetres",
+            );
         }
         let t = from_rotation_vector(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
         return Ok((t, json!(v)));
@@ -433,10 +473,45 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         bail!("--trials: must be at least 1");
     }
     check_outputs(a.json, &a.output, &a.svg)?;
+    // On a terminal, a bar over the branches' pose searches and trials.
+    let bar = kinoplan_cli::log::progress_wanted().then(|| {
+        let bar = indicatif::ProgressBar::new((ids.len() * (trials + 1)) as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "planarm: [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
+            )
+            .expect("a valid template"),
+        );
+        bar
+    });
     let studies: Vec<_> = ids
         .iter()
-        .map(|&id| study_branch(&scene, &robot, id, &methods, trials, a.seed, &options))
+        .map(|&id| {
+            if let Some(b) = &bar {
+                b.set_message(format!("branch {id}: cutting pose"));
+            }
+            study_branch_observed(
+                &scene,
+                &robot,
+                id,
+                &methods,
+                trials,
+                a.seed,
+                &options,
+                &mut |step| {
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                        if let StudyStep::Trial(k) = step {
+                            b.set_message(format!("branch {id}: trial {} done", k + 1));
+                        }
+                    }
+                },
+            )
+        })
         .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     let names = SceneNames {
         robot: &robot,
         orchard: &scene,

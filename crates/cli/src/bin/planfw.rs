@@ -25,12 +25,28 @@ use kinoplan_study::fw::{self, FwPlanner, FwScenario};
     about = "Turn-constrained 3D path planning for a fixed-wing aircraft"
 )]
 struct Cli {
+    /// No warnings, notices or summary on the terminal (errors and the
+    /// reason of a failure are still printed; outputs are still written).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Details on standard error: the files loaded, derived quantities and
+    /// settings.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff; `| man -l -`).
+    Man,
     /// Plan a path for a scenario.
     Plan(PlanArgs),
     /// Verify a result document against a scenario, independently of the planner.
@@ -96,7 +112,22 @@ struct CheckArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    kinoplan_cli::log::set(cli.quiet, cli.verbose);
     let result = match cli.cmd {
+        Cmd::Completions { shell } => {
+            use clap::CommandFactory;
+            kinoplan_cli::io::emit_bytes(&kinoplan_cli::log::completions(
+                &mut Cli::command(),
+                shell,
+            ))
+            .map(|_| ExitCode::SUCCESS)
+        }
+        Cmd::Man => {
+            use clap::CommandFactory;
+            kinoplan_cli::log::man_page(Cli::command())
+                .and_then(|m| kinoplan_cli::io::emit_bytes(&m))
+                .map(|_| ExitCode::SUCCESS)
+        }
         Cmd::Plan(a) => plan(a),
         Cmd::Check(a) => check(a),
         Cmd::Export(a) => export(a),
@@ -129,6 +160,31 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
     let file = FwScenario::from_toml_str(&a.config.display().to_string(), &text)?;
     let s = &file.scenario;
     check_outputs(a.json, &a.output, &a.svg)?;
+    if kinoplan_cli::log::verbose() {
+        let v = &s.vehicle;
+        kinoplan_cli::log::detail(
+            "planfw",
+            &format!(
+                "{}: {} obstacles; r_s = {} m, R_min = {} m, θ_max = {:.4}°, φ_max = {:.4}°, safety radius {} m",
+                a.config.display(),
+                s.obstacles().shapes().len(),
+                v.step(),
+                v.min_turn_radius,
+                v.theta_max().to_degrees(),
+                v.phi_max().to_degrees(),
+                v.safety_radius
+            ),
+        );
+        let settings = match a.planner {
+            FwPlanner::RrtStar => format!("{:?}", file.rrtstar.settings(v)),
+            FwPlanner::FppExact => format!("{:?}", file.fpp.settings(v).paper_exact()),
+            FwPlanner::Fpp => format!("{:?}", file.fpp.settings(v)),
+        };
+        kinoplan_cli::log::detail(
+            "planfw",
+            &format!("{} settings: {settings}", a.planner.name()),
+        );
+    }
     if let Some(t) = a.thin
         && !(t.is_finite() && (0.0..=kinoplan_config::MAX_MAGNITUDE).contains(&t))
     {
@@ -325,14 +381,20 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
     // A document planned for another scenario (or another version of this
     // one) is still checked, against the one given, with a warning.
     if !doc.scenario.is_empty() && doc.scenario != s.name {
-        eprintln!(
-            "planfw: warning: {file} was planned for scenario {:?}, {config} is {:?}",
-            doc.scenario, s.name
+        kinoplan_cli::log::warn(
+            "planfw",
+            &format!(
+                "warning: {file} was planned for scenario {:?}, {config} is {:?}",
+                doc.scenario, s.name
+            ),
         );
     } else if let Some(h) = &doc.scenario_fnv1a64
         && *h != kinoplan_cli::fwdoc::fnv1a64(&config_text)
     {
-        eprintln!("planfw: warning: {file} was planned for a different version of {config}");
+        kinoplan_cli::log::warn(
+            "planfw",
+            &format!("warning: {file} was planned for a different version of {config}"),
+        );
     }
     // A minimal document (schema and waypoints: another tool's) makes no
     // claims: only flyability is checked.
