@@ -459,3 +459,72 @@ fn thinned_plan_and_its_flyable_curve() {
     }
     assert!((pts[pts.len() - 1] - goal).norm() < 1e-3);
 }
+
+/// The GeoJSON and KML read by the `geojson` and `kml` crates (readers of
+/// those formats, not of our writer): the path back in local metres within
+/// 0.01 m, every obstacle footprint a closed ring, the KML path at absolute
+/// altitude.
+#[test]
+fn geojson_and_kml_parse_with_their_crates() {
+    use std::str::FromStr;
+    let d = scratch("crates");
+    let (doc, w) = plan(&d);
+    let gj = geojson::GeoJson::from_str(&export(&doc, "geojson")).expect("geojson parses it");
+    let geojson::GeoJson::FeatureCollection(fc) = gj else {
+        panic!("not a FeatureCollection")
+    };
+    let mut lines = 0;
+    let mut rings = 0;
+    for f in &fc.features {
+        match &f.geometry.as_ref().expect("a geometry").value {
+            geojson::GeometryValue::LineString { coordinates } => {
+                lines += 1;
+                let pts: Vec<[f64; 3]> = coordinates
+                    .iter()
+                    .map(|p| {
+                        let s = p.as_slice();
+                        [s[1], s[0], s[2]]
+                    })
+                    .collect();
+                back_to_local(&pts, &w, "geojson (geojson crate)");
+            }
+            geojson::GeometryValue::Polygon { coordinates } => {
+                rings += 1;
+                let r = &coordinates[0];
+                assert!(r.len() >= 4 && r.first() == r.last(), "a closed ring");
+            }
+            other => panic!("unexpected geometry {other:?}"),
+        }
+    }
+    assert_eq!(lines, 1);
+    assert!(rings >= 1);
+
+    let k = kml::Kml::<f64>::from_str(&export(&doc, "kml")).expect("kml parses it");
+    fn walk(k: &kml::Kml<f64>, lines: &mut Vec<kml::types::LineString<f64>>, polygons: &mut usize) {
+        match k {
+            kml::Kml::KmlDocument(d) => d.elements.iter().for_each(|e| walk(e, lines, polygons)),
+            kml::Kml::Document { elements, .. } => {
+                elements.iter().for_each(|e| walk(e, lines, polygons))
+            }
+            kml::Kml::Folder(f) => f.elements.iter().for_each(|e| walk(e, lines, polygons)),
+            kml::Kml::Placemark(p) => match &p.geometry {
+                Some(kml::types::Geometry::LineString(l)) => lines.push(l.clone()),
+                Some(kml::types::Geometry::Polygon(_)) => *polygons += 1,
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+    let (mut klines, mut kpolys) = (Vec::new(), 0);
+    walk(&k, &mut klines, &mut kpolys);
+    assert_eq!(klines.len(), 1);
+    assert_eq!(klines[0].altitude_mode, kml::types::AltitudeMode::Absolute);
+    let pts: Vec<[f64; 3]> = klines[0]
+        .coords
+        .iter()
+        .map(|c| [c.y, c.x, c.z.expect("an altitude")])
+        .collect();
+    back_to_local(&pts, &w, "kml (kml crate)");
+    assert_eq!(kpolys, rings);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -581,11 +581,43 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
         setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
     check_outputs(a.json, &a.output, &a.svg)?;
     let t0 = std::time::Instant::now();
+    // On a terminal: a bar over the pose searches, then a spinner while the
+    // transits are planned.
+    let bar = kinoplan_cli::log::progress_wanted().then(|| {
+        let bar = indicatif::ProgressBar::new(ids.len() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "planarm: [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
+            )
+            .expect("a valid template"),
+        );
+        bar
+    });
     let prepared: Vec<_> = ids
         .iter()
-        .map(|&id| prepare_branch(&scene, &robot, id, &options))
+        .map(|&id| {
+            if let Some(b) = &bar {
+                b.set_message(format!("branch {id}: cutting pose"));
+            }
+            let p = prepare_branch(&scene, &robot, id, &options);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            p
+        })
         .collect();
+    if let Some(b) = &bar {
+        b.set_style(
+            indicatif::ProgressStyle::with_template("planarm: [{elapsed_precise}] {spinner} {msg}")
+                .expect("a valid template"),
+        );
+        b.set_message("transits between the cuts and the order");
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
+    }
     let planned = plan_tour(&scene, &robot, &prepared, a.seed, &options);
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let studies: Vec<_> = prepared
         .iter()
