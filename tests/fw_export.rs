@@ -368,6 +368,13 @@ fn thinned_plan_and_its_flyable_curve() {
         )
     };
     let mut at = vec3(&v["waypoints"][0]);
+    let kept: Vec<Vec3> = c["kept_corners"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| vec3(&v["waypoints"][k["index"].as_u64().unwrap() as usize]))
+        .collect();
+    assert!(kept.len() <= 3, "{} corners kept", kept.len());
     let mut dir_in: Option<Vec3> = None;
     let mut arcs = 0;
     let mut smallest = f64::INFINITY;
@@ -400,7 +407,10 @@ fn thinned_plan_and_its_flyable_curve() {
         };
         assert!((a - at).norm() < 1e-6, "gap before {p}");
         if let Some(d) = dir_in {
-            assert!((d - d0).norm() < 1e-6, "kink before {p}");
+            // Direction continuous, but at a corner the document reports as
+            // kept (there the polyline corner remains).
+            let at_kept = kept.iter().any(|k| (*k - a).norm() < 1e-6);
+            assert!(at_kept || (d - d0).norm() < 1e-6, "kink before {p}");
         }
         at = b;
         dir_in = Some(d1);
@@ -410,6 +420,8 @@ fn thinned_plan_and_its_flyable_curve() {
     assert!(arcs > 5);
     assert!((length - c["length_m"].as_f64().unwrap()).abs() < 1e-6);
     assert_eq!(c["radius_ok"].as_bool().unwrap(), smallest >= r_min - 1e-9);
+    let worst = c["max_turn_rate_ratio"].as_f64().unwrap();
+    assert_eq!(c["rates_ok"].as_bool().unwrap(), worst <= 1.0 + 1e-9);
     assert!(smallest >= 0.9 * r_min);
     // The mission's acceptance radii are the document's.
     let accept: Vec<f64> = serde_json::from_value(c["acceptance_radius_m"].clone()).unwrap();

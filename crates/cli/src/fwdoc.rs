@@ -68,6 +68,9 @@ pub enum PieceDoc {
         /// Unit normal of the arc's plane; the arc turns counter-clockwise
         /// about it.
         normal: [f64; 3],
+        /// The larger of its yaw rate over 1/R_min and its pitch rate over
+        /// 1/(c·R_min) (≤ 1: within the vehicle's turn rates).
+        turn_rate_ratio: f64,
         /// Swept angle, degrees.
         sweep_deg: f64,
         /// Certified minimum clearance, m (exact for spheres and walls,
@@ -99,6 +102,10 @@ pub struct CurveDoc {
     pub min_radius_m: Option<f64>,
     /// Are all arcs at least R_min?
     pub radius_ok: bool,
+    /// The largest arc `turn_rate_ratio` (0 without arcs).
+    pub max_turn_rate_ratio: f64,
+    /// Does every arc keep within the vehicle's yaw and pitch rates?
+    pub rates_ok: bool,
     /// Bank angle the tightest arc needs at the vehicle's speed, degrees.
     pub max_bank_deg: f64,
     /// Certified minimum clearance over the whole curve, m.
@@ -211,7 +218,7 @@ impl CurveDoc {
                         clearance,
                         obstacle,
                     } => format!(
-                        "the fillet would pass {clearance:.3} m from {} (< {} m)",
+                        "the fillet would pass {clearance:.4} m from {} (< {} m)",
                         name(obstacle),
                         scenario.vehicle.safety_radius
                     ),
@@ -249,6 +256,10 @@ impl CurveDoc {
                     start: v3(&arc.start()),
                     end: v3(&arc.end()),
                     normal: v3(&arc.normal()),
+                    turn_rate_ratio: kinoplan_fixedwing::curve::turn_rate_ratio(
+                        &arc,
+                        &scenario.vehicle,
+                    ),
                     sweep_deg: arc.sweep.to_degrees(),
                     clearance_m: clearance,
                 },
@@ -259,6 +270,8 @@ impl CurveDoc {
             r_min_m: c.r_min,
             min_radius_m: c.min_radius.is_finite().then_some(c.min_radius),
             radius_ok: c.radius_ok(),
+            max_turn_rate_ratio: c.max_turn_rate_ratio(),
+            rates_ok: c.rates_ok(),
             max_bank_deg: c.max_bank.to_degrees(),
             min_clearance_m: c.min_clearance,
             max_pitch_deg: c.max_pitch.to_degrees(),

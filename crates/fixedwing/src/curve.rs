@@ -13,15 +13,19 @@
 //! allows, is sharper than an R_min arc, which reaches only half that chord
 //! angle in one step, and is joined a few waypoints later).
 //!
-//! Radius. Each fillet is given R_min, the vehicle's minimum turn radius,
-//! when its tangent length fits the legs (two neighbouring fillets share a
-//! leg; where their tangents do not both fit, the leg is split in proportion
-//! to their needs and the radius shrinks to what fits). The discrete model
-//! allows this: a polyline turning θ_max = r_s/R_min at every r_s step is a
-//! polygon whose inscribed circle has radius (r_s/2)/tan(θ_max/2), about
-//! 0.9% below R_min for the paper's airframe. Every arc's radius is reported,
-//! with the bank angle it needs; the curve says whether all of them are
-//! ≥ R_min.
+//! Radius. The vehicle's limits per step r_s are turn rates per metre
+//! flown: yaw θ_max / r_s = 1/R_min, pitch φ_max / r_s = 1/(c·R_min). Each
+//! fillet is given the smallest radius at which its plane and sweep keep
+//! both ([`turn_rate_ratio`]): R_min for a level turn, more for an arc that
+//! climbs or dives (a pure pull-up needs c·R_min), when its tangent length
+//! fits the legs (two neighbouring fillets share a leg; where their tangents
+//! do not both fit, the leg is split in proportion to their needs and the
+//! radius shrinks to what fits). The discrete model allows this: a polyline
+//! turning θ_max = r_s/R_min at every r_s step is a polygon whose inscribed
+//! circle has radius (r_s/2)/tan(θ_max/2), about 0.9% below R_min for the
+//! paper's airframe. Every arc's radius and turn-rate ratio are reported,
+//! with the bank angle the tightest needs; the curve says whether all keep
+//! within the rates ([`Curve::rates_ok`]).
 //!
 //! Clearance. Every line is checked by the exact segment kernels, every arc
 //! by [`ObstacleSet::arc_clearance`](kinoplan_geom::ObstacleSet::arc_clearance)
@@ -113,6 +117,8 @@ pub struct Corner {
     pub tangent_length: f64,
     /// The fillet's radius, m, when an arc was made.
     pub radius: Option<f64>,
+    /// Its [`turn_rate_ratio`] (≤ 1: within the vehicle's turn rates).
+    pub turn_rate_ratio: Option<f64>,
     /// Why no arc was made, when the turn is not zero and none was.
     pub kept: Option<Kept>,
     /// The start's turn passes this waypoint by: its arc and line reach a
@@ -148,6 +154,21 @@ impl Curve {
     /// Are all arcs at least R_min in radius (to 1e-9 m)?
     pub fn radius_ok(&self) -> bool {
         self.min_radius >= self.r_min - 1e-9
+    }
+
+    /// The largest [`turn_rate_ratio`] of the arcs (0 without arcs).
+    pub fn max_turn_rate_ratio(&self) -> f64 {
+        self.corners
+            .iter()
+            .filter_map(|c| c.turn_rate_ratio)
+            .fold(0.0, f64::max)
+    }
+
+    /// Does every arc keep within the vehicle's yaw and pitch rates (to
+    /// 1e-9)? Where two fillets' tangents do not both fit a leg, the radius
+    /// shrinks below what the rates require and this is false.
+    pub fn rates_ok(&self) -> bool {
+        self.max_turn_rate_ratio() <= 1.0 + 1e-9
     }
 
     /// Indices of the corners left as polyline corners.
@@ -239,6 +260,32 @@ fn arc_max_pitch(arc: &Arc3) -> f64 {
     up.max(down).clamp(-1.0, 1.0).asin().abs()
 }
 
+/// The turn rates along `arc` against the vehicle's, as one ratio (≤ 1:
+/// within both): the larger of the yaw rate over 1/R_min and the pitch rate
+/// over 1/(c·R_min), per metre flown.
+///
+/// With the tangent t = (cos θ cos ψ, cos θ sin ψ, sin θ), |dt/dl| = 1/R
+/// splits into θ' and ψ' cos θ, so |ψ'| ≤ 1/(R cos θ); and
+/// θ' = (dt_z/dl)/cos θ with dt_z/dl = −(u_z cos s + v_z sin s)/R, whose
+/// largest magnitude over the sweep is exact ([`max_sinusoid`]). Both use
+/// the largest |pitch| on the arc for cos θ: a bound, attained at the arc's
+/// steepest point. The discrete model's limits per step r_s are the same
+/// rates: θ_max / r_s = 1/R_min, φ_max / r_s = 1/(c·R_min).
+pub fn turn_rate_ratio(arc: &Arc3, v: &crate::Vehicle) -> f64 {
+    let cos_pitch = arc_max_pitch(arc).cos();
+    let a =
+        max_sinusoid(-arc.u.z, -arc.v.z, arc.sweep).max(max_sinusoid(arc.u.z, arc.v.z, arc.sweep));
+    let yaw = v.min_turn_radius / (arc.radius * cos_pitch);
+    let pitch = v.vertical_turn_divisor * v.min_turn_radius * a / (arc.radius * cos_pitch);
+    yaw.max(pitch)
+}
+
+/// The smallest radius at which an arc in `arc`'s plane with its sweep
+/// keeps within the turn rates (the ratio scales as 1/R).
+fn required_radius(arc: &Arc3, v: &crate::Vehicle) -> f64 {
+    arc.radius * turn_rate_ratio(arc, v)
+}
+
 /// Below this turn angle (radians) a corner needs no fillet.
 const STRAIGHT: f64 = 1e-9;
 
@@ -272,6 +319,7 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
         turn: turn0,
         tangent_length: 0.0,
         radius: None,
+        turn_rate_ratio: None,
         kept: None,
         passed_by_start: false,
     };
@@ -284,7 +332,21 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
         let mut chosen: Option<(usize, Arc3, f64)> = None;
         for k in 1..n {
             let dk = unit(&(waypoints[k] - p0)).unwrap_or(h0);
-            let Some(arc) = start_arc(&p0, &h0, &dk, &waypoints[k], r_min) else {
+            // The radius that keeps the arc's turn rates within the
+            // vehicle's (R_min for a level turn), found by fixed point: the
+            // sweep depends on it.
+            let mut radius = r_min;
+            let mut arc = None;
+            for _ in 0..16 {
+                arc = start_arc(&p0, &h0, &dk, &waypoints[k], radius);
+                let Some(a) = &arc else { break };
+                let want = required_radius(a, v).max(r_min);
+                if (want - radius).abs() <= 1e-9 * radius {
+                    break;
+                }
+                radius = want;
+            }
+            let Some(arc) = arc else {
                 continue;
             };
             let c_arc = obstacles.arc_clearance(&arc, settings.tolerance);
@@ -321,7 +383,8 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
             }
         }
         if let Some((k, arc, clearance)) = chosen.or(fallback) {
-            start.radius = Some(r_min);
+            start.radius = Some(arc.radius);
+            start.turn_rate_ratio = Some(turn_rate_ratio(&arc, v));
             max_pitch = max_pitch.max(arc_max_pitch(&arc));
             min_clearance = min_clearance.min(clearance);
             pieces.push(Piece::Arc {
@@ -344,6 +407,7 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
             turn: angle(&d_in, &d_out),
             tangent_length: 0.0,
             radius: None,
+            turn_rate_ratio: None,
             kept: None,
             passed_by_start: true,
         });
@@ -367,7 +431,20 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
     let turns: Vec<f64> = (1..n.saturating_sub(1))
         .map(|i| angle(&dirs[i - 1], &dirs[i]))
         .collect();
-    let need: Vec<f64> = turns.iter().map(|a| r_min * (a / 2.0).tan()).collect();
+    // Each corner's tangent need at the radius its plane requires (R_min,
+    // more where the arc climbs or dives: the pitch rate is c times tighter).
+    let need: Vec<f64> = (1..n.saturating_sub(1))
+        .map(|i| {
+            let turn = turns[i - 1];
+            let half = (turn / 2.0).tan();
+            match corner_arc(&pts[i], &dirs[i - 1], &dirs[i], turn, half) {
+                Some(unit_arc) if turn > STRAIGHT => {
+                    required_radius(&unit_arc, v).max(r_min) * half
+                }
+                _ => r_min * half,
+            }
+        })
+        .collect();
     // Share of leg `j` (from corner j to corner j + 1 of `pts`) given to
     // corner `i`; the first leg's start and the destination take none.
     let share = |i: usize, j: usize| -> f64 {
@@ -389,6 +466,7 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
             turn,
             tangent_length: 0.0,
             radius: None,
+            turn_rate_ratio: None,
             kept: None,
             passed_by_start: false,
         };
@@ -410,6 +488,7 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
                     push_line(&mut pieces, obstacles, &cursor, &t1, &mut min_clearance);
                     corner.tangent_length = t;
                     corner.radius = Some(arc.radius);
+                    corner.turn_rate_ratio = Some(turn_rate_ratio(&arc, v));
                     max_pitch = max_pitch.max(pitch);
                     min_clearance = min_clearance.min(c.distance);
                     pieces.push(Piece::Arc {
@@ -598,6 +677,34 @@ mod tests {
         assert!((c.length - (600.0 - 90.0 + quarter)).abs() < 1e-9);
         assert!(c.radius_ok());
         assert!((c.max_bank - (225.0f64 / (GRAVITY * 45.0)).atan()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_pull_up_needs_c_times_r_min() {
+        // Level, then climbing at φ_max: a pure pitch corner.
+        let s = scenario("", [400.0, 100.0, 100.0], [1.0, 0.0, 0.0]);
+        let phi = s.vehicle.phi_max();
+        let corner = Vec3::new(250.0, 100.0, 100.0);
+        let goal = corner + Vec3::new(phi.cos(), 0.0, phi.sin()) * 150.0;
+        let s = Scenario::from_parts(
+            "t",
+            s.workspace,
+            s.vehicle,
+            s.start,
+            s.start_heading,
+            goal,
+            Vec::new(),
+        )
+        .unwrap();
+        let path = [s.start, corner, goal];
+        assert!(validate(&s, &path).flyable());
+        let c = fillet(&s, &path, &CurveSettings::default());
+        assert_g1(&c, &s);
+        let want = s.vehicle.vertical_turn_divisor * 45.0 / phi.cos();
+        let r = c.corners[1].radius.unwrap();
+        assert!((r - want).abs() < 1e-9, "{r} vs {want}");
+        assert!((c.max_turn_rate_ratio() - 1.0).abs() < 1e-9);
+        assert!(c.rates_ok());
     }
 
     #[test]

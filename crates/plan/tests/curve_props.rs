@@ -4,8 +4,8 @@
 mod common;
 
 use common::random_scenario;
-use kinoplan_fixedwing::curve::{CurveSettings, Piece, fillet};
-use kinoplan_fixedwing::{Vec3, validate};
+use kinoplan_fixedwing::curve::{CurveSettings, Piece, fillet, turn_rate_ratio};
+use kinoplan_fixedwing::{Vec3, validate, wrap_angle, yaw_pitch};
 use kinoplan_geom::SignedDistance;
 use kinoplan_plan::Termination;
 use kinoplan_plan::fw::fpp::{FppSettings, solve};
@@ -64,6 +64,33 @@ fn thinned_paths_and_their_curves_are_safe() {
                     }
                     Piece::Arc { arc, clearance, .. } => {
                         prop_assert!(arc.radius > 0.0);
+                        // The turn-rate ratio bounds the yaw and pitch rates
+                        // measured by finite differences along the arc.
+                        let ratio = turn_rate_ratio(&arc, &s.vehicle);
+                        let v = &s.vehicle;
+                        let (yaw_limit, pitch_limit) = (
+                            1.0 / v.min_turn_radius,
+                            1.0 / (v.vertical_turn_divisor * v.min_turn_radius),
+                        );
+                        let k = 400;
+                        let ds = arc.sweep / k as f64;
+                        for j in 0..k {
+                            let (a, b) =
+                                (arc.tangent(j as f64 * ds), arc.tangent((j + 1) as f64 * ds));
+                            let (ya, pa) = yaw_pitch(&a);
+                            let (yb, pb) = yaw_pitch(&b);
+                            let dl = arc.radius * ds;
+                            let yaw_rate = wrap_angle(yb - ya).abs() / dl;
+                            let pitch_rate = (pb - pa).abs() / dl;
+                            prop_assert!(
+                                yaw_rate <= ratio * yaw_limit * (1.0 + 1e-3) + 1e-9,
+                                "yaw rate {yaw_rate} vs ratio {ratio}"
+                            );
+                            prop_assert!(
+                                pitch_rate <= ratio * pitch_limit * (1.0 + 1e-3) + 1e-9,
+                                "pitch rate {pitch_rate} vs ratio {ratio}"
+                            );
+                        }
                         (
                             arc.start(),
                             arc.end(),

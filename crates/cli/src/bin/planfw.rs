@@ -338,13 +338,14 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 .filter(|p| matches!(p, kinoplan_cli::fwdoc::PieceDoc::Arc { .. }))
                 .count();
             t += &format!(
-                "curve: {:.1} m, {arcs} arcs, {} corners kept; smallest radius {} (R_min {} m{}), bank {:.2}°; certified clearance {:.3} m; acceptance radius up to {:.2} m\n",
+                "curve: {:.1} m, {arcs} arcs, {} corners kept; smallest radius {} (R_min {} m), turn rates {:.3} of the limits{}, bank {:.2}°; certified clearance {:.3} m; acceptance radius up to {:.2} m\n",
                 c.length_m,
                 c.kept_corners.len(),
                 c.min_radius_m
                     .map_or("none".to_string(), |r| format!("{r:.2} m")),
                 c.r_min_m,
-                if c.radius_ok { "" } else { ": below it" },
+                c.max_turn_rate_ratio,
+                if c.rates_ok { "" } else { " (beyond them)" },
                 c.max_bank_deg,
                 c.min_clearance_m,
                 c.acceptance_radius_m.iter().copied().fold(0.0, f64::max)
