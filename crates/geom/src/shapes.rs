@@ -353,6 +353,12 @@ impl SignedDistance for Aabb {
 /// minimised in closed form. About 50 ns, against ~250 ns for the vertex and
 /// twelve-edge enumeration it replaces (kept as a cross-check in the tests).
 pub fn segment_box_gap(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<f64> {
+    segment_box_gap_at(a, b, h).map(|(d, _)| d)
+}
+
+/// [`segment_box_gap`] and a segment parameter `t ∈ [0, 1]` where it is
+/// attained (the point `a + t (b − a)` is a closest point of the segment).
+pub fn segment_box_gap_at(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<(f64, f64)> {
     let d = b - a;
     let mut ts = [0.0_f64; 8];
     let mut n = 1;
@@ -371,6 +377,7 @@ pub fn segment_box_gap(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<f64> {
     n += 1;
     ts[..n].sort_unstable_by(f64::total_cmp);
     let mut best = f64::INFINITY;
+    let mut best_t = 0.0;
     for w in ts[..n].windows(2) {
         let (t0, t1) = (w[0], w[1]);
         let tm = 0.5 * (t0 + t1);
@@ -402,9 +409,13 @@ pub fn segment_box_gap(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<f64> {
         } else {
             t1
         };
-        best = best.min((qa * t + qb) * t + qc);
+        let v = (qa * t + qb) * t + qc;
+        if v < best {
+            best = v;
+            best_t = t;
+        }
     }
-    Some(best.max(0.0).sqrt())
+    Some((best.max(0.0).sqrt(), best_t))
 }
 
 /// A solid oriented box: `center`, the rotation whose columns are the box axes
@@ -440,6 +451,19 @@ impl Obb {
     /// The twelve edges in the world frame.
     pub fn edges(&self) -> [(Vec3, Vec3); 12] {
         box_edges(&self.corners())
+    }
+}
+
+impl Obb {
+    /// Distance from the segment `[a, b]` to the box and a segment parameter
+    /// `t ∈ [0, 1]` of a closest point; `t` is NaN when the segment enters
+    /// the box (the distance is then ≤ 0, as [`SignedDistance::segment_distance`]).
+    pub fn segment_distance_at(&self, a: &Vec3, b: &Vec3) -> (f64, f64) {
+        let (la, lb) = (self.world_to_local(a), self.world_to_local(b));
+        match segment_box_gap_at(&la, &lb, &self.half_extents) {
+            Some(dt) => dt,
+            None => (self.local_box().segment_distance(&la, &lb), f64::NAN),
+        }
     }
 }
 
@@ -623,9 +647,14 @@ impl Shape {
             Shape::Capsule(c) => b.segment_distance(&c.a, &c.b) - c.radius,
             Shape::Cylinder(c) => {
                 // The bounding capsule is a lower bound; exact work only when
-                // it could matter.
-                let capsule = b.segment_distance(&c.a, &c.b) - c.radius;
-                if capsule >= bound {
+                // it could matter. It is the exact distance when the box is
+                // apart from it and nearest to the inside of the axis: the
+                // nearest capsule point then lies on the cylinder's side
+                // (the direction to the box is perpendicular to the axis
+                // there), a point of the cylinder at that distance.
+                let (to_axis, t) = b.segment_distance_at(&c.a, &c.b);
+                let capsule = to_axis - c.radius;
+                if capsule >= bound || (capsule > 0.0 && t > 1e-9 && t < 1.0 - 1e-9) {
                     capsule
                 } else {
                     Shape::obb_cylinder_distance_below(b, c, bound).max(capsule)

@@ -76,6 +76,13 @@ pub fn shortcut<R: Rng + ?Sized>(
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
     let mut p = densify(path, 0.1);
+    // Each motion's TCP length, measured once (adaptive FK is the costly
+    // part) and kept in step with the path: a span's length is then a sum of
+    // cached values, the same numbers in the same order as measuring it.
+    let mut lens: Vec<f64> = p
+        .windows(2)
+        .map(|w| space.tcp_edge_length(&w[0], &w[1]))
+        .collect();
     for attempt in 0..attempts {
         if p.len() < 3 {
             break;
@@ -85,12 +92,11 @@ pub fn shortcut<R: Rng + ?Sized>(
         }
         let i = rng.random_range(0..p.len() - 2);
         let j = rng.random_range(i + 2..p.len());
-        let before: f64 = p[i..=j]
-            .windows(2)
-            .map(|w| space.tcp_edge_length(&w[0], &w[1]))
-            .sum();
-        if space.tcp_edge_length(&p[i], &p[j]) < before && space.edge_is_valid(&p[i], &p[j]) {
+        let before: f64 = lens[i..j].iter().sum();
+        let direct = space.tcp_edge_length(&p[i], &p[j]);
+        if direct < before && space.edge_is_valid(&p[i], &p[j]) {
             p.drain(i + 1..j);
+            lens.splice(i..j, [direct]);
         }
     }
     node_elimination(space, &p, term)

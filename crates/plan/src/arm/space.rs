@@ -46,7 +46,9 @@ pub enum Contact {
 
 /// The arm among obstacles: validity of configurations and of motions.
 ///
-/// Not `Sync`: it keeps one scratch buffer for the arm's world geometry.
+/// `Sync`, as OMPL asks of its checkers: one space may serve threads that
+/// plan at once. The arm's world geometry of a query lives in a scratch
+/// buffer of the calling thread, reused from query to query.
 #[derive(Debug)]
 pub struct ArmSpace<'a> {
     /// The robot.
@@ -63,7 +65,25 @@ pub struct ArmSpace<'a> {
     /// Distance the obstacles other than the target keep from the arm
     /// (≥ `margin`), m.
     pub clearance: f64,
-    scratch: RefCell<ArmGeometry>,
+}
+
+thread_local! {
+    /// The calling thread's buffer for the arm's world geometry.
+    static SCRATCH: RefCell<ArmGeometry> = RefCell::new(ArmGeometry::default());
+}
+
+/// Run `f` on the arm's world geometry at the DH `frames` (in the thread's
+/// scratch buffer). `f` must not start another geometry query.
+fn with_geometry<R>(
+    robot: &Robot,
+    frames: &[kinoplan_ur5::Pose; 7],
+    f: impl FnOnce(&ArmGeometry) -> R,
+) -> R {
+    SCRATCH.with(|s| {
+        let mut g = s.borrow_mut();
+        robot.collision.geometry_into(frames, &mut g);
+        f(&g)
+    })
 }
 
 /// What the motion validator knows about one configuration: its certificate
@@ -94,7 +114,6 @@ impl<'a> ArmSpace<'a> {
             contact: Contact::Slot,
             margin,
             clearance: margin,
-            scratch: RefCell::new(ArmGeometry::default()),
         }
     }
 
@@ -169,11 +188,9 @@ impl<'a> ArmSpace<'a> {
 
     /// The certificate (validity slack) at `q`, capped at `cap`.
     pub fn certificate_value(&self, q: &Joints, cap: f64) -> f64 {
-        let mut g = self.scratch.borrow_mut();
-        self.robot
-            .collision
-            .geometry_into(&self.robot.dh.frames(q), &mut g);
-        self.slack_of(&g, cap)
+        with_geometry(self.robot, &self.robot.dh.frames(q), |g| {
+            self.slack_of(g, cap)
+        })
     }
 
     fn slack_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
@@ -212,13 +229,11 @@ impl<'a> ArmSpace<'a> {
 
     /// The certificate at `q` capped at `cap`, with the arm's reach there.
     pub fn certificate(&self, q: &Joints, cap: f64) -> Certificate {
-        let mut g = self.scratch.borrow_mut();
         let frames = self.robot.dh.frames(q);
-        self.robot.collision.geometry_into(&frames, &mut g);
-        Certificate {
-            slack: self.slack_of(&g, cap),
-            reach: self.robot.reach_at(&frames, &g),
-        }
+        with_geometry(self.robot, &frames, |g| Certificate {
+            slack: self.slack_of(g, cap),
+            reach: self.robot.reach_at(&frames, g),
+        })
     }
 
     /// Upper bound on how far any point of the arm moves along the motion
@@ -248,11 +263,12 @@ impl<'a> ArmSpace<'a> {
     }
 
     fn clearance_among(&self, q: &Joints, among: Among, cap: f64) -> f64 {
-        let mut g = self.scratch.borrow_mut();
-        let c = &self.robot.collision;
-        c.geometry_into(&self.robot.dh.frames(q), &mut g);
-        c.clearance_among_below(&g, self.obstacles, among, cap)
-            .distance
+        with_geometry(self.robot, &self.robot.dh.frames(q), |g| {
+            self.robot
+                .collision
+                .clearance_among_below(g, self.obstacles, among, cap)
+                .distance
+        })
     }
 
     /// Within limits and valid (slack ≥ 0)?
@@ -547,5 +563,15 @@ impl std::fmt::Display for BlockerDisplay<'_> {
                 distance * 1000.0
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod sync_tests {
+    /// The validity checker may be shared across threads (OMPL's contract).
+    #[test]
+    fn arm_space_is_sync_and_send() {
+        fn shared<T: Sync + Send>() {}
+        shared::<super::ArmSpace<'static>>();
     }
 }
