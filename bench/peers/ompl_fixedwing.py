@@ -17,7 +17,8 @@ Differences from kinoplan, stated so the numbers are read right:
   (RRT* included: its objective's cost threshold is set to infinity).
 
 Prints one JSON object: {"planners": [{"planner", "runs", "solved",
-"times_s", "lengths_m"}]}.
+"times_s", "lengths_m", "callback_s", "calls"}]}: callback_s is the time of the
+validity callback's own Python work over the same calls, timed alone.
 """
 import json
 import math
@@ -50,8 +51,7 @@ def main():
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
 
-    def valid(s):
-        x, y, z = s[0], s[1], s[2]
+    def check(x, y, z):
         if min(x - lo[0], hi[0] - x, y - lo[1], hi[1] - y, z - lo[2], hi[2] - z) < r:
             return False
         for (a, b, c, rad) in spheres:
@@ -59,6 +59,19 @@ def main():
             if dx * dx + dy * dy + dz * dz < rad * rad:
                 return False
         return True
+
+    # Calls are counted in the timed runs; a second, untimed run with the
+    # same seed records the states, and the callback's own Python work is
+    # then timed alone over them (the same calls), so that OMPL's time can
+    # be stated with and without its Python callback.
+    calls = [0]
+    record = [None]
+
+    def valid(s):
+        calls[0] += 1
+        if record[0] is not None:
+            record[0].append([s[0], s[1], s[2]])
+        return check(s[0], s[1], s[2])
 
     si.setStateValidityChecker(valid)
     si.setMotionValidator(ob.OwenMotionValidator(si))
@@ -80,7 +93,9 @@ def main():
     out = []
     for name in ["RRTConnect", "RRTstar"]:
         times, lengths, solved = [], [], 0
-        for seed in range(1, spec["runs"] + 1):
+        callback_s, call_counts = [], []
+
+        def run(seed):
             ou.RNG.setSeed(seed)
             pdef = ob.ProblemDefinition(si)
             pdef.setStartAndGoalStates(start, goal, 1.0)
@@ -96,14 +111,32 @@ def main():
                 ob.exactSolnPlannerTerminationCondition(pdef),
             )
             t = time.perf_counter()
-            status = planner.solve(ptc)
-            dt = time.perf_counter() - t
+            planner.solve(ptc)
+            return time.perf_counter() - t, pdef
+
+        for seed in range(1, spec["runs"] + 1):
+            calls[0] = 0
+            dt, pdef = run(seed)
             if pdef.hasExactSolution():
                 solved += 1
                 times.append(dt)
                 lengths.append(pdef.getSolutionPath().length())
+                n = calls[0]
+                # The same run again, its states recorded (not timed).
+                record[0] = []
+                run(seed)
+                states, record[0] = record[0], None
+                if len(states) != n:
+                    # A run cut by the time limit need not repeat exactly.
+                    states = (states * (n // max(len(states), 1) + 1))[:n]
+                t = time.perf_counter()
+                for p in states:
+                    check(p[0], p[1], p[2])
+                callback_s.append(time.perf_counter() - t)
+                call_counts.append(n)
         out.append({"planner": name, "runs": spec["runs"], "solved": solved,
-                    "times_s": times, "lengths_m": lengths})
+                    "times_s": times, "lengths_m": lengths,
+                    "callback_s": callback_s, "calls": call_counts})
     print(json.dumps({"planners": out}))
     sys.stdout.flush()
     # Skip interpreter teardown: the nanobind bindings report spurious leaks.

@@ -27,12 +27,18 @@ struct Row {
     solved: usize,
     times_ms: Vec<f64>,
     lengths: Vec<f64>,
+    /// OMPL only: per solved run, its Python validity callback's own time
+    /// over the same calls, timed alone, ms; and the number of calls.
+    callback_ms: Vec<f64>,
+    calls: Vec<f64>,
 }
 
 pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
     let file = FwScenario::load(scenario)?;
     let s = &file.scenario;
-    let probe = Command::new("python3").args(["-c", "import ompl"]).output();
+    // The Python with OMPL: KINOPLAN_PYTHON (e.g. a venv's), else python3.
+    let python = std::env::var("KINOPLAN_PYTHON").unwrap_or_else(|_| "python3".into());
+    let probe = Command::new(&python).args(["-c", "import ompl"]).output();
     match probe {
         Ok(o) if o.status.success() => {}
         _ => {
@@ -75,7 +81,7 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
     std::fs::write(&spec_file, serde_json::to_string_pretty(&spec)?)?;
     let script = repo_root().join("bench/peers/ompl_fixedwing.py");
     eprintln!("peers: running OMPL ({runs} runs per planner, up to {time_limit} s each)...");
-    let out = Command::new("python3")
+    let out = Command::new(&python)
         .arg(&script)
         .arg(&spec_file)
         .output()
@@ -116,6 +122,8 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
             solved: p["solved"].as_u64().unwrap_or(0) as usize,
             times_ms: nums("times_s").iter().map(|t| t * 1e3).collect(),
             lengths: nums("lengths_m"),
+            callback_ms: nums("callback_s").iter().map(|t| t * 1e3).collect(),
+            calls: nums("calls"),
         });
     }
     for planner in [FwPlanner::Fpp, FwPlanner::RrtStar] {
@@ -126,6 +134,8 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
             solved: 0,
             times_ms: vec![],
             lengths: vec![],
+            callback_ms: vec![],
+            calls: vec![],
         };
         for seed in 1..=runs {
             if let Ok(o) = run(&file, planner, seed, false) {
@@ -147,12 +157,34 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
         s.name
     )?;
     kinoplan_cli::outln!(
-        "| project | planner | solved | median time (ms) | mean time (ms) | mean length (m) |"
+        "| project | planner | solved | median time (ms) | mean time (ms) | validity calls (median) | callback share | median time without the callback (ms) | mean length (m) |"
     )?;
-    kinoplan_cli::outln!("|---|---|---|---|---|---|")?;
+    kinoplan_cli::outln!("|---|---|---|---|---|---|---|---|---|")?;
+    let kinoplan_fpp = rows
+        .iter()
+        .find(|r| r.project == "kinoplan" && r.planner == "fpp")
+        .map(|r| median(&r.times_ms))
+        .filter(|m| m.is_finite());
     for r in &rows {
+        let (calls, share, native) =
+            if r.callback_ms.len() == r.times_ms.len() && !r.callback_ms.is_empty() {
+                let native: Vec<f64> = r
+                    .times_ms
+                    .iter()
+                    .zip(&r.callback_ms)
+                    .map(|(t, c)| (t - c).max(0.0))
+                    .collect();
+                let share = r.callback_ms.iter().sum::<f64>() / r.times_ms.iter().sum::<f64>();
+                (
+                    cell(median(&r.calls), 0),
+                    format!("{:.0}%", 100.0 * share),
+                    cell(median(&native), 2),
+                )
+            } else {
+                ("—".into(), "—".into(), "—".into())
+            };
         kinoplan_cli::outln!(
-            "| {} | {} | {}/{} | {} | {} | {} |",
+            "| {} | {} | {}/{} | {} | {} | {calls} | {share} | {native} | {} |",
             r.project,
             r.planner,
             r.solved,
@@ -162,8 +194,31 @@ pub fn peers(scenario: &Path, runs: u64, time_limit: f64) -> Result<()> {
             cell(mean(&r.lengths), 1)
         )?;
     }
+    if let Some(fpp) = kinoplan_fpp {
+        for r in rows
+            .iter()
+            .filter(|r| r.project != "kinoplan" && !r.callback_ms.is_empty())
+        {
+            let native: Vec<f64> = r
+                .times_ms
+                .iter()
+                .zip(&r.callback_ms)
+                .map(|(t, c)| (t - c).max(0.0))
+                .collect();
+            let (with, without) = (median(&r.times_ms), median(&native));
+            if with.is_finite() && without.is_finite() {
+                kinoplan_cli::outln!(
+                    "\nkinoplan fpp against {}: {:.1}× faster than OMPL as called from Python, {:.1}× against OMPL without its callback's time (medians).",
+                    r.planner,
+                    with / fpp,
+                    without / fpp
+                )?;
+            }
+        }
+    }
     kinoplan_cli::outln!(
         "\nOMPL checks validity at sampled states along its Dubins-airplane curves (Python callback); kinoplan's checks are exact.\n\
+         The callback's time is its own Python work over the same calls, timed alone; the binding's call overhead per call stays in OMPL's time, so the time without the callback is an upper bound of native OMPL's.\n\
          OMPL's goal carries a heading (the start→goal bearing); kinoplan's destination does not."
     )?;
     Ok(())
