@@ -29,12 +29,49 @@ pub const DEFAULT_PITCH_CAP: f64 = 85.0 * std::f64::consts::PI / 180.0;
 #[derive(Debug, Clone, Copy)]
 pub struct FwSpace<'a> {
     s: &'a Scenario,
+    turn: TurnCosines,
+}
+
+/// The turn test's decision thresholds as cosines, a margin [`TURN_MARGIN`]
+/// either side of each limit (with its tolerance): a turn whose cosines
+/// fall outside the band is decided without `atan2`; inside it, by the
+/// vehicle's own test.
+#[derive(Debug, Clone, Copy)]
+struct TurnCosines {
+    yaw_surely_in: f64,
+    yaw_surely_out: f64,
+    pitch_surely_in: f64,
+    pitch_surely_out: f64,
+    /// Whether the fast test applies at all (limits well inside (0, π)).
+    usable: bool,
+}
+
+/// Half-width of the undecided band around each turn limit, radians: far
+/// above the rounding of the cosines (~1e-16) and of `atan2`.
+const TURN_MARGIN: f64 = 1e-7;
+
+impl TurnCosines {
+    fn of(v: &Vehicle) -> Self {
+        let (yaw, pitch) = (v.theta_max(), v.phi_max());
+        let t = kinoplan_fixedwing::ANGLE_TOLERANCE;
+        let ok = |a: f64| a > 1e-3 && a + t + TURN_MARGIN < std::f64::consts::PI - 1e-3;
+        Self {
+            yaw_surely_in: (yaw - TURN_MARGIN).cos(),
+            yaw_surely_out: (yaw + t + TURN_MARGIN).cos(),
+            pitch_surely_in: (pitch - TURN_MARGIN).cos(),
+            pitch_surely_out: (pitch + t + TURN_MARGIN).cos(),
+            usable: ok(yaw) && ok(pitch),
+        }
+    }
 }
 
 impl<'a> FwSpace<'a> {
     /// The space of scenario `s`.
     pub fn new(s: &'a Scenario) -> Self {
-        Self { s }
+        Self {
+            s,
+            turn: TurnCosines::of(&s.vehicle),
+        }
     }
 
     /// The scenario.
@@ -71,7 +108,44 @@ impl<'a> FwSpace<'a> {
     }
 
     /// Is the turn from direction `from` into direction `to` admissible?
+    ///
+    /// The same answer as [`Vehicle::turn_is_admissible`] (the validator's
+    /// test), mostly without its four `atan2`: the yaw change is compared by
+    /// the cosine of the angle between the horizontal parts, the pitch change
+    /// by the cosine of the angle between the (horizontal, vertical) pairs,
+    /// against the limits' cosines; turns within [`TURN_MARGIN`] of a limit,
+    /// and vertical directions, go to the vehicle's own test.
     pub fn turn_is_admissible(&self, from: &Vec3, to: &Vec3) -> bool {
+        let c = &self.turn;
+        if c.usable {
+            let hf = from.x.hypot(from.y);
+            let ht = to.x.hypot(to.y);
+            let nf = hf.hypot(from.z);
+            let nt = ht.hypot(to.z);
+            if hf > 1e-150 && ht > 1e-150 && nf.is_finite() && nt.is_finite() {
+                let cos_yaw = (from.x * to.x + from.y * to.y) / (hf * ht);
+                let cos_pitch = (hf * ht + from.z * to.z) / (nf * nt);
+                let yaw = if cos_yaw >= c.yaw_surely_in {
+                    Some(true)
+                } else if cos_yaw <= c.yaw_surely_out {
+                    Some(false)
+                } else {
+                    None
+                };
+                let pitch = if cos_pitch >= c.pitch_surely_in {
+                    Some(true)
+                } else if cos_pitch <= c.pitch_surely_out {
+                    Some(false)
+                } else {
+                    None
+                };
+                match (yaw, pitch) {
+                    (Some(false), _) | (_, Some(false)) => return false,
+                    (Some(true), Some(true)) => return true,
+                    _ => {}
+                }
+            }
+        }
         self.s.vehicle.turn_is_admissible(from, to)
     }
 
@@ -85,7 +159,7 @@ impl<'a> FwSpace<'a> {
         let v = &self.s.vehicle;
         let d = to - from;
         v.length_is_admissible(d.norm(), is_last)
-            && v.turn_is_admissible(incoming, &d)
+            && self.turn_is_admissible(incoming, &d)
             && v.climb_is_admissible(&d)
             && self.segment_is_clear(from, to)
     }
@@ -101,6 +175,73 @@ impl<'a> FwSpace<'a> {
 mod tests {
     use super::*;
     use kinoplan_geom::{Shape, Sphere, WorkspaceBox};
+
+    /// The cosine turn test gives the vehicle's answer on random turns, on
+    /// turns placed at the limits to within 1e-12 rad either side, and on
+    /// vertical and degenerate directions.
+    #[test]
+    fn fast_turn_test_is_the_vehicles() {
+        use kinoplan_fixedwing::direction;
+        use rand::{RngExt, SeedableRng};
+        let s = Scenario::from_parts(
+            "t",
+            WorkspaceBox {
+                min: Vec3::zeros(),
+                max: Vec3::repeat(100.0),
+            },
+            Vehicle::paper(),
+            Vec3::repeat(10.0),
+            Vec3::x(),
+            Vec3::repeat(90.0),
+            Vec::new(),
+        )
+        .unwrap();
+        let space = FwSpace::new(&s);
+        let v = s.vehicle;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (theta, phi) = (v.theta_max(), v.phi_max());
+        let mut decided = 0;
+        for k in 0..200_000 {
+            let yaw0: f64 = rng.random_range(-3.2..3.2);
+            let pitch0: f64 = rng.random_range(-1.5..1.5);
+            let (dyaw, dpitch): (f64, f64) = match k % 4 {
+                0 => (rng.random_range(-0.6..0.6), rng.random_range(-0.2..0.2)),
+                // At the yaw limit, within 1e-12 (or the tolerance) of it.
+                1 => (
+                    (theta + rng.random_range(-2e-9..2e-9)) * if k % 8 == 1 { 1.0 } else { -1.0 },
+                    rng.random_range(-0.1..0.1),
+                ),
+                2 => (
+                    rng.random_range(-0.3..0.3),
+                    (phi + rng.random_range(-2e-9..2e-9)) * if k % 8 == 2 { 1.0 } else { -1.0 },
+                ),
+                _ => (rng.random_range(-3.2..3.2), rng.random_range(-3.0..3.0)),
+            };
+            let scale: f64 = rng.random_range(0.1..1e3);
+            let from = direction(yaw0, pitch0) * scale;
+            let to = direction(yaw0 + dyaw, (pitch0 + dpitch).clamp(-1.57, 1.57)) * 15.0;
+            let want = v.turn_is_admissible(&from, &to);
+            assert_eq!(
+                space.turn_is_admissible(&from, &to),
+                want,
+                "{from:?} → {to:?}"
+            );
+            decided += usize::from(want);
+        }
+        assert!(decided > 10_000);
+        for (a, b) in [
+            (Vec3::z(), Vec3::x()),
+            (Vec3::x(), Vec3::z()),
+            (Vec3::zeros(), Vec3::x()),
+            (Vec3::x(), -Vec3::x()),
+            (Vec3::new(1e-200, 0.0, 1.0), Vec3::x()),
+        ] {
+            assert_eq!(
+                space.turn_is_admissible(&a, &b),
+                v.turn_is_admissible(&a, &b)
+            );
+        }
+    }
 
     #[test]
     fn motions_follow_the_vehicle_rules() {
