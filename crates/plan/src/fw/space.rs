@@ -48,7 +48,7 @@ struct TurnCosines {
 
 /// Half-width of the undecided band around each turn limit, radians: far
 /// above the rounding of the cosines (~1e-16) and of `atan2`.
-const TURN_MARGIN: f64 = 1e-7;
+pub const TURN_MARGIN: f64 = 1e-7;
 
 impl TurnCosines {
     fn of(v: &Vehicle) -> Self {
