@@ -10,6 +10,7 @@
 //! ```
 
 mod arm;
+mod bigscene;
 mod fixedwing;
 mod home;
 mod peers;
@@ -103,6 +104,24 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         top: usize,
     },
+    /// Write a large seeded fixed-wing scenario (the size limits).
+    Bigscene {
+        /// Spheres.
+        #[arg(long, default_value_t = 100_000)]
+        obstacles: usize,
+        /// Side of the square, km.
+        #[arg(long, default_value_t = 140.0)]
+        extent_km: f64,
+        /// RRT* tree size per attempt written into the file.
+        #[arg(long, default_value_t = 100_000)]
+        rrt_nodes: usize,
+        /// Seed of the ChaCha8 generator.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The scenario file to write.
+        #[arg(long, default_value = "target/big.toml")]
+        out: PathBuf,
+    },
     /// Write the result documents' JSON Schemas (generated from the Rust
     /// types) to docs/schemas/.
     Schemas {
@@ -146,6 +165,13 @@ fn run(cli: Cli) -> Result<()> {
         } => peers::peers(&scenario, runs, time_limit),
         Cmd::Home { top } => home::home(top),
         Cmd::Schemas { check } => schemas(check),
+        Cmd::Bigscene {
+            obstacles,
+            extent_km,
+            rrt_nodes,
+            seed,
+            out,
+        } => bigscene::bigscene(obstacles, extent_km * 1000.0, rrt_nodes, seed, &out),
         Cmd::Stress {
             scenarios,
             first,
