@@ -254,6 +254,47 @@ fn check_rejects_a_tampered_document() {
     );
 }
 
+/// `planfw check` recomputes a document's curve from its waypoints: the
+/// untouched document passes, a doctored curve length does not.
+#[test]
+fn check_recomputes_the_curve() {
+    let dir = tmpdir("curvecheck");
+    let out = dir.join("p.json");
+    let o = run(planfw()
+        .args(["plan", "--simplify", "--curve", "--config"])
+        .arg(config("scenario2.toml"))
+        .arg("--output")
+        .arg(&out));
+    assert_eq!(o.status.code(), Some(0));
+    let c = run(planfw()
+        .args(["check", "--config"])
+        .arg(config("scenario2.toml"))
+        .arg("--path")
+        .arg(&out));
+    assert_eq!(
+        c.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&c.stdout)
+    );
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let l = doc["curve"]["length_m"].as_f64().unwrap();
+    doc["curve"]["length_m"] = Value::from(l - 50.0);
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, serde_json::to_string(&doc).unwrap()).unwrap();
+    let c = run(planfw()
+        .args(["check", "--config"])
+        .arg(config("scenario2.toml"))
+        .arg("--path")
+        .arg(&bad));
+    assert_eq!(c.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&c.stdout);
+    assert!(
+        text.contains("flyable: no") && text.contains("curve.length_m"),
+        "{text}"
+    );
+}
+
 /// A scenario file: the paper's vehicle in a workspace `[0, max]`, from
 /// `start` heading +x to `goal`, then `extra` (tables, obstacles).
 fn scenario_text(

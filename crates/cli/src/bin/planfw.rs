@@ -371,6 +371,58 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
     }
 }
 
+/// Where a document's `curve` differs from the one its waypoints give, one
+/// line each (numbers to 1e-6 relative).
+fn curve_differences(claimed: &CurveDoc, measured: &CurveDoc) -> Vec<String> {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1.0);
+    let mut out = Vec::new();
+    let figures = [
+        ("curve.length_m", claimed.length_m, measured.length_m),
+        (
+            "curve.min_clearance_m",
+            claimed.min_clearance_m,
+            measured.min_clearance_m,
+        ),
+        (
+            "curve.max_turn_rate_ratio",
+            claimed.max_turn_rate_ratio,
+            measured.max_turn_rate_ratio,
+        ),
+        (
+            "curve.max_pitch_deg",
+            claimed.max_pitch_deg,
+            measured.max_pitch_deg,
+        ),
+    ];
+    for (key, c, m) in figures {
+        if !close(c, m) {
+            out.push(format!("{key}: the document claims {c}, measured {m}"));
+        }
+    }
+    if claimed.rates_ok != measured.rates_ok {
+        out.push(format!(
+            "curve.rates_ok: the document claims {}, measured {}",
+            claimed.rates_ok, measured.rates_ok
+        ));
+    }
+    if claimed.pieces.len() != measured.pieces.len() {
+        out.push(format!(
+            "curve.pieces: the document has {}, the waypoints give {}",
+            claimed.pieces.len(),
+            measured.pieces.len()
+        ));
+    }
+    let kept = |d: &CurveDoc| d.kept_corners.iter().map(|k| k.index).collect::<Vec<_>>();
+    if kept(claimed) != kept(measured) {
+        out.push(format!(
+            "curve.kept_corners: the document keeps {:?}, the waypoints give {:?}",
+            kept(claimed),
+            kept(measured)
+        ));
+    }
+    out
+}
+
 fn check(a: CheckArgs) -> Result<ExitCode> {
     let config_text = kinoplan_config::read_text(&a.config)?;
     let config = a.config.display().to_string();
@@ -438,6 +490,13 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
             None if minimal => {}
             None => problems.push(format!("{key}: missing")),
         }
+    }
+    // A document's curve is recomputed from its waypoints (the fillets are a
+    // function of them and the scenario) and compared piece by piece.
+    if let Some(claimed) = &doc.curve {
+        let curve = kinoplan_fixedwing::curve::fillet(s, &points, &CurveSettings::default());
+        let measured = CurveDoc::new(&curve, s, points.len());
+        problems.extend(curve_differences(claimed, &measured));
     }
     outln!(
         "{file}: {} waypoints, length {:.3} m, {}{}",
