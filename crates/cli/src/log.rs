@@ -50,6 +50,33 @@ pub fn progress_wanted() -> bool {
     !quiet() && std::io::stderr().is_terminal()
 }
 
+/// A progress bar of `len` steps on standard error, in the programs' one
+/// style (`planarm: [elapsed] bar pos/len message`).
+pub fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "planarm: [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
+        )
+        .expect("a valid template"),
+    );
+    bar
+}
+
+/// The `completions SHELL` and `man` subcommands of a program whose
+/// command line is `cmd`: print the script or the page on standard output.
+pub fn print_completions_or_man(
+    mut cmd: clap::Command,
+    shell: Option<clap_complete::Shell>,
+) -> anyhow::Result<std::process::ExitCode> {
+    let bytes = match shell {
+        Some(shell) => completions(&mut cmd, shell),
+        None => man_page(cmd)?,
+    };
+    crate::io::emit_bytes(&bytes)?;
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
 /// `planfw completions SHELL` / `planarm man`: the shell completion script
 /// or the roff manual page of the program `cmd`, as bytes.
 pub fn completions(cmd: &mut clap::Command, shell: clap_complete::Shell) -> Vec<u8> {

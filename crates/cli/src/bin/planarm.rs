@@ -109,20 +109,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     kinoplan_cli::log::set(cli.quiet, cli.verbose);
     let result = match cli.cmd {
-        Cmd::Completions { shell } => {
-            use clap::CommandFactory;
-            kinoplan_cli::io::emit_bytes(&kinoplan_cli::log::completions(
-                &mut Cli::command(),
-                shell,
-            ))
-            .map(|_| ExitCode::SUCCESS)
-        }
-        Cmd::Man => {
-            use clap::CommandFactory;
-            kinoplan_cli::log::man_page(Cli::command())
-                .and_then(|m| kinoplan_cli::io::emit_bytes(&m))
-                .map(|_| ExitCode::SUCCESS)
-        }
+        Cmd::Completions { shell } => kinoplan_cli::log::print_completions_or_man(
+            <Cli as clap::CommandFactory>::command(),
+            Some(shell),
+        ),
+        Cmd::Man => kinoplan_cli::log::print_completions_or_man(
+            <Cli as clap::CommandFactory>::command(),
+            None,
+        ),
         Cmd::Prune(a) => prune(a),
         Cmd::Tour(a) => tour(a),
         Cmd::Export(a) => export(a),
@@ -474,16 +468,8 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     }
     check_outputs(a.json, &a.output, &a.svg)?;
     // On a terminal, a bar over the branches' pose searches and trials.
-    let bar = kinoplan_cli::log::progress_wanted().then(|| {
-        let bar = indicatif::ProgressBar::new((ids.len() * (trials + 1)) as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "planarm: [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
-            )
-            .expect("a valid template"),
-        );
-        bar
-    });
+    let bar = kinoplan_cli::log::progress_wanted()
+        .then(|| kinoplan_cli::log::progress_bar((ids.len() * (trials + 1)) as u64));
     let studies: Vec<_> = ids
         .iter()
         .map(|&id| {
@@ -583,16 +569,8 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
     let t0 = std::time::Instant::now();
     // On a terminal: a bar over the pose searches, then a spinner while the
     // transits are planned.
-    let bar = kinoplan_cli::log::progress_wanted().then(|| {
-        let bar = indicatif::ProgressBar::new(ids.len() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "planarm: [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}",
-            )
-            .expect("a valid template"),
-        );
-        bar
-    });
+    let bar = kinoplan_cli::log::progress_wanted()
+        .then(|| kinoplan_cli::log::progress_bar(ids.len() as u64));
     let prepared: Vec<_> = ids
         .iter()
         .map(|&id| {

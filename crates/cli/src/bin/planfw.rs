@@ -114,20 +114,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     kinoplan_cli::log::set(cli.quiet, cli.verbose);
     let result = match cli.cmd {
-        Cmd::Completions { shell } => {
-            use clap::CommandFactory;
-            kinoplan_cli::io::emit_bytes(&kinoplan_cli::log::completions(
-                &mut Cli::command(),
-                shell,
-            ))
-            .map(|_| ExitCode::SUCCESS)
-        }
-        Cmd::Man => {
-            use clap::CommandFactory;
-            kinoplan_cli::log::man_page(Cli::command())
-                .and_then(|m| kinoplan_cli::io::emit_bytes(&m))
-                .map(|_| ExitCode::SUCCESS)
-        }
+        Cmd::Completions { shell } => kinoplan_cli::log::print_completions_or_man(
+            <Cli as clap::CommandFactory>::command(),
+            Some(shell),
+        ),
+        Cmd::Man => kinoplan_cli::log::print_completions_or_man(
+            <Cli as clap::CommandFactory>::command(),
+            None,
+        ),
         Cmd::Plan(a) => plan(a),
         Cmd::Check(a) => check(a),
         Cmd::Export(a) => export(a),
