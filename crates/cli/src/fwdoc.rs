@@ -197,12 +197,6 @@ impl CurveDoc {
     /// The document form of `c`, a curve of `scenario`.
     pub fn new(c: &Curve, scenario: &Scenario, n_waypoints: usize) -> Self {
         let v3 = |p: &Vec3| [p.x, p.y, p.z];
-        let mut acceptance = vec![0.0; n_waypoints];
-        for k in &c.corners {
-            if k.index > 0 && k.index < n_waypoints {
-                acceptance[k.index] = k.tangent_length;
-            }
-        }
         let name = |o: Option<ObstacleId>| match o {
             Some(ObstacleId::Shape(i)) => format!("obstacle {i}"),
             Some(ObstacleId::Walls) => "the workspace walls".to_string(),
@@ -276,7 +270,7 @@ impl CurveDoc {
             min_clearance_m: c.min_clearance,
             max_pitch_deg: c.max_pitch.to_degrees(),
             tolerance_m: c.settings.tolerance,
-            acceptance_radius_m: acceptance,
+            acceptance_radius_m: c.acceptance_radii(n_waypoints),
             start_joins_waypoint: c
                 .corners
                 .iter()

@@ -156,17 +156,28 @@ pub fn render(
     if path.len() < 2 {
         bail!("the plan has fewer than two waypoints");
     }
-    let curve = fillet(s, path, &CurveSettings::default());
-    let mut acceptance = vec![0.0; path.len()];
-    for c in &curve.corners {
-        if c.index > 0 && c.index + 1 < path.len() {
-            acceptance[c.index] = c.tangent_length;
-        }
+    let mission = matches!(format, FwFormat::QgcPlan | FwFormat::MavlinkWpl);
+    if curve_spacing.is_some() && mission {
+        bail!(
+            "--curve-spacing: the mission formats carry the waypoints and their acceptance radii (the autopilot flies the fillets); sample the curve only for geojson, kml or csv"
+        );
     }
+    // The curve, where it is used: the missions' acceptance radii, or the
+    // samples of `--curve-spacing`.
+    let curve =
+        (mission || curve_spacing.is_some()).then(|| fillet(s, path, &CurveSettings::default()));
+    let acceptance = curve
+        .as_ref()
+        .map_or_else(Vec::new, |c| c.acceptance_radii(path.len()));
     // The points written by the point formats, with the clearance of what
     // leaves each.
-    let (points, clearances): (Vec<Vec3>, Vec<f64>) = match curve_spacing {
-        None => (
+    let (points, clearances): (Vec<Vec3>, Vec<f64>) = match (curve_spacing, &curve) {
+        (Some(spacing), Some(curve)) => curve
+            .sample_indexed(spacing)
+            .into_iter()
+            .map(|(q, i)| (q, curve.pieces[i].clearance()))
+            .unzip(),
+        _ => (
             path.to_vec(),
             (0..path.len())
                 .map(|i| {
@@ -177,17 +188,11 @@ pub fn render(
                 })
                 .collect(),
         ),
-        Some(spacing) => curve
-            .sample_indexed(spacing)
-            .into_iter()
-            .map(|(q, i)| (q, curve.pieces[i].clearance()))
-            .unzip(),
     };
-    if curve_spacing.is_some() && matches!(format, FwFormat::QgcPlan | FwFormat::MavlinkWpl) {
-        bail!(
-            "--curve-spacing: the mission formats carry the waypoints and their acceptance radii (the autopilot flies the fillets); sample the curve only for geojson, kml or csv"
-        );
-    }
+    let length = match (curve_spacing, &curve) {
+        (Some(_), Some(c)) => c.length,
+        _ => report.length,
+    };
     let path_in = path;
     let path = &points[..];
     let origin = s.origin;
@@ -322,7 +327,7 @@ pub fn render(
             };
             let mut features = vec![serde_json::json!({
                 "type": "Feature",
-                "properties": {"name": s.name, "kind": "path", "source": what, "length_m": if curve_spacing.is_some() { curve.length } else { report.length }},
+                "properties": {"name": s.name, "kind": "path", "source": what, "length_m": length},
                 "geometry": {"type": "LineString", "coordinates": path.iter().map(geo).collect::<Vec<_>>()}
             })];
             for (i, kind, f) in footprints(s, band) {

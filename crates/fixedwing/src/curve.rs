@@ -156,6 +156,19 @@ impl Curve {
         self.min_radius >= self.r_min - 1e-9
     }
 
+    /// Per waypoint of the `n`-waypoint polyline, its acceptance radius: the
+    /// tangent length of its fillet, 0 at the start, the destination and
+    /// where no fillet was made.
+    pub fn acceptance_radii(&self, n: usize) -> Vec<f64> {
+        let mut out = vec![0.0; n];
+        for c in &self.corners {
+            if c.index > 0 && c.index + 1 < n {
+                out[c.index] = c.tangent_length;
+            }
+        }
+        out
+    }
+
     /// The largest [`turn_rate_ratio`] of the arcs (0 without arcs).
     pub fn max_turn_rate_ratio(&self) -> f64 {
         self.corners
@@ -635,6 +648,33 @@ mod tests {
         .unwrap()
     }
 
+    /// `s` with its destination at `goal`.
+    fn with_goal(s: &Scenario, goal: Vec3) -> Scenario {
+        Scenario::from_parts(
+            "t",
+            s.workspace,
+            s.vehicle,
+            s.start,
+            s.start_heading,
+            goal,
+            Vec::new(),
+        )
+        .unwrap()
+    }
+
+    /// `n` level steps of r_s = 15 m from `s`'s start along +x, turning
+    /// `turn(k)` rad of yaw before step k; and `s` ending where they end.
+    fn steps(s: &Scenario, n: usize, turn: impl Fn(usize) -> f64) -> (Scenario, Vec<Vec3>) {
+        let mut path = vec![s.start];
+        let (mut p, mut yaw) = (s.start, 0.0f64);
+        for k in 0..n {
+            yaw += turn(k);
+            p += 15.0 * Vec3::new(yaw.cos(), yaw.sin(), 0.0);
+            path.push(p);
+        }
+        (with_goal(s, p), path)
+    }
+
     /// G1: every piece starts where the last ended, in its direction.
     fn assert_g1(c: &Curve, s: &Scenario) {
         let mut at = s.start;
@@ -686,16 +726,7 @@ mod tests {
         let phi = s.vehicle.phi_max();
         let corner = Vec3::new(250.0, 100.0, 100.0);
         let goal = corner + Vec3::new(phi.cos(), 0.0, phi.sin()) * 150.0;
-        let s = Scenario::from_parts(
-            "t",
-            s.workspace,
-            s.vehicle,
-            s.start,
-            s.start_heading,
-            goal,
-            Vec::new(),
-        )
-        .unwrap();
+        let s = with_goal(&s, goal);
         let path = [s.start, corner, goal];
         assert!(validate(&s, &path).flyable());
         let c = fillet(&s, &path, &CurveSettings::default());
@@ -726,22 +757,7 @@ mod tests {
         // turn joins waypoint 2.
         let s = scenario("", [400.0, 400.0, 100.0], [1.0, 0.0, 0.0]);
         let theta = s.vehicle.theta_max();
-        let mut path = vec![s.start];
-        let mut p = s.start;
-        for _ in 0..20 {
-            p += 15.0 * Vec3::new(theta.cos(), theta.sin(), 0.0);
-            path.push(p);
-        }
-        let s = Scenario::from_parts(
-            "t",
-            s.workspace,
-            s.vehicle,
-            s.start,
-            s.start_heading,
-            p,
-            Vec::new(),
-        )
-        .unwrap();
+        let (s, path) = steps(&s, 20, |k| if k == 0 { theta } else { 0.0 });
         assert!(validate(&s, &path).flyable());
         let c = fillet(&s, &path, &CurveSettings::default());
         assert_g1(&c, &s);
@@ -757,25 +773,7 @@ mod tests {
     fn max_turn_arcs_shrink_the_radius_and_say_so() {
         let s = scenario("", [400.0, 400.0, 100.0], [1.0, 0.0, 0.0]);
         let theta = s.vehicle.theta_max();
-        let mut path = vec![s.start];
-        let (mut p, mut yaw) = (s.start, 0.0f64);
-        for k in 0..12 {
-            if k > 0 && k < 6 {
-                yaw += theta;
-            }
-            p += 15.0 * Vec3::new(yaw.cos(), yaw.sin(), 0.0);
-            path.push(p);
-        }
-        let s = Scenario::from_parts(
-            "t",
-            s.workspace,
-            s.vehicle,
-            s.start,
-            s.start_heading,
-            p,
-            Vec::new(),
-        )
-        .unwrap();
+        let (s, path) = steps(&s, 12, |k| if k > 0 && k < 6 { theta } else { 0.0 });
         assert!(validate(&s, &path).flyable());
         let c = fillet(&s, &path, &CurveSettings::default());
         assert_g1(&c, &s);
