@@ -6,7 +6,7 @@
 //!                        [--scene ORCHARD.toml] [--robot ROBOT.toml]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
 //! cargo xtask home [--top N]
-//! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K]
+//! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K] [--fpp-refine R]
 //! ```
 
 mod arm;
@@ -97,6 +97,9 @@ enum Cmd {
         /// explored beyond the paper).
         #[arg(long)]
         fpp_resample: Option<usize>,
+        /// Override `fpp.refine_merge_from` (0: no merge refinement).
+        #[arg(long)]
+        fpp_refine: Option<usize>,
     },
     /// Reconstruct the pruning paper's home configuration (markdown report).
     Home {
@@ -177,7 +180,16 @@ fn run(cli: Cli) -> Result<()> {
             first,
             jobs,
             fpp_resample,
-        } => stress::stress(scenarios, first, jobs, fpp_resample),
+            fpp_refine,
+        } => stress::stress(
+            scenarios,
+            first,
+            jobs,
+            stress::Overrides {
+                resample: fpp_resample,
+                refine: fpp_refine,
+            },
+        ),
     }
 }
 

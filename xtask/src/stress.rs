@@ -21,9 +21,32 @@ struct Row {
     why: [String; 2],
 }
 
+/// FPP settings the command line overrides.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Overrides {
+    /// `fpp.resample_closed`.
+    pub resample: Option<usize>,
+    /// `fpp.refine_merge_from`.
+    pub refine: Option<usize>,
+}
+
+impl Overrides {
+    /// The command-line flags that reproduce these overrides.
+    fn flags(self) -> String {
+        let mut f = String::new();
+        if let Some(k) = self.resample {
+            f += &format!(" --fpp-resample {k}");
+        }
+        if let Some(k) = self.refine {
+            f += &format!(" --fpp-refine {k}");
+        }
+        f
+    }
+}
+
 /// Run `n` stress scenarios from `first`; print the report, and fail when a
 /// path does not pass the validator.
-pub fn stress(n: u64, first: u64, jobs: Option<usize>, resample: Option<usize>) -> Result<()> {
+pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()?;
@@ -33,8 +56,11 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, resample: Option<usize>) 
             .into_par_iter()
             .map(|index| {
                 let (family, mut f) = scenario(index);
-                if let Some(k) = resample {
+                if let Some(k) = over.resample {
                     f.fpp.resample_closed = k;
+                }
+                if let Some(k) = over.refine {
+                    f.fpp.refine_merge_from = k;
                 }
                 let mut row = Row {
                     index,
@@ -64,7 +90,7 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, resample: Option<usize>) 
     let mut md = format!(
         "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed 1, default budgets; {:.1} s wall.\n\n\
          | family | scenarios | FPP | RRT* | RRT* only | FPP only | neither | FPP median ms | RRT* median ms |\n|---|---|---|---|---|---|---|---|---|\n",
-        resample.map_or(String::new(), |k| format!(" --fpp-resample {k}")),
+        over.flags(),
         t0.elapsed().as_secs_f64()
     );
     let mut only_rrt = Vec::new();

@@ -43,6 +43,11 @@ pub struct FppConfig {
     /// draws fresh ones up to this many times before it is closed (beyond
     /// the paper; `fpp-exact` never does; 0 turns it off).
     pub resample_closed: usize,
+    /// From this restart on (0: never), restarts cycle the merge grid
+    /// through finer resolutions (×0.7, ×0.49, ×1 of distance and heading),
+    /// each finer attempt bounded by the nodes of all attempts before it
+    /// (beyond the paper; `fpp-exact` never does).
+    pub refine_merge_from: usize,
 }
 
 impl Default for FppConfig {
@@ -56,6 +61,7 @@ impl Default for FppConfig {
             merge_distance_m: None,
             merge_heading_deg: None,
             resample_closed: 8,
+            refine_merge_from: 10,
         }
     }
 }
@@ -76,6 +82,7 @@ impl FppConfig {
             max_restarts: self.max_restarts,
             merge: merge.filter(|m| m.distance > 0.0),
             resample: self.resample_closed,
+            refine_merge_from: self.refine_merge_from,
         }
     }
 
@@ -90,6 +97,13 @@ impl FppConfig {
         check_count(c, "fpp.max_nodes", self.max_nodes, 1, MAX_NODES)?;
         check_count(c, "fpp.max_restarts", self.max_restarts, 0, MAX_RESTARTS)?;
         check_count(c, "fpp.resample_closed", self.resample_closed, 0, 1000)?;
+        check_count(
+            c,
+            "fpp.refine_merge_from",
+            self.refine_merge_from,
+            0,
+            MAX_RESTARTS,
+        )?;
         check_time_limit(c, "fpp.time_limit_s", self.time_limit_s)?;
         if let Some(d) = self.merge_distance_m {
             c.non_negative("fpp.merge_distance_m", d)?;

@@ -46,3 +46,27 @@ fn on_stress_scenarios_fpp_solves_what_rrtstar_solves() {
     assert!(fpp >= rrt, "FPP {fpp}, RRT* {rrt} of 60");
     assert!(restarted > 0, "some scenario needs the restarts");
 }
+
+/// The stress scenarios RRT* solved and FPP did not before the six hardest
+/// turns and the refined merge grid (`cargo xtask stress --scenarios 1000`):
+/// a wall start that escapes only by turning and climbing at both limits at
+/// once (340), dense fields where the coarse merge joined the one state that
+/// threads a gap (418, and 1978 of the second thousand) or the level
+/// extremes were not enough (14, 398).
+/// Count budgets only, so the outcome does not depend on the machine's load.
+#[test]
+fn fpp_solves_the_stress_scenarios_it_used_to_miss() {
+    for i in [14, 340, 398, 418, 1978] {
+        let (_, mut f) = scenario(i);
+        f.fpp.time_limit_s = None;
+        let out = run(&f, FwPlanner::Fpp, 1, false).unwrap_or_else(|e| panic!("stress {i}: {e}"));
+        let r = validate(&f.scenario, &out.plan.path);
+        assert!(r.flyable(), "stress {i}: {}", r.violations[0]);
+        assert!(out.plan.stats.restarts > 0, "stress {i} needs the restarts");
+        // Without the refinement, these are not solved within the restarts.
+        if i == 418 || i == 1978 {
+            f.fpp.refine_merge_from = 0;
+            assert!(run(&f, FwPlanner::Fpp, 1, false).is_err());
+        }
+    }
+}

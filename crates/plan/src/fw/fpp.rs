@@ -30,14 +30,21 @@
 //! stops the greedy search from re-expanding the same pocket in front of an
 //! obstacle. With `merge: None` the paper's exact duplicate test is used.
 //!
-//! Another, for completeness ([`FppSettings::resample`]): the paper restarts
-//! from scratch, so a restart repeats the greedy dead end with new draws of
-//! the same kind. From the first restart on (the first attempt stays the
-//! paper's algorithm exactly), a node also gets the two hardest turns
-//! (ψ ± θ_max) as candidates, and a node whose candidates are used up draws
-//! fresh ones (up to `resample` times, and once per restart so far) before
-//! it is closed. On 1 000 generated stress scenarios (`cargo xtask stress`)
-//! this leaves 4 that RRT* solves and FPP does not, against 11 before.
+//! Two more, for completeness, on restarts only (the first attempt stays the
+//! paper's algorithm exactly): the paper restarts from scratch, so a restart
+//! repeats the greedy dead end with new draws of the same kind.
+//! * [`FppSettings::resample`]: from the first restart on, a node also gets
+//!   the six hardest turns (ψ ± θ_max at θ − φ_max, θ, θ + φ_max) as
+//!   candidates, and a node whose candidates are used up draws fresh ones
+//!   (up to `resample` times, and once per restart so far) before it is
+//!   closed.
+//! * [`FppSettings::refine_merge_from`]: from that restart on, restarts cycle
+//!   the merge grid through finer resolutions, each finer attempt bounded by
+//!   the nodes of all attempts before it.
+//!
+//! On 1 000 generated stress scenarios (`cargo xtask stress`) FPP then solves
+//! every scenario RRT* solves (11 it did not with neither, 4 with the
+//! resampling and only the two level extremes).
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet};
@@ -60,6 +67,16 @@ pub struct Merge {
     pub heading: f64,
 }
 
+impl Merge {
+    /// Distance and heading both multiplied by `factor`.
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            distance: self.distance * factor,
+            heading: self.heading * factor,
+        }
+    }
+}
+
 /// Settings of [`solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FppSettings {
@@ -77,6 +94,16 @@ pub struct FppSettings {
     /// attempt is the paper's algorithm exactly; a restart no longer repeats
     /// the same greedy dead end with the same few candidates per node.
     pub resample: usize,
+    /// Beyond the paper: from this restart on (0: never), the merge grid is
+    /// refined on restarts, its distance and heading cycling through
+    /// [`REFINE_SCALES`] (×0.7, ×0.49, ×1, ×0.7, …), and a refined attempt
+    /// ends after as many nodes as all attempts before it together (at
+    /// least [`REFINED_ATTEMPT_MIN_NODES`]), so the finer search cannot spend
+    /// the whole node budget in one pocket. A coarse merge can join the only
+    /// state that threads a gap with a neighbour that cannot (stress
+    /// scenario 418); the earlier restarts stay coarse, as they solve the
+    /// common hard case faster.
+    pub refine_merge_from: usize,
 }
 
 impl Default for FppSettings {
@@ -92,6 +119,7 @@ impl Default for FppSettings {
                 heading: 1.0 / 6.0,
             }),
             resample: 8,
+            refine_merge_from: 10,
         }
     }
 }
@@ -102,6 +130,7 @@ impl FppSettings {
     pub fn paper_exact(mut self) -> Self {
         self.merge = None;
         self.resample = 0;
+        self.refine_merge_from = 0;
         self
     }
 }
@@ -189,10 +218,14 @@ impl Duplicates {
         }
     }
 
-    fn clear(&mut self) {
+    /// Empty, for merging `merge` (kept allocations when it is unchanged).
+    fn reset(&mut self, merge: Option<Merge>) {
         match self {
-            Duplicates::Exact(s) => s.clear(),
-            Duplicates::Grid { cells, .. } => cells.clear(),
+            Duplicates::Exact(s) if merge.is_none() => s.clear(),
+            Duplicates::Grid {
+                merge: m, cells, ..
+            } if Some(*m) == merge => cells.clear(),
+            _ => *self = Self::new(merge),
         }
     }
 
@@ -293,9 +326,13 @@ pub fn motion_points<R: Rng + ?Sized>(
 }
 
 /// [`motion_points`], and from the first restart on (`extremes`) also the
-/// two hardest turns, yaw ψ ± θ_max at the incoming pitch: escaping a wall
-/// ahead needs a run of them, which uniform draws rarely give (RRT*'s
-/// clipped steering gives them whenever its sample lies behind).
+/// six hardest turns: yaw ψ ± θ_max, each at pitch θ − φ_max, θ and
+/// θ + φ_max (clipped to the climb bound), the corners and side midpoints of
+/// the admissible turn box. Escaping a wall ahead needs a run of them, which
+/// uniform draws rarely give (RRT*'s clipped steering gives them whenever
+/// its sample lies behind): a start 34 m from a wall, heading into it,
+/// turns away in time only by turning and climbing at both limits at once
+/// (stress scenario 340).
 fn candidates<R: Rng + ?Sized>(
     space: &FwSpace,
     pos: &Vec3,
@@ -309,13 +346,34 @@ fn candidates<R: Rng + ?Sized>(
         let s = space.scenario();
         let (yaw, pitch) = yaw_pitch(incoming);
         let cap = space.pitch_cap();
-        let (theta, r_s) = (s.vehicle.theta_max(), s.vehicle.step());
+        let (theta, phi, r_s) = (s.vehicle.theta_max(), s.vehicle.phi_max(), s.vehicle.step());
         for side in [-1.0, 1.0] {
-            c.push(pos + direction(yaw + side * theta, pitch.clamp(-cap, cap)) * r_s);
+            for dp in [-phi, 0.0, phi] {
+                c.push(pos + direction(yaw + side * theta, (pitch + dp).clamp(-cap, cap)) * r_s);
+            }
         }
         c.sort_by(|a, b| (b - s.goal).norm().total_cmp(&(a - s.goal).norm()));
     }
     c
+}
+
+/// The merge resolutions a refined search cycles through
+/// ([`FppSettings::refine_merge_from`]): factors on the merge distance and
+/// heading, starting with the second.
+pub const REFINE_SCALES: [f64; 3] = [1.0, 0.7, 0.49];
+
+/// The least node budget of one refined attempt
+/// ([`FppSettings::refine_merge_from`]).
+pub const REFINED_ATTEMPT_MIN_NODES: usize = 1024;
+
+/// The merge-grid factor of the attempt after `restarts` restarts
+/// ([`FppSettings::refine_merge_from`]).
+fn refine_scale(settings: &FppSettings, restarts: usize) -> f64 {
+    let from = settings.refine_merge_from;
+    if from == 0 || restarts < from || settings.merge.is_none() {
+        return 1.0;
+    }
+    REFINE_SCALES[(restarts - from + 1) % REFINE_SCALES.len()]
 }
 
 /// Plan a flyable path from the scenario's start to its destination.
@@ -375,7 +433,15 @@ pub fn solve<R: Rng + ?Sized>(
         // Algorithm 3: the first node at the start, with the initial heading.
         nodes.clear();
         open.clear();
-        dups.clear();
+        // Beyond the paper: a finer merge grid on some later restarts, each
+        // such attempt bounded by the nodes of all attempts before it.
+        let scale = refine_scale(settings, stats.restarts);
+        let attempt_nodes = if scale < 1.0 {
+            stats.nodes.max(REFINED_ATTEMPT_MIN_NODES)
+        } else {
+            usize::MAX
+        };
+        dups.reset(settings.merge.map(|m| m.scaled(scale)));
         let root = Node {
             pos: s.start,
             incoming: s.start_heading,
@@ -411,7 +477,12 @@ pub fn solve<R: Rng + ?Sized>(
             }
             // Algorithm 2: the open node nearest to D and its nearest safe
             // motion point.
-            let Some(&OpenNode { node: best, .. }) = open.peek() else {
+            let top = if nodes.len() < attempt_nodes {
+                open.peek()
+            } else {
+                None
+            };
+            let Some(&OpenNode { node: best, .. }) = top else {
                 if stats.restarts >= settings.max_restarts {
                     stats.elapsed = term.elapsed();
                     return Err(PlanError::NoPath {
@@ -467,5 +538,80 @@ pub fn solve<R: Rng + ?Sized>(
                 node: idx,
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinoplan_fixedwing::{Vehicle, wrap_angle};
+    use kinoplan_geom::WorkspaceBox;
+    use rand::SeedableRng;
+
+    fn open_scenario() -> Scenario {
+        Scenario::from_parts(
+            "open",
+            WorkspaceBox {
+                min: Vec3::zeros(),
+                max: Vec3::repeat(200.0),
+            },
+            Vehicle::paper(),
+            Vec3::repeat(20.0),
+            Vec3::x(),
+            Vec3::repeat(180.0),
+            Vec::new(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn extremes_are_the_six_hardest_admissible_turns() {
+        let s = open_scenario();
+        let space = FwSpace::new(&s);
+        let (theta, phi) = (s.vehicle.theta_max(), s.vehicle.phi_max());
+        let (yaw0, pitch0) = (0.3, 0.05);
+        let incoming = direction(yaw0, pitch0);
+        let pos = Vec3::repeat(100.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let c = candidates(&space, &pos, &incoming, 4, true, &mut rng);
+        assert_eq!(c.len(), 4 + 6);
+        for p in &c {
+            assert!(space.motion_is_valid(&incoming, &pos, p, false), "{p:?}");
+        }
+        let mut corners = Vec::new();
+        for p in &c {
+            let (yaw, pitch) = yaw_pitch(&(p - pos));
+            let (dy, dp) = (wrap_angle(yaw - yaw0), pitch - pitch0);
+            if (dy.abs() - theta).abs() < 1e-9 {
+                corners.push(((dy / theta).round() as i32, (dp / phi).round() as i32));
+                assert!((dp / phi - (dp / phi).round()).abs() < 1e-9, "{dp}");
+            }
+        }
+        corners.sort();
+        assert_eq!(
+            corners,
+            [(-1, -1), (-1, 0), (-1, 1), (1, -1), (1, 0), (1, 1)]
+        );
+        // Farthest from the destination first: the pop is the nearest.
+        let d: Vec<f64> = c.iter().map(|p| (p - s.goal).norm()).collect();
+        assert!(d.windows(2).all(|w| w[0] >= w[1]));
+        let plain = candidates(&space, &pos, &incoming, 4, false, &mut rng);
+        assert_eq!(plain.len(), 4);
+    }
+
+    #[test]
+    fn refinement_leaves_the_first_restarts_coarse_and_cycles() {
+        let s = FppSettings::default();
+        assert!((0..10).all(|r| refine_scale(&s, r) == 1.0));
+        assert_eq!(
+            [10, 11, 12, 13].map(|r| refine_scale(&s, r)),
+            [0.7, 0.49, 1.0, 0.7]
+        );
+        let off = FppSettings {
+            refine_merge_from: 0,
+            ..s.clone()
+        };
+        assert_eq!(refine_scale(&off, 30), 1.0);
+        assert_eq!(refine_scale(&s.paper_exact(), 30), 1.0);
     }
 }
