@@ -234,16 +234,33 @@ impl<const K: usize> KdTree<K> {
 
     /// The item nearest to `q` and its squared distance; `None` if empty.
     /// Ties go to the point inserted first.
+    ///
+    /// A subtree is skipped when the squared distance from `q` to its
+    /// region, bounded below by the per-axis offsets to the splitting planes
+    /// passed on the way down (Arya and Mount's incremental distance), exceeds
+    /// the best so far; the single-axis bound alone visits most of a tree
+    /// for a query far from its points, as a planner's uniform samples
+    /// often are.
     pub fn nearest(&self, q: &[f64; K]) -> Option<(u32, f64)> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best = (NONE, f64::INFINITY, u32::MAX);
-        self.nearest_rec(self.root, 0, q, &mut best);
+        self.nearest_rec(self.root, 0, q, &mut best, &mut [0.0; K], 0.0);
         Some((best.0, best.1))
     }
 
-    fn nearest_rec(&self, node: u32, depth: usize, q: &[f64; K], best: &mut (u32, f64, u32)) {
+    /// `off[j]` is a lower bound on |p_j − q_j| for every point p below
+    /// `node`, and `rd` = Σ off[j]².
+    fn nearest_rec(
+        &self,
+        node: u32,
+        depth: usize,
+        q: &[f64; K],
+        best: &mut (u32, f64, u32),
+        off: &mut [f64; K],
+        rd: f64,
+    ) {
         if node == NONE {
             return;
         }
@@ -259,48 +276,68 @@ impl<const K: usize> KdTree<K> {
         } else {
             (n.right, n.left)
         };
-        self.nearest_rec(near, depth + 1, q, best);
-        if diff * diff <= best.1 {
-            self.nearest_rec(far, depth + 1, q, best);
+        self.nearest_rec(near, depth + 1, q, best, off, rd);
+        // Every point of the far side is at least |diff| away on this axis;
+        // the other axes keep their bounds. Equal bounds are visited (ties).
+        let old = off[axis];
+        let rd_far = rd - old * old + diff * diff;
+        if far != NONE && rd_far <= best.1 {
+            off[axis] = diff;
+            self.nearest_rec(far, depth + 1, q, best, off, rd_far);
+            off[axis] = old;
         }
     }
 
     /// Every item within distance `radius` of `q` (inclusive), appended to
     /// `out` in the order the points were inserted (whatever the tree's
-    /// shape).
+    /// shape). Subtrees are pruned by the same incremental distance as
+    /// [`KdTree::nearest`].
     pub fn within(&self, q: &[f64; K], radius: f64, out: &mut Vec<u32>) {
         if self.nodes.is_empty() {
             return;
         }
         let start = out.len();
-        let r2 = radius * radius;
-        let mut stack: Vec<(u32, usize)> = vec![(self.root, 0)];
-        while let Some((node, depth)) = stack.pop() {
-            if node == NONE {
-                continue;
-            }
-            let n = &self.nodes[node as usize];
-            if dist2(&n.point, q) <= r2 {
-                // Node indices are insertion order; mapped to items below.
-                out.push(node);
-            }
-            let axis = depth % K;
-            let diff = q[axis] - n.point[axis];
-            if diff < 0.0 {
-                stack.push((n.left, depth + 1));
-                if diff * diff <= r2 {
-                    stack.push((n.right, depth + 1));
-                }
-            } else {
-                stack.push((n.right, depth + 1));
-                if diff * diff <= r2 {
-                    stack.push((n.left, depth + 1));
-                }
-            }
-        }
+        self.within_rec(self.root, 0, q, radius * radius, out, &mut [0.0; K], 0.0);
         out[start..].sort_unstable();
         for k in &mut out[start..] {
             *k = self.nodes[*k as usize].item;
+        }
+    }
+
+    /// Node indices (insertion order) within `r2` of `q` below `node`;
+    /// `off` and `rd` as in [`KdTree::nearest_rec`].
+    #[allow(clippy::too_many_arguments)]
+    fn within_rec(
+        &self,
+        node: u32,
+        depth: usize,
+        q: &[f64; K],
+        r2: f64,
+        out: &mut Vec<u32>,
+        off: &mut [f64; K],
+        rd: f64,
+    ) {
+        if node == NONE {
+            return;
+        }
+        let n = &self.nodes[node as usize];
+        if dist2(&n.point, q) <= r2 {
+            out.push(node);
+        }
+        let axis = depth % K;
+        let diff = q[axis] - n.point[axis];
+        let (near, far) = if diff < 0.0 {
+            (n.left, n.right)
+        } else {
+            (n.right, n.left)
+        };
+        self.within_rec(near, depth + 1, q, r2, out, off, rd);
+        let old = off[axis];
+        let rd_far = rd - old * old + diff * diff;
+        if far != NONE && rd_far <= r2 {
+            off[axis] = diff;
+            self.within_rec(far, depth + 1, q, r2, out, off, rd_far);
+            off[axis] = old;
         }
     }
 }
@@ -314,8 +351,9 @@ mod tests {
         #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
         #[test]
-        fn matches_linear_scan(points in prop::collection::vec((0..20i32, 0..20i32, 0..3i32), 1..300), q in (0..20i32, 0..20i32, 0..3i32), r in 0.0..8.0f64) {
-            // Integer grids make many equal coordinates and exact ties.
+        fn matches_linear_scan(points in prop::collection::vec((0..20i32, 0..20i32, 0..3i32), 1..300), q in (-40..60i32, -40..60i32, -5..8i32), r in 0.0..8.0f64) {
+            // Integer grids make many equal coordinates and exact ties;
+            // queries reach far outside the points (the pruning's hard case).
             let pts: Vec<[f64; 3]> = points.iter().map(|&(x, y, z)| [x as f64, y as f64, z as f64]).collect();
             let mut t = KdTree::<3>::new();
             for (i, p) in pts.iter().enumerate() {

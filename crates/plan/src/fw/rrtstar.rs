@@ -76,6 +76,27 @@ pub struct TreeNode {
     pub cost: f64,
     /// Children indices.
     pub children: Vec<u32>,
+    /// `yaw_pitch(incoming)`, kept with it (steering needs it every sample).
+    yaw_pitch: (f64, f64),
+}
+
+impl TreeNode {
+    /// A node entered with unit direction `incoming`.
+    fn new(pos: Vec3, incoming: Vec3, parent: Option<u32>, cost: f64) -> Self {
+        Self {
+            pos,
+            incoming,
+            parent,
+            cost,
+            children: Vec::new(),
+            yaw_pitch: yaw_pitch(&incoming),
+        }
+    }
+
+    /// Yaw and pitch of the incoming direction, radians.
+    pub fn incoming_yaw_pitch(&self) -> (f64, f64) {
+        self.yaw_pitch
+    }
 }
 
 /// A turn-constrained RRT* tree in a scenario.
@@ -96,13 +117,7 @@ impl<'a> Tree<'a> {
         kd.insert(s.start.into(), 0);
         Self {
             space: FwSpace::new(s),
-            nodes: vec![TreeNode {
-                pos: s.start,
-                incoming: s.start_heading,
-                parent: None,
-                cost: 0.0,
-                children: Vec::new(),
-            }],
+            nodes: vec![TreeNode::new(s.start, s.start_heading, None, 0.0)],
             kd,
             scratch: Vec::new(),
         }
@@ -123,7 +138,7 @@ impl<'a> Tree<'a> {
     pub(crate) fn steer(&self, near: u32, target: &Vec3) -> Vec3 {
         let v = self.space.vehicle();
         let n = &self.nodes[near as usize];
-        let (yaw0, pitch0) = yaw_pitch(&n.incoming);
+        let (yaw0, pitch0) = n.yaw_pitch;
         let (yaw_t, pitch_t) = yaw_pitch(&(target - n.pos));
         let cap = self.space.pitch_cap();
         let yaw = yaw0 + wrap_angle(yaw_t - yaw0).clamp(-v.theta_max(), v.theta_max());
@@ -160,13 +175,8 @@ impl<'a> Tree<'a> {
         }
         let idx = self.nodes.len() as u32;
         let incoming = (pos - self.nodes[parent as usize].pos).normalize();
-        self.nodes.push(TreeNode {
-            pos,
-            incoming,
-            parent: Some(parent),
-            cost,
-            children: Vec::new(),
-        });
+        self.nodes
+            .push(TreeNode::new(pos, incoming, Some(parent), cost));
         self.nodes[parent as usize].children.push(idx);
         self.kd.insert(pos.into(), idx);
         for &m in &neighbors {
@@ -209,6 +219,7 @@ impl<'a> Tree<'a> {
         let node = &mut self.nodes[m as usize];
         node.parent = Some(via);
         node.incoming = d / len;
+        node.yaw_pitch = yaw_pitch(&node.incoming);
         // Shift the costs of m's subtree.
         let mut stack = vec![m];
         while let Some(k) = stack.pop() {
@@ -229,7 +240,8 @@ impl<'a> Tree<'a> {
             .enumerate()
             .map(|(i, n)| (n.cost + (s.goal - n.pos).norm(), i as u32))
             .collect();
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // A total order (ties by index), so the unstable sort is exact.
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let (total, last) = order.into_iter().find(|&(_, i)| {
             let n = &self.nodes[i as usize];
             self.space.reaches_goal(&n.pos, &n.incoming)
@@ -379,13 +391,8 @@ mod tests {
         let n_pos = a - yawed(-10.0) * r_s;
         let n = {
             let idx = t.nodes.len() as u32;
-            t.nodes.push(TreeNode {
-                pos: n_pos,
-                incoming: yawed(-10.0),
-                parent: Some(0),
-                cost: 1.0,
-                children: vec![],
-            });
+            t.nodes
+                .push(TreeNode::new(n_pos, yawed(-10.0), Some(0), 1.0));
             t.nodes[0].children.push(idx);
             idx
         };

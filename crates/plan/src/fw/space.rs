@@ -118,10 +118,14 @@ impl<'a> FwSpace<'a> {
     pub fn turn_is_admissible(&self, from: &Vec3, to: &Vec3) -> bool {
         let c = &self.turn;
         if c.usable {
-            let hf = from.x.hypot(from.y);
-            let ht = to.x.hypot(to.y);
-            let nf = hf.hypot(from.z);
-            let nt = ht.hypot(to.z);
+            // Plain square roots (libm's hypot is several times slower): a
+            // square that overflows or underflows fails the guard below and
+            // falls back to the vehicle's own test, and an ulp here is far
+            // inside TURN_MARGIN.
+            let hf = (from.x * from.x + from.y * from.y).sqrt();
+            let ht = (to.x * to.x + to.y * to.y).sqrt();
+            let nf = (hf * hf + from.z * from.z).sqrt();
+            let nt = (ht * ht + to.z * to.z).sqrt();
             if hf > 1e-150 && ht > 1e-150 && nf.is_finite() && nt.is_finite() {
                 let cos_yaw = (from.x * to.x + from.y * to.y) / (hf * ht);
                 let cos_pitch = (hf * ht + from.z * to.z) / (nf * nt);
