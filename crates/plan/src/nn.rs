@@ -29,6 +29,21 @@ struct KdNode<const K: usize> {
     right: u32,
     /// Points in the subtree rooted here, this one included.
     size: u32,
+    /// The bounding box of the subtree's points (tight: grown by every
+    /// insertion below, recomputed by a rebuild).
+    lo: [f64; K],
+    hi: [f64; K],
+}
+
+/// Squared distance from `q` to the box `lo`–`hi` (0 inside).
+#[inline]
+fn box_dist2<const K: usize>(lo: &[f64; K], hi: &[f64; K], q: &[f64; K]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..K {
+        let d = (lo[i] - q[i]).max(q[i] - hi[i]).max(0.0);
+        s += d * d;
+    }
+    s
 }
 
 const NONE: u32 = u32::MAX;
@@ -130,6 +145,8 @@ impl<const K: usize> KdTree<K> {
             left: NONE,
             right: NONE,
             size: 1,
+            lo: point,
+            hi: point,
         });
         if self.root == NONE {
             self.root = new;
@@ -143,6 +160,10 @@ impl<const K: usize> KdTree<K> {
             path.push(cur);
             let node = &mut self.nodes[cur as usize];
             node.size += 1;
+            for i in 0..K {
+                node.lo[i] = node.lo[i].min(point[i]);
+                node.hi[i] = node.hi[i].max(point[i]);
+            }
             let axis = depth % K;
             let go_left = point[axis] < node.point[axis];
             let next = if go_left { node.left } else { node.right };
@@ -225,119 +246,104 @@ impl<const K: usize> KdTree<K> {
         let size = (left.len() + right.len() + 1) as u32;
         let l = self.build(left, depth + 1);
         let r = self.build(right, depth + 1);
+        let (mut lo, mut hi) = (
+            self.nodes[top as usize].point,
+            self.nodes[top as usize].point,
+        );
+        for c in [l, r] {
+            if c != NONE {
+                let k = &self.nodes[c as usize];
+                for i in 0..K {
+                    lo[i] = lo[i].min(k.lo[i]);
+                    hi[i] = hi[i].max(k.hi[i]);
+                }
+            }
+        }
         let node = &mut self.nodes[top as usize];
         node.left = l;
         node.right = r;
         node.size = size;
+        node.lo = lo;
+        node.hi = hi;
         top
     }
 
     /// The item nearest to `q` and its squared distance; `None` if empty.
     /// Ties go to the point inserted first.
     ///
-    /// A subtree is skipped when the squared distance from `q` to its
-    /// region, bounded below by the per-axis offsets to the splitting planes
-    /// passed on the way down (Arya and Mount's incremental distance), exceeds
-    /// the best so far; the single-axis bound alone visits most of a tree
-    /// for a query far from its points, as a planner's uniform samples
-    /// often are.
+    /// A subtree is skipped when the distance from `q` to the bounding box
+    /// of its points exceeds the best so far. (The split planes alone bound
+    /// a subtree by a region that is unbounded at the tree's surface, so a
+    /// query far from the points, as a planner's uniform samples often are,
+    /// visited a share of the surface: n^(2/3) nodes.)
     pub fn nearest(&self, q: &[f64; K]) -> Option<(u32, f64)> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best = (NONE, f64::INFINITY, u32::MAX);
-        self.nearest_rec(self.root, 0, q, &mut best, &mut [0.0; K], 0.0);
+        self.nearest_rec(self.root, 0, q, &mut best);
         Some((best.0, best.1))
     }
 
-    /// `off[j]` is a lower bound on |p_j − q_j| for every point p below
-    /// `node`, and `rd` = Σ off[j]².
-    fn nearest_rec(
-        &self,
-        node: u32,
-        depth: usize,
-        q: &[f64; K],
-        best: &mut (u32, f64, u32),
-        off: &mut [f64; K],
-        rd: f64,
-    ) {
-        if node == NONE {
-            return;
-        }
+    fn nearest_rec(&self, node: u32, depth: usize, q: &[f64; K], best: &mut (u32, f64, u32)) {
+        #[cfg(test)]
+        tests::VISITS.with(|v| v.set(v.get() + 1));
         let n = &self.nodes[node as usize];
         let d = dist2(&n.point, q);
         if d < best.1 || (d == best.1 && node < best.2) {
             *best = (n.item, d, node);
         }
         let axis = depth % K;
-        let diff = q[axis] - n.point[axis];
-        let (near, far) = if diff < 0.0 {
+        let (near, far) = if q[axis] < n.point[axis] {
             (n.left, n.right)
         } else {
             (n.right, n.left)
         };
-        self.nearest_rec(near, depth + 1, q, best, off, rd);
-        // Every point of the far side is at least |diff| away on this axis;
-        // the other axes keep their bounds. Equal bounds are visited (ties).
-        let old = off[axis];
-        let rd_far = rd - old * old + diff * diff;
-        if far != NONE && rd_far <= best.1 {
-            off[axis] = diff;
-            self.nearest_rec(far, depth + 1, q, best, off, rd_far);
-            off[axis] = old;
+        // Equal bounds are visited (ties).
+        for c in [near, far] {
+            if c != NONE {
+                let k = &self.nodes[c as usize];
+                if box_dist2(&k.lo, &k.hi, q) <= best.1 {
+                    self.nearest_rec(c, depth + 1, q, best);
+                }
+            }
         }
     }
 
     /// Every item within distance `radius` of `q` (inclusive), appended to
     /// `out` in the order the points were inserted (whatever the tree's
-    /// shape). Subtrees are pruned by the same incremental distance as
+    /// shape). Subtrees are pruned by their bounding boxes, as in
     /// [`KdTree::nearest`].
     pub fn within(&self, q: &[f64; K], radius: f64, out: &mut Vec<u32>) {
         if self.nodes.is_empty() {
             return;
         }
         let start = out.len();
-        self.within_rec(self.root, 0, q, radius * radius, out, &mut [0.0; K], 0.0);
+        let r2 = radius * radius;
+        let root = &self.nodes[self.root as usize];
+        if box_dist2(&root.lo, &root.hi, q) <= r2 {
+            self.within_rec(self.root, q, r2, out);
+        }
         out[start..].sort_unstable();
         for k in &mut out[start..] {
             *k = self.nodes[*k as usize].item;
         }
     }
 
-    /// Node indices (insertion order) within `r2` of `q` below `node`;
-    /// `off` and `rd` as in [`KdTree::nearest_rec`].
-    #[allow(clippy::too_many_arguments)]
-    fn within_rec(
-        &self,
-        node: u32,
-        depth: usize,
-        q: &[f64; K],
-        r2: f64,
-        out: &mut Vec<u32>,
-        off: &mut [f64; K],
-        rd: f64,
-    ) {
-        if node == NONE {
-            return;
-        }
+    /// Node indices (insertion order) within `r2` of `q` below `node`, whose
+    /// box is already known to come within it.
+    fn within_rec(&self, node: u32, q: &[f64; K], r2: f64, out: &mut Vec<u32>) {
         let n = &self.nodes[node as usize];
         if dist2(&n.point, q) <= r2 {
             out.push(node);
         }
-        let axis = depth % K;
-        let diff = q[axis] - n.point[axis];
-        let (near, far) = if diff < 0.0 {
-            (n.left, n.right)
-        } else {
-            (n.right, n.left)
-        };
-        self.within_rec(near, depth + 1, q, r2, out, off, rd);
-        let old = off[axis];
-        let rd_far = rd - old * old + diff * diff;
-        if far != NONE && rd_far <= r2 {
-            off[axis] = diff;
-            self.within_rec(far, depth + 1, q, r2, out, off, rd_far);
-            off[axis] = old;
+        for c in [n.left, n.right] {
+            if c != NONE {
+                let k = &self.nodes[c as usize];
+                if box_dist2(&k.lo, &k.hi, q) <= r2 {
+                    self.within_rec(c, q, r2, out);
+                }
+            }
         }
     }
 }
@@ -346,6 +352,58 @@ impl<const K: usize> KdTree<K> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use rand::{RngExt, SeedableRng};
+
+    thread_local! {
+        /// Nodes visited by `nearest` on this thread (tests only).
+        pub(super) static VISITS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    /// The work of a nearest query for a tree grown as a planner grows it
+    /// (each point one 15 m step from an earlier one, in 3D) and queried as
+    /// RRT* queries it (uniform samples in a box much larger than the tree
+    /// at first): visits per query at 1 000, 8 000 and 64 000 points grow by
+    /// about ×1.7 per ×8 points (24, 41, 69; 115 at 512 000), about n^0.26.
+    /// Bounded by the split planes alone (regions unbounded at the tree's
+    /// surface) they grew ×4 per ×8, as n^(2/3) (209, 809, 3 225).
+    #[test]
+    fn nearest_visits_grow_logarithmically() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut t = KdTree::<3>::new();
+        let mut pts: Vec<[f64; 3]> = vec![[900.0, 900.0, 100.0]];
+        t.insert(pts[0], 0);
+        let mut per_query = Vec::new();
+        for n in [1_000usize, 8_000, 64_000] {
+            while pts.len() < n {
+                let p = pts[rng.random_range(0..pts.len())];
+                let (a, b): (f64, f64) = (rng.random_range(0.0..6.3), rng.random_range(-0.3..0.3));
+                let q = [
+                    (p[0] + 15.0 * a.cos() * b.cos()).clamp(0.0, 1800.0),
+                    (p[1] + 15.0 * a.sin() * b.cos()).clamp(0.0, 1800.0),
+                    (p[2] + 15.0 * b.sin()).clamp(0.0, 200.0),
+                ];
+                t.insert(q, pts.len() as u32);
+                pts.push(q);
+            }
+            VISITS.with(|v| v.set(0));
+            let queries = 2_000;
+            for _ in 0..queries {
+                let q = [
+                    rng.random_range(0.0..1800.0),
+                    rng.random_range(0.0..1800.0),
+                    rng.random_range(0.0..200.0),
+                ];
+                t.nearest(&q).unwrap();
+            }
+            per_query.push(VISITS.with(|v| v.get()) as f64 / queries as f64);
+        }
+        eprintln!("visits per query at 1k / 8k / 64k points: {per_query:?}");
+        // Below n^(1/3) (×2 per ×8) at every step, and few in absolute terms.
+        for w in per_query.windows(2) {
+            assert!(w[1] < 2.0 * w[0], "{per_query:?}");
+        }
+        assert!(per_query[2] < 100.0, "{per_query:?}");
+    }
 
     proptest! {
         #![proptest_config(kinoplan_testkit::proptest_config(256))]
