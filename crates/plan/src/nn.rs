@@ -35,6 +35,17 @@ struct KdNode<const K: usize> {
     hi: [f64; K],
 }
 
+/// Grow the box `lo`–`hi` to hold the box `a`–`b`.
+#[inline]
+fn grow_box<const K: usize>(lo: &mut [f64; K], hi: &mut [f64; K], a: &[f64; K], b: &[f64; K]) {
+    for (l, x) in lo.iter_mut().zip(a) {
+        *l = l.min(*x);
+    }
+    for (h, x) in hi.iter_mut().zip(b) {
+        *h = h.max(*x);
+    }
+}
+
 /// Squared distance from `q` to the box `lo`–`hi` (0 inside).
 #[inline]
 fn box_dist2<const K: usize>(lo: &[f64; K], hi: &[f64; K], q: &[f64; K]) -> f64 {
@@ -160,10 +171,7 @@ impl<const K: usize> KdTree<K> {
             path.push(cur);
             let node = &mut self.nodes[cur as usize];
             node.size += 1;
-            for i in 0..K {
-                node.lo[i] = node.lo[i].min(point[i]);
-                node.hi[i] = node.hi[i].max(point[i]);
-            }
+            grow_box(&mut node.lo, &mut node.hi, &point, &point);
             let axis = depth % K;
             let go_left = point[axis] < node.point[axis];
             let next = if go_left { node.left } else { node.right };
@@ -253,10 +261,7 @@ impl<const K: usize> KdTree<K> {
         for c in [l, r] {
             if c != NONE {
                 let k = &self.nodes[c as usize];
-                for i in 0..K {
-                    lo[i] = lo[i].min(k.lo[i]);
-                    hi[i] = hi[i].max(k.hi[i]);
-                }
+                grow_box(&mut lo, &mut hi, &k.lo, &k.hi);
             }
         }
         let node = &mut self.nodes[top as usize];
