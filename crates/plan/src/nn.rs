@@ -277,7 +277,8 @@ impl<const K: usize> KdTree<K> {
     /// Ties go to the point inserted first.
     ///
     /// A subtree is skipped when the distance from `q` to the bounding box
-    /// of its points exceeds the best so far. (The split planes alone bound
+    /// of its points exceeds the best so far, and of two children the one
+    /// whose box is nearer is searched first. (The split planes alone bound
     /// a subtree by a region that is unbounded at the tree's surface, so a
     /// query far from the points, as a planner's uniform samples often are,
     /// visited a share of the surface: n^(2/3) nodes.)
@@ -286,31 +287,37 @@ impl<const K: usize> KdTree<K> {
             return None;
         }
         let mut best = (NONE, f64::INFINITY, u32::MAX);
-        self.nearest_rec(self.root, 0, q, &mut best);
+        self.nearest_rec(self.root, q, &mut best);
         Some((best.0, best.1))
     }
 
-    fn nearest_rec(&self, node: u32, depth: usize, q: &[f64; K], best: &mut (u32, f64, u32)) {
+    fn nearest_rec(&self, node: u32, q: &[f64; K], best: &mut (u32, f64, u32)) {
         #[cfg(test)]
-        tests::VISITS.with(|v| v.set(v.get() + 1));
+        visits::VISITS.with(|v| v.set(v.get() + 1));
         let n = &self.nodes[node as usize];
         let d = dist2(&n.point, q);
         if d < best.1 || (d == best.1 && node < best.2) {
             *best = (n.item, d, node);
         }
-        let axis = depth % K;
-        let (near, far) = if q[axis] < n.point[axis] {
-            (n.left, n.right)
+        let bound = |c: u32| {
+            if c == NONE {
+                f64::INFINITY
+            } else {
+                let k = &self.nodes[c as usize];
+                box_dist2(&k.lo, &k.hi, q)
+            }
+        };
+        let (bl, br) = (bound(n.left), bound(n.right));
+        let ((a, ba), (b, bb)) = if bl <= br {
+            ((n.left, bl), (n.right, br))
         } else {
-            (n.right, n.left)
+            ((n.right, br), (n.left, bl))
         };
         // Equal bounds are visited (ties).
-        for c in [near, far] {
-            if c != NONE {
-                let k = &self.nodes[c as usize];
-                if box_dist2(&k.lo, &k.hi, q) <= best.1 {
-                    self.nearest_rec(c, depth + 1, q, best);
-                }
+        if ba <= best.1 {
+            self.nearest_rec(a, q, best);
+            if bb <= best.1 {
+                self.nearest_rec(b, q, best);
             }
         }
     }
@@ -353,22 +360,28 @@ impl<const K: usize> KdTree<K> {
     }
 }
 
+/// Nodes visited by [`KdTree::nearest`] on this thread (tests only): the
+/// work of a query, whatever the machine's caches do to its time.
+#[cfg(test)]
+pub(crate) mod visits {
+    thread_local! {
+        pub(crate) static VISITS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
 
-    thread_local! {
-        /// Nodes visited by `nearest` on this thread (tests only).
-        pub(super) static VISITS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
-    }
+    use super::visits::VISITS;
 
     /// The work of a nearest query for a tree grown as a planner grows it
     /// (each point one 15 m step from an earlier one, in 3D) and queried as
     /// RRT* queries it (uniform samples in a box much larger than the tree
     /// at first): visits per query at 1 000, 8 000 and 64 000 points grow by
-    /// about ×1.7 per ×8 points (24, 41, 69; 115 at 512 000), about n^0.26.
+    /// about ×1.8 per ×8 points (17, 30, 55), about n^0.28.
     /// Bounded by the split planes alone (regions unbounded at the tree's
     /// surface) they grew ×4 per ×8, as n^(2/3) (209, 809, 3 225).
     #[test]

@@ -358,6 +358,54 @@ mod tests {
         .unwrap()
     }
 
+    /// Issue 10's "O(log n) per iteration": the work of the nearest query
+    /// (k-d tree nodes visited) as the tree grows from 10 000 to 80 000
+    /// nodes in an open 1.8 km × 1.8 km × 200 m box (scenario 1's), uniform
+    /// samples, no goal bias. log n grows ×1.23 over that range, n^(1/3)
+    /// ×2: measured ×1.09 (40.6 → 44.1 visits; pruning by the split planes
+    /// alone, 89 → 83). Wall time per sample grows more (about ×2 in
+    /// `cargo bench -p kinoplan-study --bench planners -- rrtstar_growth`):
+    /// the tree outgrows the caches.
+    #[test]
+    fn nearest_work_per_sample_grows_as_log_n() {
+        use rand::SeedableRng;
+        let s = Scenario::from_parts(
+            "open",
+            WorkspaceBox {
+                min: Vec3::zeros(),
+                max: Vec3::new(1800.0, 1800.0, 200.0),
+            },
+            Vehicle {
+                max_climb: Some(20f64.to_radians()),
+                ..Vehicle::paper()
+            },
+            Vec3::new(30.0, 30.0, 30.0),
+            Vec3::x(),
+            Vec3::new(1700.0, 1700.0, 30.0),
+            vec![],
+        )
+        .unwrap();
+        let visits = |n: usize| {
+            let set = RrtStarSettings {
+                max_nodes: n,
+                goal_bias: 0.0,
+                max_reruns: 0,
+                neighbor_radius: s.vehicle.step(),
+                max_samples: 100 * n,
+            };
+            crate::nn::visits::VISITS.with(|v| v.set(0));
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+            let (tree, samples) = grow(&s, &set, &mut rng, &Termination::none());
+            assert_eq!(tree.nodes().len(), n);
+            crate::nn::visits::VISITS.with(|v| v.get()) as f64 / samples as f64
+        };
+        let (small, large) = (visits(10_000), visits(80_000));
+        eprintln!("visits per nearest: {small:.1} at 10 000 nodes, {large:.1} at 80 000");
+        assert!(large < 1.4 * small, "{small} → {large}");
+        // The subtrees' bounding boxes: half the split planes' visits.
+        assert!(large < 60.0, "{large}");
+    }
+
     fn yawed(deg: f64) -> Vec3 {
         direction(deg.to_radians(), 0.0)
     }
