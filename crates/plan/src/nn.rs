@@ -7,8 +7,10 @@
 //! rebuilt subtree splits equal coordinates by insertion order, so any
 //! number of them is fine (level flight keeps z exactly constant, which
 //! defeats bucketed k-d trees such as kiddo's mutable tree: it refuses to
-//! split a bucket of 32 equal values). The invariant the queries rely on is
-//! only left ≤ node ≤ right on the node's axis.
+//! split a bucket of 32 equal values). The invariants the queries rely on
+//! are left ≤ node ≤ right on the node's axis, and each node's bounding box
+//! holding its subtree's points (grown by insertions, recomputed by
+//! rebuilds); queries prune by the boxes.
 //!
 //! A planner inserts points next to points it already has, the worst order
 //! for a plain incremental k-d tree: its depth, and so every query, grew with
@@ -314,9 +316,9 @@ impl<const K: usize> KdTree<K> {
             ((n.right, br), (n.left, bl))
         };
         // Equal bounds are visited (ties).
-        if ba <= best.1 {
+        if a != NONE && ba <= best.1 {
             self.nearest_rec(a, q, best);
-            if bb <= best.1 {
+            if b != NONE && bb <= best.1 {
                 self.nearest_rec(b, q, best);
             }
         }

@@ -40,8 +40,9 @@ pub struct FppConfig {
     /// Merge heading difference, degrees (default θ_max / 2).
     pub merge_heading_deg: Option<f64>,
     /// From the first restart on, a node whose motion points are used up
-    /// draws fresh ones up to this many times before it is closed (beyond
-    /// the paper; `fpp-exact` never does; 0 turns it off).
+    /// draws fresh ones up to this many times before it is closed, and every
+    /// node also gets the six hardest turns as candidates (beyond the paper;
+    /// `fpp-exact` never does; 0 turns both off).
     pub resample_closed: usize,
     /// From this restart on (0: never), restarts cycle the merge grid
     /// through finer resolutions (×0.7, ×0.49, ×1 of distance and heading),

@@ -92,7 +92,9 @@ pub struct FppSettings {
     /// points are used up draws q fresh ones, up to this many times (and at
     /// most once per restart so far), before it is closed. The first
     /// attempt is the paper's algorithm exactly; a restart no longer repeats
-    /// the same greedy dead end with the same few candidates per node.
+    /// the same greedy dead end with the same few candidates per node. With
+    /// `resample > 0` every node of a restart also gets the six hardest
+    /// turns as candidates.
     pub resample: usize,
     /// Beyond the paper: from this restart on (0: never), the merge grid is
     /// refined on restarts, its distance and heading cycling through
