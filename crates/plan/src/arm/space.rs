@@ -374,29 +374,33 @@ impl<'a> ArmSpace<'a> {
     /// every motion sampled so that no point of the arm moves more than 2 mm
     /// between samples.
     pub fn min_clearance_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q| self.obstacle_clearance(q, f64::INFINITY))
+        self.min_along(path, |q, cap| self.obstacle_clearance(q, cap))
     }
 
     /// As [`Self::min_clearance_along`], to the obstacles other than the
     /// target: the paper's 60 mm quantity.
     pub fn min_clearance_to_others_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q| self.clearance_to_others(q, f64::INFINITY))
+        self.min_along(path, |q, cap| self.clearance_to_others(q, cap))
     }
 
     /// The smallest certificate (validity slack) along `path`, sampled as
     /// [`Self::min_clearance_along`] (for choosing among paths, not for
     /// validity).
     pub fn min_slack_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q| self.certificate_value(q, f64::INFINITY))
+        self.min_along(path, |q, cap| self.certificate_value(q, cap))
     }
 
-    fn min_along(&self, path: &[Joints], f: impl Fn(&Joints) -> f64) -> f64 {
-        let mut best = path.first().map_or(f64::INFINITY, &f);
+    /// The smallest `f(q, cap)` over samples every 2 mm of arm motion, `f`
+    /// being exact below `cap` and at least `cap` otherwise: each sample is
+    /// measured against the smallest value so far, so only samples that
+    /// could lower it are measured exactly.
+    fn min_along(&self, path: &[Joints], f: impl Fn(&Joints, f64) -> f64) -> f64 {
+        let mut best = path.first().map_or(f64::INFINITY, |q| f(q, f64::INFINITY));
         for w in path.windows(2) {
             let n =
                 ((self.robot.motion_bound(&w[0], &w[1]) / 0.002).ceil() as usize).clamp(1, 20_000);
             for k in 1..=n {
-                best = best.min(f(&lerp(&w[0], &w[1], k as f64 / n as f64)));
+                best = best.min(f(&lerp(&w[0], &w[1], k as f64 / n as f64), best));
             }
         }
         best
