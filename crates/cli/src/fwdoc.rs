@@ -324,9 +324,13 @@ impl FwPlanDoc {
 /// coordinate at most [`kinoplan_config::MAX_MAGNITUDE`] in magnitude.
 /// Errors are one line naming the file and the key.
 pub fn read_document(file: &str, text: &str) -> anyhow::Result<FwPlanDoc> {
-    use anyhow::{Context, bail};
-    let doc: FwPlanDoc =
-        serde_json::from_str(text).with_context(|| format!("{file}: not a {SCHEMA} document"))?;
+    use anyhow::{anyhow, bail};
+    let doc: FwPlanDoc = serde_json::from_str(text).map_err(|e| {
+        anyhow!(
+            "{file}: not a {SCHEMA} document: {}",
+            kinoplan_config::plain_types(&e.to_string())
+        )
+    })?;
     if doc.schema != SCHEMA {
         bail!("{file}: schema: expected {SCHEMA:?}, got {:?}", doc.schema);
     }

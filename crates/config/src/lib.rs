@@ -279,9 +279,35 @@ pub fn from_table<T: DeserializeOwned>(
         ConfigError {
             file: file.to_string(),
             key,
-            problem: one_line(&e.inner().to_string()),
+            problem: plain_types(&one_line(&e.inner().to_string())),
         }
     })
+}
+
+/// serde names Rust's types in its messages ("expected usize"); a user
+/// reads what the value must be instead. Used for every file read (TOML here,
+/// the JSON documents by their readers).
+pub fn plain_types(problem: &str) -> String {
+    let mut s = problem.to_string();
+    for (rust, plain) in [
+        ("expected usize", "expected a non-negative integer"),
+        ("expected u64", "expected a non-negative integer"),
+        ("expected u32", "expected a non-negative integer"),
+        ("expected u16", "expected a non-negative integer"),
+        ("expected u8", "expected a non-negative integer"),
+        ("expected i64", "expected an integer"),
+        ("expected i32", "expected an integer"),
+        ("expected f64", "expected a number"),
+    ] {
+        if let Some(at) = s.find(rust) {
+            // Whole words only: "expected u8" must not match "expected u80".
+            let end = at + rust.len();
+            if !s[end..].starts_with(|c: char| c.is_ascii_alphanumeric()) {
+                s.replace_range(at..end, plain);
+            }
+        }
+    }
+    s
 }
 
 /// Remove the table `key` from `table` and deserialize it into `T` (`None`
@@ -389,6 +415,23 @@ mod tests {
     struct Doc {
         inner: Inner,
         list: Vec<Inner>,
+    }
+
+    #[test]
+    fn errors_name_plain_types_not_rust_ones() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Counts {
+            n: usize,
+            x: f64,
+        }
+        let e = parse_toml::<Counts>("f.toml", "n = -1\nx = 1.0\n").unwrap_err();
+        assert_eq!(e.key, "n");
+        assert!(e.problem.contains("expected a non-negative integer"), "{e}");
+        assert!(!e.problem.contains("usize"), "{e}");
+        let e = parse_toml::<Counts>("f.toml", "n = 1\nx = \"a\"\n").unwrap_err();
+        assert!(e.problem.contains("expected a number"), "{e}");
+        assert_eq!(plain_types("expected u80 x"), "expected u80 x");
     }
 
     #[test]

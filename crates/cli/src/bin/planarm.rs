@@ -687,12 +687,20 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
     kinoplan_cli::io::check_writable(&Some(output.clone()), "--output")?;
     let file = a.document.display().to_string();
     let text = kinoplan_config::read_text(&a.document)?;
-    let doc: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{file}: not a JSON document: {e}"))?;
+    let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "{file}: not a JSON document: {}",
+            kinoplan_config::plain_types(&e.to_string())
+        )
+    })?;
     let trajectory = |v: &serde_json::Value, whose: &str| -> Result<TrajectoryDoc> {
         match v.get("trajectory") {
-            Some(t) if !t.is_null() => serde_json::from_value(t.clone())
-                .map_err(|e| anyhow::anyhow!("{file}: {whose}.trajectory: {e}")),
+            Some(t) if !t.is_null() => serde_json::from_value(t.clone()).map_err(|e| {
+                anyhow::anyhow!(
+                    "{file}: {whose}.trajectory: {}",
+                    kinoplan_config::plain_types(&e.to_string())
+                )
+            }),
             _ => bail!("{file}: {whose}: no trajectory (no path was found)"),
         }
     };
