@@ -92,11 +92,6 @@ impl TreeNode {
             yaw_pitch: yaw_pitch(&incoming),
         }
     }
-
-    /// Yaw and pitch of the incoming direction, radians.
-    pub fn incoming_yaw_pitch(&self) -> (f64, f64) {
-        self.yaw_pitch
-    }
 }
 
 /// A turn-constrained RRT* tree in a scenario.
