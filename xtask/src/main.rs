@@ -6,7 +6,7 @@
 //!                        [--scene ORCHARD.toml] [--robot ROBOT.toml]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
 //! cargo xtask home [--top N]
-//! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K] [--fpp-refine R]
+//! cargo xtask stress [--scenarios N] [--first I] [--jobs N] [--fpp-resample K] [--fpp-refine R] [--seed S]
 //! ```
 
 mod arm;
@@ -100,6 +100,9 @@ enum Cmd {
         /// Override `fpp.refine_merge_from` (0: no merge refinement).
         #[arg(long)]
         fpp_refine: Option<usize>,
+        /// The planners' seed (default 1).
+        #[arg(long)]
+        seed: Option<u64>,
     },
     /// Reconstruct the pruning paper's home configuration (markdown report).
     Home {
@@ -181,6 +184,7 @@ fn run(cli: Cli) -> Result<()> {
             jobs,
             fpp_resample,
             fpp_refine,
+            seed,
         } => stress::stress(
             scenarios,
             first,
@@ -188,6 +192,7 @@ fn run(cli: Cli) -> Result<()> {
             stress::Overrides {
                 resample: fpp_resample,
                 refine: fpp_refine,
+                seed,
             },
         ),
     }

@@ -2,6 +2,7 @@
 //! (`kinoplan_study::stress`): where does the greedy search dead-end?
 //!
 //! Scenario `i` is `stress::scenario(i)`; each planner runs once with seed 1
+//! (`--seed` picks another)
 //! at its default budget, and every path found goes through the validator.
 
 use std::fmt::Write as _;
@@ -28,6 +29,8 @@ pub struct Overrides {
     pub resample: Option<usize>,
     /// `fpp.refine_merge_from`.
     pub refine: Option<usize>,
+    /// The planners' seed (default 1).
+    pub seed: Option<u64>,
 }
 
 impl Overrides {
@@ -39,6 +42,9 @@ impl Overrides {
         }
         if let Some(k) = self.refine {
             f += &format!(" --fpp-refine {k}");
+        }
+        if let Some(k) = self.seed {
+            f += &format!(" --seed {k}");
         }
         f
     }
@@ -71,7 +77,7 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                 };
                 for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
                     let t = std::time::Instant::now();
-                    match run(&f, planner, 1, false) {
+                    match run(&f, planner, over.seed.unwrap_or(1), false) {
                         Ok(out) => {
                             let report = validate(&f.scenario, &out.plan.path);
                             row.ok[k] = report.flyable();
@@ -88,9 +94,10 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
             .collect()
     });
     let mut md = format!(
-        "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed 1, default budgets; {:.1} s wall.\n\n\
+        "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed {}, default budgets; {:.1} s wall.\n\n\
          | family | scenarios | FPP | RRT* | RRT* only | FPP only | neither | FPP median ms | RRT* median ms |\n|---|---|---|---|---|---|---|---|---|\n",
         over.flags(),
+        over.seed.unwrap_or(1),
         t0.elapsed().as_secs_f64()
     );
     let mut only_rrt = Vec::new();
