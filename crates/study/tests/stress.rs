@@ -28,7 +28,11 @@ fn restarts_beyond_the_paper_leave_the_first_attempt_alone() {
 fn on_stress_scenarios_fpp_solves_what_rrtstar_solves() {
     let (mut fpp, mut rrt, mut restarted) = (0, 0, 0);
     for i in 0..60 {
-        let (_, f) = scenario(i);
+        // Count budgets only: the outcome must not depend on the machine's
+        // load (the wall-clock limits are a safety net).
+        let (_, mut f) = scenario(i);
+        f.fpp.time_limit_s = None;
+        f.rrtstar.time_limit_s = None;
         let mut ok = [false; 2];
         for (k, p) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
             if let Ok(out) = run(&f, p, 1, false) {

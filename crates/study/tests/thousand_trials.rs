@@ -32,7 +32,10 @@ fn plan(
 
 #[test]
 fn a_thousand_trials_enter_only_through_the_mouth() {
-    let w = World::new();
+    let mut w = World::new();
+    // Count budgets only: the outcome must not depend on the machine's load
+    // (the wall-clock limit is a safety net; this test runs unoptimised).
+    w.scene.planner.time_limit = std::time::Duration::from_secs(1_000_000);
     let options = StudyOptions::defaults(&w.scene, &w.robot);
     let prepared: Vec<_> = w
         .scene
