@@ -547,23 +547,15 @@ pub fn solve<R: Rng + ?Sized>(
 mod tests {
     use super::*;
     use kinoplan_fixedwing::{Vehicle, wrap_angle};
-    use kinoplan_geom::WorkspaceBox;
     use rand::SeedableRng;
 
     fn open_scenario() -> Scenario {
-        Scenario::from_parts(
-            "open",
-            WorkspaceBox {
-                min: Vec3::zeros(),
-                max: Vec3::repeat(200.0),
-            },
+        crate::fw::open_box(
+            Vec3::repeat(200.0),
             Vehicle::paper(),
             Vec3::repeat(20.0),
-            Vec3::x(),
             Vec3::repeat(180.0),
-            Vec::new(),
         )
-        .unwrap()
     }
 
     #[test]

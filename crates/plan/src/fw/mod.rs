@@ -13,3 +13,28 @@ pub mod rrtstar;
 pub mod shortcut;
 pub mod space;
 pub mod thin;
+
+/// Test fixture: an obstacle-free box from the origin to `max` (its walls
+/// the only obstacles), the start heading +x.
+#[cfg(test)]
+pub(crate) fn open_box(
+    max: kinoplan_fixedwing::Vec3,
+    vehicle: kinoplan_fixedwing::Vehicle,
+    start: kinoplan_fixedwing::Vec3,
+    goal: kinoplan_fixedwing::Vec3,
+) -> kinoplan_fixedwing::Scenario {
+    use kinoplan_fixedwing::Vec3;
+    kinoplan_fixedwing::Scenario::from_parts(
+        "open",
+        kinoplan_geom::WorkspaceBox {
+            min: Vec3::zeros(),
+            max,
+        },
+        vehicle,
+        start,
+        Vec3::x(),
+        goal,
+        Vec::new(),
+    )
+    .unwrap()
+}

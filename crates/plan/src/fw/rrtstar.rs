@@ -332,25 +332,22 @@ pub fn solve<R: Rng + ?Sized>(
 mod tests {
     use super::*;
     use kinoplan_fixedwing::Vehicle;
-    use kinoplan_geom::WorkspaceBox;
+
+    /// The paper's airframe with a 20° climb bound.
+    fn climbing() -> Vehicle {
+        Vehicle {
+            max_climb: Some(20f64.to_radians()),
+            ..Vehicle::paper()
+        }
+    }
 
     fn open_scenario() -> Scenario {
-        Scenario::from_parts(
-            "open",
-            WorkspaceBox {
-                min: Vec3::zeros(),
-                max: Vec3::new(1000.0, 1000.0, 200.0),
-            },
-            Vehicle {
-                max_climb: Some(20f64.to_radians()),
-                ..Vehicle::paper()
-            },
+        crate::fw::open_box(
+            Vec3::new(1000.0, 1000.0, 200.0),
+            climbing(),
             Vec3::new(100.0, 100.0, 100.0),
-            Vec3::x(),
             Vec3::new(900.0, 900.0, 100.0),
-            vec![],
         )
-        .unwrap()
     }
 
     /// Issue 10's "O(log n) per iteration": the work of the nearest query
@@ -364,22 +361,12 @@ mod tests {
     #[test]
     fn nearest_work_per_sample_grows_as_log_n() {
         use rand::SeedableRng;
-        let s = Scenario::from_parts(
-            "open",
-            WorkspaceBox {
-                min: Vec3::zeros(),
-                max: Vec3::new(1800.0, 1800.0, 200.0),
-            },
-            Vehicle {
-                max_climb: Some(20f64.to_radians()),
-                ..Vehicle::paper()
-            },
+        let s = crate::fw::open_box(
+            Vec3::new(1800.0, 1800.0, 200.0),
+            climbing(),
             Vec3::new(30.0, 30.0, 30.0),
-            Vec3::x(),
             Vec3::new(1700.0, 1700.0, 30.0),
-            vec![],
-        )
-        .unwrap();
+        );
         let visits = |n: usize| {
             let set = RrtStarSettings {
                 max_nodes: n,

@@ -187,19 +187,12 @@ mod tests {
     fn fast_turn_test_is_the_vehicles() {
         use kinoplan_fixedwing::direction;
         use rand::{RngExt, SeedableRng};
-        let s = Scenario::from_parts(
-            "t",
-            WorkspaceBox {
-                min: Vec3::zeros(),
-                max: Vec3::repeat(100.0),
-            },
+        let s = crate::fw::open_box(
+            Vec3::repeat(100.0),
             Vehicle::paper(),
             Vec3::repeat(10.0),
-            Vec3::x(),
             Vec3::repeat(90.0),
-            Vec::new(),
-        )
-        .unwrap();
+        );
         let space = FwSpace::new(&s);
         let v = s.vehicle;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
