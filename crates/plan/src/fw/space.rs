@@ -50,6 +50,19 @@ struct TurnCosines {
 /// above the rounding of the cosines (~1e-16) and of `atan2`.
 pub const TURN_MARGIN: f64 = 1e-7;
 
+/// Within the limit (`Some(true)`) when the cosine is at least `surely_in`,
+/// beyond it (`Some(false)`) when at most `surely_out`, undecided between.
+#[inline]
+fn decided(cos: f64, surely_in: f64, surely_out: f64) -> Option<bool> {
+    if cos >= surely_in {
+        Some(true)
+    } else if cos <= surely_out {
+        Some(false)
+    } else {
+        None
+    }
+}
+
 impl TurnCosines {
     fn of(v: &Vehicle) -> Self {
         let (yaw, pitch) = (v.theta_max(), v.phi_max());
@@ -129,20 +142,8 @@ impl<'a> FwSpace<'a> {
             if hf > 1e-150 && ht > 1e-150 && nf.is_finite() && nt.is_finite() {
                 let cos_yaw = (from.x * to.x + from.y * to.y) / (hf * ht);
                 let cos_pitch = (hf * ht + from.z * to.z) / (nf * nt);
-                let yaw = if cos_yaw >= c.yaw_surely_in {
-                    Some(true)
-                } else if cos_yaw <= c.yaw_surely_out {
-                    Some(false)
-                } else {
-                    None
-                };
-                let pitch = if cos_pitch >= c.pitch_surely_in {
-                    Some(true)
-                } else if cos_pitch <= c.pitch_surely_out {
-                    Some(false)
-                } else {
-                    None
-                };
+                let yaw = decided(cos_yaw, c.yaw_surely_in, c.yaw_surely_out);
+                let pitch = decided(cos_pitch, c.pitch_surely_in, c.pitch_surely_out);
                 match (yaw, pitch) {
                     (Some(false), _) | (_, Some(false)) => return false,
                     (Some(true), Some(true)) => return true,
