@@ -413,33 +413,33 @@ impl Robot {
     /// by at most Σ_{i>j} ρ_i·|dq_i|; so every point moves at most
     /// Σ_j |dq_j|·(R_j + Σ_{i>j} ρ_i·|dq_i|) — see [`Robot::motion_bound_from`].
     pub fn reach_at(&self, frames: &[Pose; 7], g: &ArmGeometry) -> [f64; 6] {
-        let mut out = [0.0; 6];
-        let corners = g
-            .tool
-            .map(|t| t.corners())
-            .into_iter()
-            .chain(g.jaws.map(|t| t.corners()))
-            .flatten();
-        let corners: Vec<Vec3> = corners.collect();
-        for (j, r) in out.iter_mut().enumerate() {
+        // The boxes move with the flange, after every joint. Distances are
+        // compared squared and rooted once: the square root is monotone and
+        // correctly rounded, so the result is the same as rooting each.
+        let mut corners = [Vec3::zeros(); 16];
+        let mut count = 0;
+        for b in [&g.tool, &g.jaws].into_iter().flatten() {
+            for c in b.corners() {
+                corners[count] = c;
+                count += 1;
+            }
+        }
+        let corners = &corners[..count];
+        std::array::from_fn(|j| {
             let o = frames[j].translation.vector;
             let u = frames[j].rotation.matrix().column(2).into_owned();
-            let dist = |p: &Vec3| {
+            let dist2 = |p: &Vec3| {
                 let w = p - o;
-                (w - u * w.dot(&u)).norm()
+                (w - u * w.dot(&u)).norm_squared()
             };
             let mut m: f64 = 0.0;
             for (c, cap) in self.collision.capsules.iter().zip(&g.capsules) {
                 if c.frame > j {
-                    m = m.max(dist(&cap.a).max(dist(&cap.b)) + cap.radius);
+                    m = m.max(dist2(&cap.a).max(dist2(&cap.b)).sqrt() + cap.radius);
                 }
             }
-            for p in &corners {
-                m = m.max(dist(p));
-            }
-            *r = m;
-        }
-        out
+            m.max(corners.iter().map(dist2).fold(0.0, f64::max).sqrt())
+        })
     }
 
     /// Upper bound on the distance any point of the arm can move along the

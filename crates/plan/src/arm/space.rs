@@ -25,6 +25,7 @@
 //! only by the programs, through [`Blocker::display`] and a [`PartNames`].
 
 use std::cell::RefCell;
+use std::collections::VecDeque;
 
 use super::lerp;
 
@@ -34,6 +35,10 @@ use kinoplan_ur5::{Among, Body, Joints, Robot};
 
 /// Bisection depth at which an edge still undecided is rejected.
 pub const MAX_EDGE_DEPTH: usize = 24;
+
+/// Pieces of a motion proved breadth first before the newest go first
+/// ([`ArmSpace::edge_is_valid`]).
+const BREADTH_FIRST: usize = 64;
 
 /// How the arm may meet the target (the branch being cut).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -301,8 +306,19 @@ impl<'a> ArmSpace<'a> {
         {
             return false;
         }
-        let mut stack = vec![(*a, *b, *ca, *cb, 0usize)];
-        while let Some((p, q, cp, cq, depth)) = stack.pop() {
+        // The pieces still to prove. The answer does not depend on the order
+        // (a motion is valid exactly when every piece of its bisection tree is
+        // proved), so the coarse levels go first, breadth first: a motion
+        // through an obstacle meets it at a coarse midpoint instead of after
+        // proving everything to its left. Beyond `BREADTH_FIRST` pieces the
+        // newest goes first (depth first), which bounds the queue by that
+        // plus the depth.
+        let mut pieces = VecDeque::from([(*a, *b, *ca, *cb, 0usize)]);
+        while let Some((p, q, cp, cq, depth)) = if pieces.len() > BREADTH_FIRST {
+            pieces.pop_back()
+        } else {
+            pieces.pop_front()
+        } {
             let m = self.motion_bound(&p, &q, &cp, &cq);
             // The slack along the motion is at least max(sp − M·s, sq − M·(1 − s)).
             if cp.slack + cq.slack >= m {
@@ -316,8 +332,8 @@ impl<'a> ArmSpace<'a> {
             if cm.slack < 0.0 {
                 return false;
             }
-            stack.push((mid, q, cm, cq, depth + 1));
-            stack.push((p, mid, cp, cm, depth + 1));
+            pieces.push_back((p, mid, cp, cm, depth + 1));
+            pieces.push_back((mid, q, cm, cq, depth + 1));
         }
         true
     }
