@@ -397,6 +397,33 @@ impl CollisionModel {
         best
     }
 
+    /// The frame a body moves with: a capsule's own frame, the flange's (6)
+    /// for the tool and the jaws.
+    pub fn body_frame(&self, b: Body) -> usize {
+        match b {
+            Body::Link(i) => self.capsules[i].frame,
+            Body::Tool | Body::Jaws => 6,
+        }
+    }
+
+    /// [`Self::self_clearance_below`] per *lower frame*: `out[f]` is the
+    /// nearest approach over the pairs whose nearer-the-base body moves with
+    /// frame `f` (0 = base … 6 = flange), if below `upper`; otherwise
+    /// `upper`. Such a pair moves relative to frame `f` only through the
+    /// joints after it, which is what lets the motion validator bound its
+    /// approach by those joints alone.
+    pub fn self_clearance_by_frame_below(&self, g: &ArmGeometry, upper: f64) -> [f64; 7] {
+        let mut out = [upper; 7];
+        for &(a, b) in &self.self_pairs {
+            let f = self.body_frame(a).min(self.body_frame(b));
+            let d = self.body_pair_distance_below(g, a, b, out[f]);
+            if d < out[f] {
+                out[f] = d;
+            }
+        }
+        out
+    }
+
     /// Do all self-collision pairs keep at least `margin`?
     pub fn self_is_clear(&self, g: &ArmGeometry, margin: f64) -> bool {
         self.self_pairs

@@ -446,13 +446,28 @@ impl Robot {
     /// straight joint-space motion from a configuration whose [`Robot::reach_at`]
     /// is `reach_here`, by `dq`, m. Never larger than [`Robot::motion_bound`].
     pub fn motion_bound_from(&self, reach_here: &[f64; 6], dq: &[f64; 6]) -> f64 {
+        self.motion_bounds_from(reach_here, dq)[0]
+    }
+
+    /// [`Robot::motion_bound_from`] relative to every frame: `out[f]` bounds
+    /// how far any point of the arm that moves with frame f or a later one
+    /// moves *in frame f* (0 = base … 6 = flange) along the motion, m. Frame
+    /// f moves only through the joints before it, and such a point's path in
+    /// frame f is its path in the world with those joints held, so `out[f]`
+    /// is the bound with only joints f + 1 … 6 moving (a suffix of the same
+    /// sum: `out[0]` is [`Robot::motion_bound_from`], `out[6]` is 0). The
+    /// distances from the later joints' axes in `reach_here` do not depend
+    /// on the earlier joints, so they hold in frame f too.
+    pub fn motion_bounds_from(&self, reach_here: &[f64; 6], dq: &[f64; 6]) -> [f64; 7] {
+        let mut out = [0.0; 7];
         let mut total = 0.0;
         let mut distal = 0.0;
         for j in (0..6).rev() {
             let local = (reach_here[j] + distal).min(self.reach[j]);
             total += dq[j].abs() * local;
             distal += self.reach[j] * dq[j].abs();
+            out[j] = total;
         }
-        total
+        out
     }
 }

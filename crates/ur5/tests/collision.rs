@@ -213,6 +213,49 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The per-frame bounds hold: along the straight joint-space motion, no
+    /// capsule end point or box corner that moves with frame f or a later one
+    /// moves farther *in frame f* (its coordinates relative to DH frame f)
+    /// than `motion_bounds_from(…)[f]`;
+    /// the bound in the base frame is `motion_bound_from`'s, the flange's 0,
+    /// and a later frame's never exceeds an earlier one's.
+    #[test]
+    fn per_frame_motion_bounds_bound_every_point(a in prop::array::uniform6(-PI..PI), b in prop::array::uniform6(-PI..PI), s in 0.0..1.0f64) {
+        let r = robot();
+        let q: Joints = std::array::from_fn(|i| a[i] + s * (b[i] - a[i]));
+        let dq: Joints = std::array::from_fn(|i| q[i] - a[i]);
+        let reach = r.reach_at(&r.dh.frames(&a), &r.geometry(&a));
+        let bounds = r.motion_bounds_from(&reach, &dq);
+        prop_assert_eq!(bounds[0], r.motion_bound_from(&reach, &dq));
+        prop_assert_eq!(bounds[6], 0.0);
+        for f in 1..7 {
+            prop_assert!(bounds[f] <= bounds[f - 1]);
+        }
+        let (fa, fq) = (r.dh.frames(&a), r.dh.frames(&q));
+        let (g0, g1) = (r.geometry(&a), r.geometry(&q));
+        // Each point with the frame it moves with.
+        let mut points: Vec<(usize, Vec3, Vec3)> = Vec::new();
+        for ((c0, c1), c) in g0.capsules.iter().zip(&g1.capsules).zip(&r.collision.capsules) {
+            points.push((c.frame, c0.a, c1.a));
+            points.push((c.frame, c0.b, c1.b));
+        }
+        for (b0, b1) in [(g0.tool, g1.tool), (g0.jaws, g1.jaws)] {
+            let (b0, b1) = (b0.unwrap(), b1.unwrap());
+            points.extend(b0.corners().into_iter().zip(b1.corners()).map(|(p, q)| (6, p, q)));
+        }
+        for f in 0..7 {
+            for (_, p0, p1) in points.iter().filter(|p| p.0 >= f) {
+                let l0 = fa[f].inverse_transform_point(&(*p0).into());
+                let l1 = fq[f].inverse_transform_point(&(*p1).into());
+                prop_assert!((l0 - l1).norm() <= bounds[f] + 1e-12, "frame {}: {} > {}", f, (l0 - l1).norm(), bounds[f]);
+            }
+        }
+    }
+}
+
 /// A robot file with one edit; the error must be one line naming the key.
 fn expect_bad(edit: (&str, &str), key: &str) {
     let text = std::fs::read_to_string(configs().join("ur5e.toml")).unwrap();

@@ -11,11 +11,16 @@
 //!
 //! A path is a list of configurations joined by straight joint-space motions.
 //! [`ArmSpace::edge_is_valid`] *proves* such a motion valid: along it no point
-//! of the arm moves farther than the robot's motion bound M (parts of a pair
-//! approach each other at most twice as fast, hence the half), so from the
-//! slacks s_a, s_b at the two ends the slack everywhere between is at least
-//! (s_a + s_b − M)/2; where that is negative the motion is bisected, down to
-//! [`MAX_EDGE_DEPTH`] levels.
+//! of the arm moves farther than the robot's motion bound M, so from the
+//! obstacle slacks s_a, s_b at the two ends the slack everywhere between is
+//! at least (s_a + s_b − M)/2. The self-collision pairs are bounded apart,
+//! by the frame f their nearer-the-base body moves with: in frame f that
+//! body stands still and the other moves at most M_f (the bound with only
+//! the joints after f moving, [`Robot::motion_bounds_from`]), so a pair's
+//! half-distance slack changes at most M_f/2 — for the forearm and the
+//! cutter, which the folded UR5e keeps a few centimetres apart, only the
+//! wrist joints count. Where a bound is not met the motion is bisected, down
+//! to [`MAX_EDGE_DEPTH`] levels.
 //!
 //! The branch being cut (the *target*) is met according to [`Contact`]: as an
 //! ordinary obstacle for every part (the approach), or through the jaws' slot
@@ -97,8 +102,15 @@ fn with_geometry<R>(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Certificate {
     /// How far every point of the arm may move before the configuration
-    /// could become invalid (capped), m; negative when invalid.
+    /// could become invalid (capped), m; negative when invalid: the smallest
+    /// of `obstacles` and `pairs`.
     pub slack: f64,
+    /// The obstacles' part of the slack (capped), m.
+    pub obstacles: f64,
+    /// The self-collision pairs' part, by the frame their nearer-the-base
+    /// body moves with (see [`kinoplan_ur5::CollisionModel::self_clearance_by_frame_below`]):
+    /// half the nearest approach less the margin (capped), m.
+    pub pairs: [f64; 7],
     /// Reach from each joint axis, m.
     pub reach: [f64; 6],
 }
@@ -233,22 +245,57 @@ impl<'a> ArmSpace<'a> {
     }
 
     /// The certificate at `q` capped at `cap`, with the arm's reach there.
+    /// Its `slack` is [`Self::certificate_value`]'s.
     pub fn certificate(&self, q: &Joints, cap: f64) -> Certificate {
         let frames = self.robot.dh.frames(q);
-        with_geometry(self.robot, &frames, |g| Certificate {
-            slack: self.slack_of(g, cap),
-            reach: self.robot.reach_at(&frames, g),
+        with_geometry(self.robot, &frames, |g| {
+            let env = self.obstacle_slack(g, cap).0.min(cap);
+            let upper = 2.0 * (cap + self.margin);
+            let by_frame = self.robot.collision.self_clearance_by_frame_below(g, upper);
+            // The overall nearest pair, as `slack_of` measures it (below its
+            // bound every distance is exact in both, above it both give it).
+            let nearest = by_frame.iter().fold(upper, |m, &d| m.min(d));
+            let own = nearest.min(2.0 * (env + self.margin)) / 2.0 - self.margin;
+            Certificate {
+                slack: env.min(own),
+                obstacles: env,
+                pairs: by_frame.map(|d| (d / 2.0 - self.margin).min(cap)),
+                reach: self.robot.reach_at(&frames, g),
+            }
         })
     }
 
     /// Upper bound on how far any point of the arm moves along the motion
     /// a → b, from what is known at both ends.
     pub fn motion_bound(&self, a: &Joints, b: &Joints, ca: &Certificate, cb: &Certificate) -> f64 {
+        self.motion_bounds(a, b, ca, cb)[0]
+    }
+
+    /// [`Self::motion_bound`] in every frame (see
+    /// [`Robot::motion_bounds_from`]): `out[f]` bounds how far any point
+    /// moves relative to frame f.
+    fn motion_bounds(
+        &self,
+        a: &Joints,
+        b: &Joints,
+        ca: &Certificate,
+        cb: &Certificate,
+    ) -> [f64; 7] {
         let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
         let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
-        self.robot
-            .motion_bound_from(&ca.reach, &ab)
-            .min(self.robot.motion_bound_from(&cb.reach, &ba))
+        let from_a = self.robot.motion_bounds_from(&ca.reach, &ab);
+        let from_b = self.robot.motion_bounds_from(&cb.reach, &ba);
+        std::array::from_fn(|f| from_a[f].min(from_b[f]))
+    }
+
+    /// Is the motion between two configurations with certificates `cp`,
+    /// `cq` proved valid by the bounds `m` ([`Self::motion_bounds`])? The
+    /// obstacles' slack changes at most as fast as the arm moves, m[0]; a
+    /// pair's half-distance at most half as fast as its farther body moves
+    /// relative to the nearer one's frame f, m[f] / 2.
+    fn proved(cp: &Certificate, cq: &Certificate, m: &[f64; 7]) -> bool {
+        cp.obstacles + cq.obstacles >= m[0]
+            && (0..7).all(|f| cp.pairs[f] + cq.pairs[f] >= m[f] / 2.0)
     }
 
     /// Distance from the arm at `q` to the obstacles, the target met as
@@ -319,9 +366,11 @@ impl<'a> ArmSpace<'a> {
         } else {
             pieces.pop_front()
         } {
-            let m = self.motion_bound(&p, &q, &cp, &cq);
-            // The slack along the motion is at least max(sp − M·s, sq − M·(1 − s)).
-            if cp.slack + cq.slack >= m {
+            let bounds = self.motion_bounds(&p, &q, &cp, &cq);
+            let m = bounds[0];
+            // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
+            // with M its bound.
+            if Self::proved(&cp, &cq, &bounds) {
                 continue;
             }
             if depth >= MAX_EDGE_DEPTH {
