@@ -147,6 +147,56 @@ mod arm {
         }
         g.finish();
     }
+
+    /// The planning alone (what the documents report as `compute_time_ms`:
+    /// the search, the simplifiers, the optimiser, every motion certified;
+    /// not the reporting around it), one trial per iteration, seeds cycling
+    /// 1..=50, on the paper's branches 2 and 6.
+    pub fn planning(c: &mut Criterion) {
+        let scene = Orchard::load(&config("orchard.toml")).unwrap();
+        let robot = Robot::load(&config("ur5e.toml")).unwrap();
+        let options = StudyOptions::defaults(&scene, &robot);
+        let mut g = c.benchmark_group("arm_planning");
+        // The reporting still runs around each measured trial (up to ~20× the
+        // planning of the fast methods), so the measured time is kept short.
+        g.sample_size(20)
+            .warm_up_time(std::time::Duration::from_millis(500))
+            .measurement_time(std::time::Duration::from_secs(1));
+        for (label, method) in [
+            ("rrt", Method::Rrt),
+            ("rrt_smooth", Method::Smooth),
+            ("optimize", Method::Optimize),
+            ("rrtconnect_shortcut", Method::RrtConnect),
+        ] {
+            for id in [2u32, 6] {
+                let prepared = prepare_branch(&scene, &robot, id, &options);
+                let mut seed = 0u64;
+                g.bench_function(format!("branch{id}_{label}"), |b| {
+                    b.iter_custom(|iters| {
+                        let mut planning = std::time::Duration::ZERO;
+                        for _ in 0..iters {
+                            seed = seed % 50 + 1;
+                            let study = run_trials(
+                                black_box(&scene),
+                                &robot,
+                                &prepared,
+                                &[method],
+                                1,
+                                seed,
+                                &options,
+                            );
+                            let outcome = &study.trials[0][0];
+                            assert!(outcome.success, "branch {id} {label} seed {seed}");
+                            planning +=
+                                std::time::Duration::from_secs_f64(outcome.compute_time_ms / 1e3);
+                        }
+                        planning
+                    })
+                });
+            }
+        }
+        g.finish();
+    }
 }
 
-criterion_group!(arm_benches, arm::bench);
+criterion_group!(arm_benches, arm::bench, arm::planning);
