@@ -54,51 +54,39 @@ fn densely(space: &ArmSpace, path: &[Joints], ok: impl Fn(&Joints) -> bool) -> b
     })
 }
 
-/// The motion validator is sound where it matters, next to the branch being
-/// cut: a random motion between two valid configurations near a pre-cut pose
-/// that it proves valid is valid at states every ≤ 1 mm of arm motion. The
-/// certificate's slack is the state checker's, and both verdicts occur
-/// (motions between valid ends that pass through an obstacle included).
-#[test]
-fn motion_validator_is_sound_next_to_the_target() {
-    let w = World::new();
-    let cases = 128;
+/// Over `cases` motions drawn by `motion` (a space and two configurations),
+/// those between valid ends that the motion validator proves valid are valid
+/// at states every ≤ 1 mm of arm motion, both verdicts occur at least 8
+/// times, and each end's certificate has the state checker's slack.
+fn assert_validator_is_sound<'w, S: Strategy>(
+    cases: u32,
+    strategy: S,
+    motion: impl Fn(S::Value) -> (ArmSpace<'w>, Joints, Joints),
+) {
     let (valid, invalid) = (Cell::new(0), Cell::new(0));
-    check_counting(
-        file!(),
-        cases,
-        (
-            prop::sample::select(vec![2u32, 3, 6, 7, 8]),
-            prop::array::uniform6(-0.2..0.2f64),
-            prop::array::uniform6(-0.8..0.8f64),
-        ),
-        |(id, da, db)| {
-            let space = w.space(id);
-            let goal = w.goals(id)[0];
-            let a: Joints = std::array::from_fn(|j| goal[j] + da[j]);
-            let b: Joints = std::array::from_fn(|j| goal[j] + db[j]);
-            for q in [&a, &b] {
-                for cap in [0.01, 0.1, f64::INFINITY] {
-                    prop_assert_eq!(
-                        space.certificate(q, cap).slack,
-                        space.certificate_value(q, cap)
-                    );
-                }
+    check_counting(file!(), cases, strategy, |v| {
+        let (space, a, b) = motion(v);
+        for q in [&a, &b] {
+            for cap in [0.01, 0.1, f64::INFINITY] {
+                prop_assert_eq!(
+                    space.certificate(q, cap).slack,
+                    space.certificate_value(q, cap)
+                );
             }
-            if !space.is_valid(&a) || !space.is_valid(&b) {
-                return Ok(false);
-            }
-            if space.edge_is_valid(&a, &b) {
-                valid.set(valid.get() + 1);
-                prop_assert!(densely(&space, &[a, b], |q| space
-                    .certificate_value(q, f64::INFINITY)
-                    >= 0.0));
-            } else {
-                invalid.set(invalid.get() + 1);
-            }
-            Ok(true)
-        },
-    );
+        }
+        if !space.is_valid(&a) || !space.is_valid(&b) {
+            return Ok(false);
+        }
+        if space.edge_is_valid(&a, &b) {
+            valid.set(valid.get() + 1);
+            prop_assert!(densely(&space, &[a, b], |q| space
+                .certificate_value(q, f64::INFINITY)
+                >= 0.0));
+        } else {
+            invalid.set(invalid.get() + 1);
+        }
+        Ok(true)
+    });
     assert!(
         valid.get() >= 8 && invalid.get() >= 8,
         "{} valid, {} not",
@@ -107,21 +95,38 @@ fn motion_validator_is_sound_next_to_the_target() {
     );
 }
 
+/// The motion validator is sound where it matters, next to the branch being
+/// cut: random motions between configurations near a pre-cut pose (motions
+/// between valid ends that pass through an obstacle included).
+#[test]
+fn motion_validator_is_sound_next_to_the_target() {
+    let w = World::new();
+    assert_validator_is_sound(
+        128,
+        (
+            prop::sample::select(vec![2u32, 3, 6, 7, 8]),
+            prop::array::uniform6(-0.2..0.2f64),
+            prop::array::uniform6(-0.8..0.8f64),
+        ),
+        |(id, da, db)| {
+            let goal = w.goals(id)[0];
+            let a: Joints = std::array::from_fn(|j| goal[j] + da[j]);
+            let b: Joints = std::array::from_fn(|j| goal[j] + db[j]);
+            (w.space(id), a, b)
+        },
+    );
+}
+
 /// The same for the arm alone (no obstacles): random motions of the elbow
-/// and the wrist from configurations near the pre-cut poses (where the
-/// forearm and the cutter are a few centimetres apart) are proved valid
-/// only when they keep the self-collision pairs apart at states every ≤ 1 mm
-/// of arm motion; both verdicts occur between valid ends.
+/// and the wrist from configurations near the pre-cut poses, where the
+/// forearm and the cutter are a few centimetres apart (the self-collision
+/// pairs' bounds).
 #[test]
 fn motion_validator_is_sound_for_self_collision() {
     let w = World::new();
     let empty = kinoplan_geom::ObstacleSet::new(Vec::new(), None);
-    let space = ArmSpace::new(&w.robot, &empty, None, w.scene.planner.contact_margin);
-    let cases = 128;
-    let (valid, invalid) = (Cell::new(0), Cell::new(0));
-    check_counting(
-        file!(),
-        cases,
+    assert_validator_is_sound(
+        128,
         (
             prop::sample::select(vec![2u32, 3, 6, 7, 8]),
             prop::array::uniform6(-0.3..0.3f64),
@@ -134,25 +139,9 @@ fn motion_validator_is_sound_for_self_collision() {
             for k in 0..4 {
                 b[2 + k] += dw[k];
             }
-            if !space.is_valid(&a) || !space.is_valid(&b) {
-                return Ok(false);
-            }
-            if space.edge_is_valid(&a, &b) {
-                valid.set(valid.get() + 1);
-                prop_assert!(densely(&space, &[a, b], |q| space
-                    .certificate_value(q, f64::INFINITY)
-                    >= 0.0));
-            } else {
-                invalid.set(invalid.get() + 1);
-            }
-            Ok(true)
+            let space = ArmSpace::new(&w.robot, &empty, None, w.scene.planner.contact_margin);
+            (space, a, b)
         },
-    );
-    assert!(
-        valid.get() >= 8 && invalid.get() >= 8,
-        "{} valid, {} not",
-        valid.get(),
-        invalid.get()
     );
 }
 

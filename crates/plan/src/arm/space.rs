@@ -102,8 +102,9 @@ fn with_geometry<R>(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Certificate {
     /// How far every point of the arm may move before the configuration
-    /// could become invalid (capped), m; negative when invalid: the smallest
-    /// of `obstacles` and `pairs`.
+    /// could become invalid (capped), m; negative when invalid: the smaller
+    /// of the obstacles' and the pairs' parts, computed as
+    /// [`ArmSpace::certificate_value`] computes it.
     pub slack: f64,
     /// The obstacles' part of the slack (capped), m.
     pub obstacles: f64,
