@@ -28,6 +28,25 @@ fn run(cmd: &mut Command) -> Output {
     cmd.output().expect("planfw runs")
 }
 
+/// `planfw check --config <config> --path <path>`.
+fn check(config: impl AsRef<Path>, path: impl AsRef<Path>) -> Output {
+    run(planfw()
+        .args(["check", "--config"])
+        .arg(config.as_ref())
+        .arg("--path")
+        .arg(path.as_ref()))
+}
+
+/// The plan document at `doc` edited by `edit`, written beside it as
+/// `bad.json`; returns that file.
+fn doctored(doc: &Path, edit: impl FnOnce(&mut Value)) -> PathBuf {
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(doc).unwrap()).unwrap();
+    edit(&mut v);
+    let bad = doc.with_file_name("bad.json");
+    std::fs::write(&bad, serde_json::to_string(&v).unwrap()).unwrap();
+    bad
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -86,11 +105,7 @@ fn shipped_scenarios_plan_and_check() {
         let svg_text = std::fs::read_to_string(&svg).unwrap();
         assert!(svg_text.starts_with("<svg") && svg_text.contains("top view"));
 
-        let c = run(planfw()
-            .args(["check", "--config"])
-            .arg(config(name))
-            .arg("--path")
-            .arg(&out));
+        let c = check(config(name), &out);
         assert_eq!(
             c.status.code(),
             Some(0),
@@ -180,11 +195,7 @@ fn rrtstar_with_shortcutting_on_both_scenarios() {
             "the document carries the shortcut path"
         );
         assert!(doc["restarts"].as_u64().unwrap() <= 100);
-        let c = run(planfw()
-            .args(["check", "--config"])
-            .arg(config(name))
-            .arg("--path")
-            .arg(&out));
+        let c = check(config(name), &out);
         assert_eq!(
             c.status.code(),
             Some(0),
@@ -235,17 +246,12 @@ fn check_rejects_a_tampered_document() {
         .arg("--output")
         .arg(&out));
     assert_eq!(o.status.code(), Some(0));
-    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     // Move an interior waypoint 40 m sideways: turns break and the claimed length no longer matches.
-    let w = &mut doc["waypoints"][5];
-    w[1] = Value::from(w[1].as_f64().unwrap() + 40.0);
-    let bad = dir.join("bad.json");
-    std::fs::write(&bad, serde_json::to_string(&doc).unwrap()).unwrap();
-    let c = run(planfw()
-        .args(["check", "--config"])
-        .arg(config("scenario1.toml"))
-        .arg("--path")
-        .arg(&bad));
+    let bad = doctored(&out, |doc| {
+        let w = &mut doc["waypoints"][5];
+        w[1] = Value::from(w[1].as_f64().unwrap() + 40.0);
+    });
+    let c = check(config("scenario1.toml"), &bad);
     assert_eq!(c.status.code(), Some(1));
     let text = String::from_utf8_lossy(&c.stdout);
     assert!(
@@ -266,27 +272,18 @@ fn check_recomputes_the_curve() {
         .arg("--output")
         .arg(&out));
     assert_eq!(o.status.code(), Some(0));
-    let c = run(planfw()
-        .args(["check", "--config"])
-        .arg(config("scenario2.toml"))
-        .arg("--path")
-        .arg(&out));
+    let c = check(config("scenario2.toml"), &out);
     assert_eq!(
         c.status.code(),
         Some(0),
         "{}",
         String::from_utf8_lossy(&c.stdout)
     );
-    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let l = doc["curve"]["length_m"].as_f64().unwrap();
-    doc["curve"]["length_m"] = Value::from(l - 50.0);
-    let bad = dir.join("bad.json");
-    std::fs::write(&bad, serde_json::to_string(&doc).unwrap()).unwrap();
-    let c = run(planfw()
-        .args(["check", "--config"])
-        .arg(config("scenario2.toml"))
-        .arg("--path")
-        .arg(&bad));
+    let bad = doctored(&out, |doc| {
+        let l = doc["curve"]["length_m"].as_f64().unwrap();
+        doc["curve"]["length_m"] = Value::from(l - 50.0);
+    });
+    let c = check(config("scenario2.toml"), &bad);
     assert_eq!(c.status.code(), Some(1));
     let text = String::from_utf8_lossy(&c.stdout);
     assert!(
@@ -550,11 +547,7 @@ fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
     let minimal = d.join("minimal.json");
     let doc = serde_json::json!({"schema": v["schema"], "waypoints": v["waypoints"]});
     std::fs::write(&minimal, doc.to_string()).unwrap();
-    let o = run(planfw()
-        .args(["check", "--config"])
-        .arg(config("scenario1.toml"))
-        .arg("--path")
-        .arg(&minimal));
+    let o = check(config("scenario1.toml"), &minimal);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -563,11 +556,7 @@ fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
     );
     // The same path is not flyable in scenario 2, and the warning says why
     // that may be.
-    let o = run(planfw()
-        .args(["check", "--config"])
-        .arg(config("scenario2.toml"))
-        .arg("--path")
-        .arg(&full));
+    let o = check(config("scenario2.toml"), &full);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("planned for scenario \"scenario1\""),
@@ -582,11 +571,7 @@ fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
         text.replace("safety_radius = 10.0", "safety_radius = 9.0"),
     )
     .unwrap();
-    let o = run(planfw()
-        .args(["check", "--config"])
-        .arg(&edited)
-        .arg("--path")
-        .arg(&full));
+    let o = check(&edited, &full);
     assert!(stderr(&o).contains("a different version"), "{}", stderr(&o));
     std::fs::remove_dir_all(&d).unwrap();
 }

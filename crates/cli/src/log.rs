@@ -64,11 +64,12 @@ pub fn progress_bar(len: u64) -> indicatif::ProgressBar {
 }
 
 /// The `completions SHELL` and `man` subcommands of a program whose
-/// command line is `cmd`: print the script or the page on standard output.
-pub fn print_completions_or_man(
-    mut cmd: clap::Command,
+/// command line is `C`: print the script (`Some(shell)`) or the page
+/// (`None`) on standard output.
+pub fn print_completions_or_man<C: clap::CommandFactory>(
     shell: Option<clap_complete::Shell>,
 ) -> anyhow::Result<std::process::ExitCode> {
+    let mut cmd = C::command();
     let bytes = match shell {
         Some(shell) => completions(&mut cmd, shell),
         None => man_page(cmd)?,

@@ -109,14 +109,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     kinoplan_cli::log::set(cli.quiet, cli.verbose);
     let result = match cli.cmd {
-        Cmd::Completions { shell } => kinoplan_cli::log::print_completions_or_man(
-            <Cli as clap::CommandFactory>::command(),
-            Some(shell),
-        ),
-        Cmd::Man => kinoplan_cli::log::print_completions_or_man(
-            <Cli as clap::CommandFactory>::command(),
-            None,
-        ),
+        Cmd::Completions { shell } => {
+            kinoplan_cli::log::print_completions_or_man::<Cli>(Some(shell))
+        }
+        Cmd::Man => kinoplan_cli::log::print_completions_or_man::<Cli>(None),
         Cmd::Prune(a) => prune(a),
         Cmd::Tour(a) => tour(a),
         Cmd::Export(a) => export(a),
