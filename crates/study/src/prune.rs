@@ -21,13 +21,13 @@
 use std::time::Instant;
 
 use kinoplan_geom::Vec3;
-use kinoplan_plan::PlanError;
 use kinoplan_plan::arm::optimize::{OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
 use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
+use kinoplan_plan::{Budget, PlanError, PlanResult, PlanStats};
 use kinoplan_ur5::ik::displacement;
 use kinoplan_ur5::{Joints, Robot};
 
@@ -579,7 +579,15 @@ fn run_methods(
             &mut rng,
             &term,
         )
-        .and_then(|p| shortcut(&sp.approach, &p, cfg.shortcut_attempts, &mut rng, &term));
+        .and_then(|r| {
+            shortcut(
+                &sp.approach,
+                &r.path,
+                cfg.shortcut_attempts,
+                &mut rng,
+                &term,
+            )
+        });
         let ms = t.elapsed().as_secs_f64() * 1e3;
         out.push(match res {
             Ok(path) => finish(Method::RrtConnect, path, ms),
@@ -590,16 +598,32 @@ fn run_methods(
     out
 }
 
-/// RRT-Connect from `home`: first towards the goal nearest home (a short
-/// route when there is one) with half the budget, then towards all of them.
-pub(crate) fn connect(
+/// The share of RRT-Connect's budget its first attempt, towards the goal
+/// nearest home alone, may use when there are several goals.
+///
+/// On the shipped orchard the nearest goal, when it is reached at all, is
+/// reached within 366 iterations in 40 seeds (branch 8: median 150; 1, 2
+/// and 4: at the first), and on branches 3, 9 and 11 it is never reached
+/// (it lies beyond a shoulder flip), so the first attempt spent half the
+/// budget (~16 ms) for nothing there. An eighth (500 of the default 4000)
+/// keeps every nearest-goal path of those seeds.
+pub const NEAREST_GOAL_SHARE: f64 = 0.125;
+
+/// RRT-Connect from `home` to any of `goals`, as every arm method of the
+/// study runs it: towards the goal nearest home alone first (a short route
+/// when there is one) for [`NEAREST_GOAL_SHARE`] of the budget, then, with
+/// fresh trees, towards all of them (a search grown towards one goal finds
+/// long, winding routes to the others). A single goal gets the whole budget
+/// in one attempt. The statistics (and a failure's) count both attempts;
+/// `restarts` is 1 when the second ran.
+pub fn connect(
     settings: RrtConnectSettings,
     space: &ArmSpace,
     home: &Joints,
     goals: &[Joints],
     rng: &mut rand_chacha::ChaCha8Rng,
     term: &kinoplan_plan::Termination,
-) -> Result<Vec<Joints>, PlanError> {
+) -> Result<PlanResult<Joints>, PlanError> {
     let nearest = goals
         .iter()
         .min_by(|a, b| displacement(a, home).total_cmp(&displacement(b, home)))
@@ -607,17 +631,41 @@ pub(crate) fn connect(
         .ok_or(PlanError::InfeasibleGoal(
             kinoplan_plan::GoalFailure::NoValidGoal,
         ))?;
+    if goals.len() == 1 {
+        return rrtconnect::solve(space, home, goals, &settings, rng, term);
+    }
     let first = RrtConnectSettings {
-        max_iterations: settings.max_iterations / 2,
+        max_iterations: (settings.max_iterations as f64 * NEAREST_GOAL_SHARE) as usize,
         ..settings.clone()
     };
     let rest = RrtConnectSettings {
         max_iterations: settings.max_iterations - first.max_iterations,
-        ..settings
+        ..settings.clone()
     };
-    rrtconnect::solve(space, home, &[nearest], &first, rng, term)
-        .or_else(|_| rrtconnect::solve(space, home, goals, &rest, rng, term))
-        .map(|r| r.path)
+    let spent = match rrtconnect::solve(space, home, &[nearest], &first, rng, term) {
+        Err(PlanError::NoPath { stats, .. }) => stats,
+        done => return done,
+    };
+    let merge = |s: PlanStats| PlanStats {
+        iterations: spent.iterations + s.iterations,
+        nodes: spent.nodes + s.nodes,
+        restarts: 1,
+        elapsed: s.elapsed,
+    };
+    match rrtconnect::solve(space, home, goals, &rest, rng, term) {
+        Ok(r) => Ok(PlanResult {
+            stats: merge(r.stats),
+            ..r
+        }),
+        Err(PlanError::NoPath { budget, stats }) => Err(PlanError::NoPath {
+            budget: match budget {
+                Budget::Iterations(_) => Budget::Iterations(settings.max_iterations),
+                other => other,
+            },
+            stats: merge(stats),
+        }),
+        Err(e) => Err(e),
+    }
 }
 
 /// The optimiser: a path home → the clear pre-cut pose with the 60 mm
@@ -730,7 +778,7 @@ fn run_optimize(
         &mut rng,
         &term,
     )
-    .and_then(|p| shortcut(&sp.clear, &p, cfg.shortcut_attempts, &mut rng, &term));
+    .and_then(|r| shortcut(&sp.clear, &r.path, cfg.shortcut_attempts, &mut rng, &term));
     let path = match planned {
         Ok(p) => p,
         Err(connect) => {

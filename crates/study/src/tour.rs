@@ -191,7 +191,15 @@ pub fn plan_tour(
             &mut rng,
             &term,
         )
-        .and_then(|p| shortcut(&transit_space, &p, cfg.shortcut_attempts, &mut rng, &term))
+        .and_then(|r| {
+            shortcut(
+                &transit_space,
+                &r.path,
+                cfg.shortcut_attempts,
+                &mut rng,
+                &term,
+            )
+        })
     };
     let transit = |from: Option<u32>, to: Option<u32>, path: Vec<Joints>, via_home: bool| Transit {
         from,
