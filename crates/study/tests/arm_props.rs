@@ -117,6 +117,40 @@ fn motion_validator_is_sound_next_to_the_target() {
     );
 }
 
+/// The shortcutter's cheap length test never rejects a motion the measure
+/// would keep: whenever it says a motion's TCP length exceeds a bound, the
+/// measured length does; and it does say so for most bounds below the
+/// measure (the test is not vacuous).
+#[test]
+fn length_probe_is_a_lower_bound_of_the_measure() {
+    let w = World::new();
+    let space = w.space(8);
+    let said = check_counting(
+        file!(),
+        256,
+        (
+            prop::array::uniform6(-1.5..1.5f64),
+            prop::array::uniform6(-1.5..1.5f64),
+            0.9..1.0f64,
+        ),
+        |(da, db, f)| {
+            let a: Joints = std::array::from_fn(|j| w.home[j] + da[j]);
+            let b: Joints = std::array::from_fn(|j| w.home[j] + db[j]);
+            let measured = space.tcp_edge_length(&a, &b);
+            // Bounds just below and just above the measure.
+            for bound in [measured * f, measured - 1e-6, measured, measured + 1e-9] {
+                let exceeds = space.tcp_edge_length_exceeds(&a, &b, bound);
+                prop_assert!(!exceeds || measured > bound, "{measured} vs {bound}");
+            }
+            Ok(space.tcp_edge_length_exceeds(&a, &b, measured * f))
+        },
+    );
+    assert!(
+        said >= 200,
+        "the probe rejected only {said} of 256 bounds 0-10% below the measure"
+    );
+}
+
 /// The same for the arm alone (no obstacles): random motions of the elbow
 /// and the wrist from configurations near the pre-cut poses, where the
 /// forearm and the cutter are a few centimetres apart (the self-collision

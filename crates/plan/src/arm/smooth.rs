@@ -32,6 +32,17 @@ fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError
     }
 }
 
+/// Two cheap rejections of a candidate motion a → b that must be shorter
+/// than `bound` and valid, each implying one of those fails (so a simplifier
+/// that asks first decides the same): a lower bound of its TCP length
+/// already above `bound` ([`ArmSpace::tcp_edge_length_exceeds`]), or its
+/// midpoint invalid (a valid motion has only valid configurations). Most
+/// rejected shortcuts are caught here for about a tenth of the cost of
+/// measuring their length.
+fn rejected_early(space: &ArmSpace, a: &Joints, b: &Joints, bound: f64) -> bool {
+    space.tcp_edge_length_exceeds(a, b, bound) || !space.is_valid(&crate::arm::lerp(a, b, 0.5))
+}
+
 /// The paper's node elimination, one pass.
 pub fn node_elimination(
     space: &ArmSpace,
@@ -49,9 +60,11 @@ pub fn node_elimination(
         }
         let n = *out.last().expect("non-empty");
         let (a, b) = (path[k], path[k + 1]);
-        let direct = space.tcp_edge_length(&n, &b);
         let via = space.tcp_edge_length(&n, &a) + space.tcp_edge_length(&a, &b);
-        if direct < via && space.edge_is_valid(&n, &b) {
+        if !rejected_early(space, &n, &b, via)
+            && space.tcp_edge_length(&n, &b) < via
+            && space.edge_is_valid(&n, &b)
+        {
             // Drop n+1: the next triple is n, n+2, n+3.
         } else {
             out.push(a);
@@ -93,6 +106,9 @@ pub fn shortcut<R: Rng + ?Sized>(
         let i = rng.random_range(0..p.len() - 2);
         let j = rng.random_range(i + 2..p.len());
         let before: f64 = lens[i..j].iter().sum();
+        if rejected_early(space, &p[i], &p[j], before) {
+            continue;
+        }
         let direct = space.tcp_edge_length(&p[i], &p[j]);
         if direct < before && space.edge_is_valid(&p[i], &p[j]) {
             p.drain(i + 1..j);

@@ -435,6 +435,35 @@ impl<'a> ArmSpace<'a> {
         piece(self, a, b, self.tcp(a), self.tcp(b), 0)
     }
 
+    /// Is [`Self::tcp_edge_length`]`(a, b)` certainly above `bound`? A cheap
+    /// test, for rejecting a motion by its length before measuring it.
+    ///
+    /// The TCP's chords over eight equal pieces of the motion sum to less
+    /// than the measured length: that measure splits every piece at least
+    /// twice more, so its pieces refine these eight, and by the triangle
+    /// inequality a refinement's chords sum to no less. `true` only when the
+    /// sum exceeds `bound` by more than 1 nm (far above the rounding of
+    /// either sum), so `true` implies `tcp_edge_length(a, b) > bound`.
+    pub fn tcp_edge_length_exceeds(&self, a: &Joints, b: &Joints, bound: f64) -> bool {
+        const PIECES: usize = 8;
+        let mut prev = self.tcp(a);
+        let mut sum = 0.0;
+        for k in 1..=PIECES {
+            let q = if k == PIECES {
+                *b
+            } else {
+                lerp(a, b, k as f64 / PIECES as f64)
+            };
+            let p = self.tcp(&q);
+            sum += (p - prev).norm();
+            if sum > bound + 1e-9 {
+                return true;
+            }
+            prev = p;
+        }
+        false
+    }
+
     /// Sampled minimum distance to the obstacles along `path` (the target
     /// met as [`Self::contact`] says), m, for reports, not for validity:
     /// every motion sampled so that no point of the arm moves more than 2 mm
