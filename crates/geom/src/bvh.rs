@@ -96,12 +96,12 @@ impl SegmentQuery {
 /// Squared distance between two boxes (0 when they overlap).
 #[inline]
 fn box_gap2(p: &Aabb, q: &Aabb) -> f64 {
+    // Branch-free (the gaps' signs are data, unpredictable): clamping at 0
+    // gives the same sum, 0·0 adding nothing.
     let mut s = 0.0;
     for i in 0..3 {
-        let g = (q.min[i] - p.max[i]).max(p.min[i] - q.max[i]);
-        if g > 0.0 {
-            s += g * g;
-        }
+        let g = (q.min[i] - p.max[i]).max(p.min[i] - q.max[i]).max(0.0);
+        s += g * g;
     }
     s
 }
