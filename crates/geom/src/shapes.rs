@@ -120,9 +120,43 @@ impl Cylinder {
 impl Cylinder {
     /// Signed distance from `p` and a subgradient of it (unit length outside).
     pub fn point_distance_and_gradient(&self, p: &Vec3) -> (f64, Vec3) {
-        let axis = self.b - self.a;
+        CylinderAxis::of(self).point_distance_and_gradient(p)
+    }
+}
+
+/// A cylinder with its axis measured once, for the iterative searches that
+/// query it many times (the certified segment search, GJK): the same values,
+/// computed the same way, as measuring the axis at every query.
+#[derive(Debug, Clone, Copy)]
+struct CylinderAxis {
+    /// Centre of the first cap.
+    a: Vec3,
+    /// Unit axis from `a` to the second cap (+z when degenerate).
+    u: Vec3,
+    /// Length of the axis.
+    h: f64,
+    /// Midpoint of the axis.
+    center: Vec3,
+    /// Radius.
+    radius: f64,
+}
+
+impl CylinderAxis {
+    fn of(c: &Cylinder) -> Self {
+        let axis = c.b - c.a;
         let h = axis.norm();
         let u = if h > 1e-15 { axis / h } else { Vec3::z() };
+        Self {
+            a: c.a,
+            u,
+            h,
+            center: (c.a + c.b) * 0.5,
+            radius: c.radius,
+        }
+    }
+
+    fn point_distance_and_gradient(&self, p: &Vec3) -> (f64, Vec3) {
+        let (u, h) = (self.u, self.h);
         let w = p - self.a;
         let t = w.dot(&u);
         let radial = w - u * t;
@@ -188,8 +222,9 @@ impl SignedDistance for Cylinder {
             // The bounding capsule is a lower bound of the cylinder's distance.
             return capsule;
         }
+        let axis = CylinderAxis::of(self);
         let (lower, _) = convex_segment_bounds(
-            |x| self.point_distance_and_gradient(x),
+            |x| axis.point_distance_and_gradient(x),
             a,
             b,
             |lo, _| lo >= bound,
@@ -210,8 +245,9 @@ impl SignedDistance for Cylinder {
         if self.point_distance(&(a + (b - a) * pair.s)) < margin {
             return true;
         }
+        let axis = CylinderAxis::of(self);
         let (lower, upper) = convex_segment_bounds(
-            |x| self.point_distance_and_gradient(x),
+            |x| axis.point_distance_and_gradient(x),
             a,
             b,
             |lo, up| lo >= margin || up < margin,
@@ -693,18 +729,9 @@ impl Support for Obb {
     }
 }
 
-impl Cylinder {
-    fn frame(&self) -> (Vec3, Vec3, f64) {
-        let axis = self.b - self.a;
-        let h = axis.norm();
-        let u = if h > 1e-15 { axis / h } else { Vec3::z() };
-        ((self.a + self.b) * 0.5, u, h * 0.5)
-    }
-}
-
-impl Support for Cylinder {
+impl Support for CylinderAxis {
     fn support_point(&self, d: &Vec3) -> Vec3 {
-        let (c, u, half) = self.frame();
+        let (u, half) = (self.u, self.h * 0.5);
         let du = d.dot(&u);
         let perp = d - u * du;
         let pn = perp.norm();
@@ -713,12 +740,24 @@ impl Support for Cylinder {
         } else {
             Vec3::zeros()
         };
-        c + u * (half * du.signum()) + rim
+        self.center + u * (half * du.signum()) + rim
     }
     fn support_value(&self, d: &Vec3) -> f64 {
-        let (c, u, half) = self.frame();
+        let (u, half) = (self.u, self.h * 0.5);
         let du = d.dot(&u);
-        d.dot(&c) + half * du.abs() + self.radius * (d - u * du).norm()
+        d.dot(&self.center) + half * du.abs() + self.radius * (d - u * du).norm()
+    }
+    fn inner_point(&self) -> Vec3 {
+        self.center
+    }
+}
+
+impl Support for Cylinder {
+    fn support_point(&self, d: &Vec3) -> Vec3 {
+        CylinderAxis::of(self).support_point(d)
+    }
+    fn support_value(&self, d: &Vec3) -> f64 {
+        CylinderAxis::of(self).support_value(d)
     }
     fn inner_point(&self) -> Vec3 {
         (self.a + self.b) * 0.5
@@ -733,7 +772,8 @@ impl Shape {
     /// candidates (the box's axes, the cylinder's axis and their cross
     /// products). Stops early once the distance is known to be ≥ `bound`.
     pub fn obb_cylinder_distance_below(b: &Obb, c: &Cylinder, bound: f64) -> f64 {
-        let (_, u, _) = c.frame();
+        let c = CylinderAxis::of(c);
+        let u = c.u;
         let mut axes = [Vec3::zeros(); 7];
         for i in 0..3 {
             let bi = b.rotation.column(i).into_owned();
@@ -743,7 +783,7 @@ impl Shape {
             axes[3 + i] = if n > 1e-9 { x / n } else { bi };
         }
         axes[6] = u;
-        distance_bounds(b, c, &axes, bound).lower
+        distance_bounds(b, &c, &axes, bound).lower
     }
 }
 
