@@ -38,6 +38,11 @@ use kinoplan_geom::{ObstacleId, ObstacleSet, Vec3};
 use kinoplan_ur5::collision::ArmGeometry;
 use kinoplan_ur5::{Among, Body, Joints, Robot};
 
+/// How far above the smallest value so far the reports' sampled minima
+/// measure each sample, m: what lets them skip the samples after it that
+/// cannot go below (see `ArmSpace::min_along`).
+pub const SKIP_WINDOW: f64 = 0.02;
+
 /// Bisection depth at which an edge still undecided is rejected.
 pub const MAX_EDGE_DEPTH: usize = 24;
 
@@ -486,19 +491,50 @@ impl<'a> ArmSpace<'a> {
     }
 
     /// The smallest `f(q, cap)` over samples every 2 mm of arm motion, `f`
-    /// being exact below `cap` and at least `cap` otherwise: each sample is
-    /// measured against the smallest value so far, so only samples that
-    /// could lower it are measured exactly.
+    /// being exact below `cap` and at least `cap` otherwise (never above the
+    /// true value), and changing no faster than the arm moves (a distance
+    /// or a slack: 1-Lipschitz in the largest displacement of any point of
+    /// the arm).
+    ///
+    /// Only samples that could lower the smallest value so far, `best`, are
+    /// measured: each is measured below `best` + [`SKIP_WINDOW`], and when
+    /// it is `v` there, the next samples, each at most `step` farther along
+    /// the motion bound, keep more than `best` while `v − s·step` exceeds
+    /// `best` by 1 µm, so they are skipped. The skipped samples are all
+    /// separated (only while `best` > 0), where `f` is exact to 1e-9, so
+    /// measuring them would not have lowered `best`: the minimum is the one
+    /// over every sample. The samples are visited from the end of the path
+    /// back (the planners' paths end next to the tree, where the minimum
+    /// is, so `best` is small early and most of the way back is skipped);
+    /// they are the same configurations in either order.
     fn min_along(&self, path: &[Joints], f: impl Fn(&Joints, f64) -> f64) -> f64 {
-        let mut best = path.first().map_or(f64::INFINITY, |q| f(q, f64::INFINITY));
-        for w in path.windows(2) {
-            let n =
-                ((self.robot.motion_bound(&w[0], &w[1]) / 0.002).ceil() as usize).clamp(1, 20_000);
-            for k in 1..=n {
-                best = best.min(f(&lerp(&w[0], &w[1], k as f64 / n as f64), best));
+        let Some(last) = path.last() else {
+            return f64::INFINITY;
+        };
+        if path.len() == 1 {
+            return f(last, f64::INFINITY);
+        }
+        let mut best = f64::INFINITY;
+        for w in path.windows(2).rev() {
+            let bound = self.robot.motion_bound(&w[0], &w[1]);
+            let n = ((bound / 0.002).ceil() as usize).clamp(1, 20_000);
+            let step = bound / n as f64;
+            // Samples k = n, n − 1, …, 1 of this motion (k = n is its end).
+            let mut k = n;
+            while k >= 1 {
+                let v = f(&lerp(&w[0], &w[1], k as f64 / n as f64), best + SKIP_WINDOW);
+                best = best.min(v);
+                let mut skip = 0;
+                if best > 0.0 && step > 0.0 {
+                    let margin = v - best - 1e-6;
+                    if margin > step {
+                        skip = (margin / step).floor().min(n as f64) as usize;
+                    }
+                }
+                k = k.saturating_sub(1 + skip);
             }
         }
-        best
+        best.min(f(&path[0], best + SKIP_WINDOW))
     }
 
     /// What blocks configuration `q` (`None` if it is valid): the first of
