@@ -151,6 +151,50 @@ fn length_probe_is_a_lower_bound_of_the_measure() {
     );
 }
 
+/// The reports' sampled minima skip samples that cannot go below the
+/// smallest value so far; they equal the minimum over every sample, each
+/// measured in full, on straight motions through configurations near the
+/// pre-cut poses (the nearest approach often inside a motion, where the
+/// skipping could pass it).
+#[test]
+fn sampled_minima_equal_the_minimum_over_every_sample() {
+    let w = World::new();
+    let separated = check_counting(
+        file!(),
+        64,
+        (
+            prop::sample::select(vec![2u32, 3, 6, 8]),
+            prop::array::uniform6(-0.6..0.6f64),
+            prop::array::uniform6(-0.6..0.6f64),
+        ),
+        |(id, da, db)| {
+            let space = w.space(id);
+            let goal = w.goals(id)[0];
+            let path: Vec<Joints> = [da, db]
+                .iter()
+                .map(|d| std::array::from_fn(|j| goal[j] + d[j]))
+                .collect();
+            let every = |g: &dyn Fn(&Joints) -> f64| {
+                let mut m = g(&path[0]);
+                for e in path.windows(2) {
+                    let n = ((space.robot.motion_bound(&e[0], &e[1]) / 0.002).ceil() as usize)
+                        .clamp(1, 20_000);
+                    for k in 1..=n {
+                        m = m.min(g(&lerp(&e[0], &e[1], k as f64 / n as f64)));
+                    }
+                }
+                m
+            };
+            let clearance = every(&|q| space.obstacle_clearance(q, f64::INFINITY));
+            prop_assert_eq!(space.min_clearance_along(&path), clearance);
+            let others = every(&|q| space.clearance_to_others(q, f64::INFINITY));
+            prop_assert_eq!(space.min_clearance_to_others_along(&path), others);
+            Ok(clearance > 0.0)
+        },
+    );
+    assert!(separated >= 16, "only {separated} of 64 motions kept clear: little skipped");
+}
+
 /// The same for the arm alone (no obstacles): random motions of the elbow
 /// and the wrist from configurations near the pre-cut poses, where the
 /// forearm and the cutter are a few centimetres apart (the self-collision
