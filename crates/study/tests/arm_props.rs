@@ -192,7 +192,10 @@ fn sampled_minima_equal_the_minimum_over_every_sample() {
             Ok(clearance > 0.0)
         },
     );
-    assert!(separated >= 16, "only {separated} of 64 motions kept clear: little skipped");
+    assert!(
+        separated >= 16,
+        "only {separated} of 64 motions kept clear: little skipped"
+    );
 }
 
 /// The same for the arm alone (no obstacles): random motions of the elbow

@@ -4,12 +4,27 @@
 mod common;
 
 use common::World;
-use kinoplan_plan::Termination;
+use kinoplan_plan::{PlanResult, Termination};
 use kinoplan_study::prune::{NEAREST_GOAL_SHARE, connect};
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+/// The study's RRT-Connect on branch `id`, scene settings, seeded `seed`;
+/// it must succeed.
+fn plan(w: &World, id: u32, seed: u64) -> PlanResult<Joints> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    connect(
+        w.scene.planner.rrt_connect(),
+        &w.space(id),
+        &w.home,
+        &w.goals(id),
+        &mut rng,
+        &Termination::none(),
+    )
+    .unwrap()
+}
 
 fn nearest(goals: &[Joints], home: &Joints) -> Joints {
     *goals
@@ -22,22 +37,12 @@ fn nearest(goals: &[Joints], home: &Joints) -> Joints {
 /// 40 seeds): the path ends there, found by the first attempt.
 #[test]
 fn a_reachable_nearest_goal_is_the_one_reached() {
-    let w = World::new();
-    let goals = w.goals(8);
+    let (w, id) = (World::new(), 8);
+    let goals = w.goals(id);
     assert!(goals.len() > 1);
-    let space = w.space(8);
-    let settings = w.scene.planner.rrt_connect();
+    let space = w.space(id);
     for seed in 1..=3 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let r = connect(
-            settings.clone(),
-            &space,
-            &w.home,
-            &goals,
-            &mut rng,
-            &Termination::none(),
-        )
-        .unwrap();
+        let r = plan(&w, id, seed);
         assert_eq!(
             *r.path.last().unwrap(),
             nearest(&goals, &w.home),
@@ -54,23 +59,14 @@ fn a_reachable_nearest_goal_is_the_one_reached() {
 /// half the budget on the first attempt).
 #[test]
 fn an_unreachable_nearest_goal_holds_only_its_share() {
-    let w = World::new();
-    let goals = w.goals(3);
+    let (w, id) = (World::new(), 3);
+    let goals = w.goals(id);
     let near = nearest(&goals, &w.home);
-    let space = w.space(3);
+    let space = w.space(id);
     let settings = w.scene.planner.rrt_connect();
     let share = (settings.max_iterations as f64 * NEAREST_GOAL_SHARE) as usize;
     for seed in 1..=3 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let r = connect(
-            settings.clone(),
-            &space,
-            &w.home,
-            &goals,
-            &mut rng,
-            &Termination::none(),
-        )
-        .unwrap();
+        let r = plan(&w, id, seed);
         assert_ne!(*r.path.last().unwrap(), near, "seed {seed}");
         assert!(goals.contains(r.path.last().unwrap()));
         assert_eq!(r.stats.restarts, 1, "seed {seed}");
