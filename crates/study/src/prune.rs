@@ -609,8 +609,9 @@ fn run_methods(
 /// keeps every nearest-goal path of those seeds.
 pub const NEAREST_GOAL_SHARE: f64 = 0.125;
 
-/// RRT-Connect from `home` to any of `goals`, as every arm method of the
-/// study runs it: towards the goal nearest home alone first (a short route
+/// RRT-Connect from `home` to any of `goals`, as the study runs it (the
+/// `rrtconnect` method, the optimiser's last resort and the tour's
+/// transits): towards the goal nearest home alone first (a short route
 /// when there is one) for [`NEAREST_GOAL_SHARE`] of the budget, then, with
 /// fresh trees, towards all of them (a search grown towards one goal finds
 /// long, winding routes to the others). A single goal gets the whole budget

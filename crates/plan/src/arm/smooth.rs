@@ -17,7 +17,7 @@
 use kinoplan_ur5::Joints;
 use rand::{Rng, RngExt};
 
-use crate::arm::ArmSpace;
+use crate::arm::{ArmSpace, lerp};
 use crate::{PlanError, PlanStats, Termination};
 
 fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError {
@@ -40,7 +40,7 @@ fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError
 /// rejected shortcuts are caught here for about a tenth of the cost of
 /// measuring their length.
 fn rejected_early(space: &ArmSpace, a: &Joints, b: &Joints, bound: f64) -> bool {
-    space.tcp_edge_length_exceeds(a, b, bound) || !space.is_valid(&crate::arm::lerp(a, b, 0.5))
+    space.tcp_edge_length_exceeds(a, b, bound) || !space.is_valid(&lerp(a, b, 0.5))
 }
 
 /// The paper's node elimination, one pass.
@@ -131,7 +131,7 @@ pub fn densify(path: &[Joints], max_step: f64) -> Vec<Joints> {
             out.push(if k == n {
                 w[1]
             } else {
-                crate::arm::lerp(&w[0], &w[1], k as f64 / n as f64)
+                lerp(&w[0], &w[1], k as f64 / n as f64)
             });
         }
     }

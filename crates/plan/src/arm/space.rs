@@ -508,11 +508,8 @@ impl<'a> ArmSpace<'a> {
     /// is, so `best` is small early and most of the way back is skipped);
     /// they are the same configurations in either order.
     fn min_along(&self, path: &[Joints], f: impl Fn(&Joints, f64) -> f64) -> f64 {
-        let Some(last) = path.last() else {
-            return f64::INFINITY;
-        };
-        if path.len() == 1 {
-            return f(last, f64::INFINITY);
+        if path.len() < 2 {
+            return path.first().map_or(f64::INFINITY, |q| f(q, f64::INFINITY));
         }
         let mut best = f64::INFINITY;
         for w in path.windows(2).rev() {
