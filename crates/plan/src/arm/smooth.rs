@@ -53,6 +53,9 @@ pub fn node_elimination(
         return Ok(path.to_vec());
     }
     let mut out = vec![path[0]];
+    // The TCP length of n → n+1, known from the step before: the direct
+    // motion it accepted, or the n+1 → n+2 it measured.
+    let mut to_next = space.tcp_edge_length(&path[0], &path[1]);
     let mut k = 1;
     while k + 1 < path.len() {
         if term.expired() {
@@ -60,14 +63,18 @@ pub fn node_elimination(
         }
         let n = *out.last().expect("non-empty");
         let (a, b) = (path[k], path[k + 1]);
-        let via = space.tcp_edge_length(&n, &a) + space.tcp_edge_length(&a, &b);
-        if !rejected_early(space, &n, &b, via)
-            && space.tcp_edge_length(&n, &b) < via
-            && space.edge_is_valid(&n, &b)
-        {
+        let onward = space.tcp_edge_length(&a, &b);
+        let via = to_next + onward;
+        let direct = (!rejected_early(space, &n, &b, via))
+            .then(|| space.tcp_edge_length(&n, &b))
+            .filter(|&d| d < via && space.edge_is_valid(&n, &b));
+        match direct {
             // Drop n+1: the next triple is n, n+2, n+3.
-        } else {
-            out.push(a);
+            Some(d) => to_next = d,
+            None => {
+                out.push(a);
+                to_next = onward;
+            }
         }
         k += 1;
     }
