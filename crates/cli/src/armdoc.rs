@@ -219,6 +219,10 @@ pub struct BranchDoc {
     pub methods: BTreeMap<String, MethodDoc>,
 }
 
+fn cobyla() -> String {
+    "cobyla".into()
+}
+
 /// The document of `planarm prune`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PruneDoc {
@@ -239,6 +243,10 @@ pub struct PruneDoc {
     /// The tool orientation of the paper's RRT along its tree:
     /// `interpolate` (home's to the cut's) or `hold` (the cut's).
     pub rrt_orientation: String,
+    /// The optimiser's solver: `sqp` or `cobyla` (documents written before
+    /// the field existed used COBYLA).
+    #[serde(default = "cobyla")]
+    pub optimize_solver: String,
     /// The stop at the cut, s.
     pub dwell_s: f64,
     /// Per requested branch.
@@ -328,6 +336,7 @@ pub fn document(
         home_name: options.home.0.clone(),
         home: options.home.1,
         rrt_orientation: names.orchard.planner.rrt_orientation.name().into(),
+        optimize_solver: names.orchard.planner.optimize_solver.name().into(),
         dwell_s: names.orchard.dwell,
         branches,
     }
@@ -399,8 +408,16 @@ pub fn table(doc: &PruneDoc) -> String {
         t,
         "{} in {} from home {:?}: seed {}, {} trial(s); path = TCP path home → cut (mm), \
          move = out + {} s cut + back (s), clear = smallest distance to the tree, others = to the \
-         other branches and the trunk before the insertion (mm); the RRT's tool orientation: {}",
-        doc.robot, doc.scene, doc.home_name, doc.seed, doc.trials, doc.dwell_s, doc.rrt_orientation
+         other branches and the trunk before the insertion (mm); the RRT's tool orientation: {}; \
+         the optimiser: {}",
+        doc.robot,
+        doc.scene,
+        doc.home_name,
+        doc.seed,
+        doc.trials,
+        doc.dwell_s,
+        doc.rrt_orientation,
+        doc.optimize_solver
     );
     let multi = doc.trials > 1;
     let _ = write!(

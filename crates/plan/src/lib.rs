@@ -56,6 +56,7 @@
 pub mod arm;
 pub mod fw;
 pub mod nn;
+pub mod qp;
 pub mod sampling;
 pub mod termination;
 pub mod tree;

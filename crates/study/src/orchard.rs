@@ -12,7 +12,7 @@ use std::time::Duration;
 use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml};
 use kinoplan_geom::{Aabb, Cylinder, ObstacleSet, Shape, SignedDistance, Vec3};
 use kinoplan_plan::Termination;
-use kinoplan_plan::arm::optimize::OptimizeSettings;
+use kinoplan_plan::arm::optimize::{OptimizeSettings, Solver};
 use kinoplan_plan::arm::rrt::{Orientation, RrtSettings};
 use kinoplan_plan::arm::rrtconnect::RrtConnectSettings;
 use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
@@ -140,6 +140,12 @@ struct PlannerTable {
     optimize_samples: usize,
     #[serde(default = "default_optimize_aim_mm")]
     optimize_aim_mm: f64,
+    #[serde(default = "default_optimize_solver")]
+    optimize_solver: String,
+}
+
+fn default_optimize_solver() -> String {
+    OptimizeSettings::default().solver.name().into()
 }
 
 fn default_optimize_connect_iterations() -> usize {
@@ -199,7 +205,7 @@ pub struct PlannerConfig {
     /// How far back along the approach the optimizer's pre-cut pose is
     /// sought, m.
     pub max_retreat: f64,
-    /// COBYLA's evaluation budget.
+    /// The optimiser's evaluation budget ([`OptimizeSettings::max_evals`]).
     pub optimize_max_evals: usize,
     /// The iteration budget of the optimiser's feasibility restoration
     /// (RRT-Connect in the space with the clearance, narrower than the
@@ -211,6 +217,8 @@ pub struct PlannerConfig {
     pub optimize_aim: f64,
     /// The tool orientation of the paper's RRT along its tree.
     pub rrt_orientation: Orientation,
+    /// The optimiser's solver.
+    pub optimize_solver: Solver,
     /// RRT-Connect's joint-space step, rad.
     pub connect_step: f64,
     /// Random shortcut attempts after RRT-Connect.
@@ -268,6 +276,12 @@ impl PlannerConfig {
                 ),
             )
         })?;
+        let optimize_solver = Solver::from_name(&p.optimize_solver).ok_or_else(|| {
+            c.error(
+                "planner.optimize_solver",
+                format!("must be \"sqp\" or \"cobyla\", got {:?}", p.optimize_solver),
+            )
+        })?;
         let max_retreat = c.positive("planner.max_retreat_mm", p.max_retreat_mm)? / 1000.0;
         let optimize_aim = c.non_negative("planner.optimize_aim_mm", p.optimize_aim_mm)? / 1000.0;
         if p.optimize_samples == 0 {
@@ -305,6 +319,7 @@ impl PlannerConfig {
             optimize_samples: p.optimize_samples,
             optimize_aim,
             rrt_orientation,
+            optimize_solver,
             connect_step: p.connect_step_rad,
             shortcut_attempts: p.shortcut_attempts,
             trials: p.trials,
@@ -342,6 +357,7 @@ impl PlannerConfig {
             waypoints: self.optimize_waypoints,
             samples: self.optimize_samples,
             aim: self.optimize_aim,
+            solver: self.optimize_solver,
             max_evals: self.optimize_max_evals,
             ..OptimizeSettings::default()
         }

@@ -1,7 +1,8 @@
 //! Path-length optimisation under a clearance constraint along the whole
-//! motion: the pruning paper's fmincon step, with COBYLA (Powell's
-//! constrained optimisation by linear approximations, the `cobyla` crate's
-//! port of NLopt's).
+//! motion: the pruning paper's fmincon step. Two solvers ([`Solver`]): a
+//! trust-region SQP (the default; fmincon is an SQP / interior-point method)
+//! and COBYLA (Powell's constrained optimisation by linear approximations,
+//! the `cobyla` crate's port of NLopt's), kept for comparison.
 //!
 //! The path runs from a fixed start (home) to a fixed end (the pre-cut pose)
 //! through `waypoints` free interior configurations, joined by straight
@@ -16,18 +17,26 @@
 //! pose may just keep the clearance); no joint moves more than
 //! `max_joint_step` between consecutive waypoints.
 //!
-//! COBYLA's iterate is not trusted: every evaluation whose samples all meet
-//! the constraint is remembered, and the result is the shortest of those
-//! (and of COBYLA's final point) that the motion validator then *proves*
-//! valid along every motion, by bisection on the motion bound
+//! The SQP (`sqp_solve`) models the length to second order (its
+//! Gauss–Newton Hessian through the TCP Jacobians), linearises the
+//! constraints (the clearance by forward differences, kept as a bundle of
+//! linearisations per sample since the clearance is a minimum of many
+//! distances), and takes steps of the quadratic program solved by
+//! [`crate::qp`] within a trust region, judged by an exact ℓ∞ penalty.
+//!
+//! The solver's iterate is not trusted: every evaluation whose samples all
+//! meet the constraint is remembered, and the result is the shortest of
+//! those (and of the solver's final point) that the motion validator then
+//! *proves* valid along every motion, by bisection on the motion bound
 //! ([`ArmSpace::path_is_valid`]). So the clearance holds along the whole
 //! path, not only where it was sampled. When nothing evaluated is proved
 //! valid the failure says which motion fell short, and by how much.
 //!
-//! The caller's [`Termination`] is polled at every objective evaluation; when
-//! it expires the solver is abandoned at once (the `cobyla` crate has no stop
-//! callback, so the evaluation unwinds out of it with a private payload,
-//! without the panic hook) and the failure reports the time limit.
+//! The caller's [`Termination`] is polled at every SQP iteration and every
+//! COBYLA evaluation; when it expires the solver is abandoned at once (the
+//! `cobyla` crate has no stop callback, so the evaluation unwinds out of it
+//! with a private payload, without the panic hook) and the failure reports
+//! the time limit.
 
 use std::cell::RefCell;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
@@ -38,6 +47,7 @@ use kinoplan_ur5::ik::displacement;
 
 use crate::arm::{ArmSpace, lerp};
 use crate::{Budget, Termination};
+use kinoplan_geom::Vec3;
 
 /// Settings of [`optimize`].
 #[derive(Debug, Clone, PartialEq)]
@@ -50,10 +60,43 @@ pub struct OptimizeSettings {
     /// The constraint asks for this much slack above the space's
     /// requirement at the samples, m (the proof afterwards asks for none).
     pub aim: f64,
-    /// COBYLA's evaluation budget.
+    /// The evaluation budget: COBYLA's evaluations, or the SQP's (its trial
+    /// points, and its gradients as the certificates they compute over one
+    /// evaluation's).
     pub max_evals: usize,
     /// Largest change of any joint between consecutive waypoints, rad.
     pub max_joint_step: f64,
+    /// The solver.
+    pub solver: Solver,
+}
+
+/// The solver [`optimize`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// COBYLA (Powell's derivative-free linear approximations, the `cobyla`
+    /// crate): the first solver, kept for comparison.
+    Cobyla,
+    /// A trust-region SQP with an exact penalty, forward-difference
+    /// gradients and a Gauss–Newton model of the length (see `sqp_solve`):
+    /// the paper's fmincon is an SQP / interior-point method.
+    Sqp,
+}
+
+impl Solver {
+    /// The solver's name in scene files and documents.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cobyla => "cobyla",
+            Self::Sqp => "sqp",
+        }
+    }
+
+    /// The solver called `s`, if any.
+    pub fn from_name(s: &str) -> Option<Self> {
+        [Self::Sqp, Self::Cobyla]
+            .into_iter()
+            .find(|v| v.name() == s)
+    }
 }
 
 impl OptimizeSettings {
@@ -77,6 +120,7 @@ impl Default for OptimizeSettings {
             aim: 0.002,
             max_evals: 1500,
             max_joint_step: 0.6,
+            solver: Solver::Sqp,
         }
     }
 }
@@ -182,6 +226,139 @@ impl Evaluation {
     }
 }
 
+/// Clearance values above this much slack are not told apart (m): the
+/// constraint only needs to know that a sample is well clear.
+const CAP: f64 = 0.05;
+
+/// The optimisation problem both solvers see: variables, objective and
+/// constraints (see the module documentation).
+struct Problem<'a> {
+    space: &'a ArmSpace<'a>,
+    settings: &'a OptimizeSettings,
+    start: Joints,
+    end: Joints,
+    /// Free waypoints.
+    n: usize,
+    /// Constrained samples per motion.
+    ns: usize,
+}
+
+/// A point of the objective's TCP polyline: its configuration, how it
+/// depends on the variables (up to two waypoints, by index and weight) and
+/// its constraint's index in [`Evaluation::constraints`], if it has one.
+struct Point {
+    q: Joints,
+    blocks: [Option<(usize, f64)>; 2],
+    constraint: Option<usize>,
+    aim: f64,
+}
+
+impl Problem<'_> {
+    /// Configuration `k` of the path (0 = the start, n + 1 = the end).
+    fn config(&self, x: &[f64], k: usize) -> Joints {
+        if k == 0 {
+            self.start
+        } else if k == self.n + 1 {
+            self.end
+        } else {
+            std::array::from_fn(|j| x[6 * (k - 1) + j])
+        }
+    }
+
+    fn unpack(&self, x: &[f64]) -> Vec<Joints> {
+        (0..=self.n + 1).map(|k| self.config(x, k)).collect()
+    }
+
+    /// The aim at sample `s` of motion `i`: it tapers to nothing along the
+    /// last motion, towards the fixed end (a pre-cut pose that may just keep
+    /// the clearance).
+    fn aim(&self, i: usize, s: f64) -> f64 {
+        if i == self.n {
+            self.settings.aim * (1.0 - s)
+        } else {
+            self.settings.aim
+        }
+    }
+
+    /// The objective and every constraint at `x`. Constraint layout: per
+    /// motion, `ns` interior samples (the first motion also checks its end
+    /// point, a waypoint; the fixed ends need no check), then per motion the
+    /// joint-step bound.
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        let (n, ns, space) = (self.n, self.ns, self.space);
+        let p = self.unpack(x);
+        let mut objective = 0.0;
+        let mut prev = space.tcp(&p[0]);
+        let mut constraints = Vec::with_capacity((n + 1) * (ns + 2));
+        for (i, w) in p.windows(2).enumerate() {
+            for k in 1..=ns {
+                let s = k as f64 / (ns + 1) as f64;
+                let q = lerp(&w[0], &w[1], s);
+                let tcp = space.tcp(&q);
+                objective += (tcp - prev).norm();
+                prev = tcp;
+                constraints.push(space.certificate_value(&q, CAP) - self.aim(i, s));
+            }
+            let tcp = space.tcp(&w[1]);
+            objective += (tcp - prev).norm();
+            prev = tcp;
+            if i < n {
+                constraints.push(space.certificate_value(&w[1], CAP) - self.settings.aim);
+            }
+        }
+        for w in p.windows(2) {
+            constraints.push(
+                self.settings.max_joint_step
+                    - (0..6)
+                        .map(|j| (w[1][j] - w[0][j]).abs())
+                        .fold(0.0, f64::max),
+            );
+        }
+        Evaluation {
+            x: x.to_vec(),
+            objective,
+            constraints,
+        }
+    }
+
+    /// The objective's polyline points at `x`, in order (the same points and
+    /// constraint indices as [`Problem::evaluate`]).
+    fn points(&self, x: &[f64]) -> Vec<Point> {
+        let (n, ns) = (self.n, self.ns);
+        let p = self.unpack(x);
+        let block = |k: usize, w: f64| (1..=n).contains(&k).then(|| (k - 1, w));
+        let mut out = vec![Point {
+            q: p[0],
+            blocks: [None, None],
+            constraint: None,
+            aim: 0.0,
+        }];
+        let mut c = 0;
+        for (i, w) in p.windows(2).enumerate() {
+            for k in 1..=ns {
+                let s = k as f64 / (ns + 1) as f64;
+                out.push(Point {
+                    q: lerp(&w[0], &w[1], s),
+                    blocks: [block(i, 1.0 - s), block(i + 1, s)],
+                    constraint: Some(c),
+                    aim: self.aim(i, s),
+                });
+                c += 1;
+            }
+            out.push(Point {
+                q: w[1],
+                blocks: [block(i + 1, 1.0), None],
+                constraint: (i < n).then_some(c),
+                aim: self.settings.aim,
+            });
+            if i < n {
+                c += 1;
+            }
+        }
+        out
+    }
+}
+
 /// Minimise the TCP length of a path from `initial[0]` to the last
 /// configuration of `initial` through `settings.waypoints` interior
 /// configurations, every motion proved valid in `space`; `initial` (any
@@ -210,142 +387,35 @@ pub fn optimize(
         resample(initial, n)
     };
     let x0: Vec<f64> = interior.iter().flatten().copied().collect();
-    let limits = &space.robot.limits;
-    let bounds: Vec<(f64, f64)> = (0..6 * n).map(|k| limits[k % 6]).collect();
-    let config = |x: &[f64], k: usize| -> Joints {
-        if k == 0 {
-            start
-        } else if k == n + 1 {
-            end
-        } else {
-            std::array::from_fn(|j| x[6 * (k - 1) + j])
-        }
+    let problem = Problem {
+        space,
+        settings,
+        start,
+        end,
+        n,
+        ns,
     };
-    let unpack = |x: &[f64]| -> Vec<Joints> { (0..=n + 1).map(|k| config(x, k)).collect() };
-    // Constraint layout: per motion, `ns` interior samples (the first motion
-    // also checks its end point, a waypoint; the fixed ends need no check),
-    // then per motion the joint-step bound.
-    let cap = 0.05;
-    let evaluate = |x: &[f64]| -> Evaluation {
-        let p = unpack(x);
-        let mut objective = 0.0;
-        let mut prev = space.tcp(&p[0]);
-        let mut constraints = Vec::with_capacity((n + 1) * (ns + 2));
-        for (i, w) in p.windows(2).enumerate() {
-            for k in 1..=ns {
-                let s = k as f64 / (ns + 1) as f64;
-                let q = lerp(&w[0], &w[1], s);
-                let tcp = space.tcp(&q);
-                objective += (tcp - prev).norm();
-                prev = tcp;
-                // Towards the fixed end (a pre-cut pose that may just keep the
-                // clearance) the aim tapers to nothing.
-                let aim = if i == n {
-                    settings.aim * (1.0 - s)
-                } else {
-                    settings.aim
-                };
-                constraints.push(space.certificate_value(&q, cap) - aim);
-            }
-            let tcp = space.tcp(&w[1]);
-            objective += (tcp - prev).norm();
-            prev = tcp;
-            if i < n {
-                constraints.push(space.certificate_value(&w[1], cap) - settings.aim);
-            }
-        }
-        for w in p.windows(2) {
-            constraints.push(
-                settings.max_joint_step
-                    - (0..6)
-                        .map(|j| (w[1][j] - w[0][j]).abs())
-                        .fold(0.0, f64::max),
-            );
-        }
-        Evaluation {
-            x: x.to_vec(),
-            objective,
-            constraints,
-        }
-    };
-    let m = evaluate(&x0).constraints.len();
-    // COBYLA asks for the objective, then every constraint, at the same x:
-    // evaluate once, serve the constraints from the cache.
-    let last: RefCell<Option<Evaluation>> = RefCell::new(None);
-    let feasible: RefCell<Vec<Evaluation>> = RefCell::new(Vec::new());
-    let evals = std::cell::Cell::new(0usize);
-    let at = |x: &[f64]| -> Evaluation {
-        if let Some(e) = last.borrow().as_ref()
-            && e.x.as_slice() == x
-        {
-            return e.clone();
-        }
-        let e = evaluate(x);
-        *last.borrow_mut() = Some(e.clone());
-        e
-    };
-    let objective = |x: &[f64], _: &mut ()| -> f64 {
-        if term.expired() {
-            resume_unwind(Box::new(Expired));
-        }
-        evals.set(evals.get() + 1);
-        let e = at(x);
+    // The few shortest feasible evaluations, whichever solver made them.
+    let mut feasible: Vec<Evaluation> = Vec::new();
+    let mut keep = |e: &Evaluation| {
         if e.feasible() {
-            let mut f = feasible.borrow_mut();
-            // Keep the few shortest feasible evaluations.
-            f.push(e.clone());
-            f.sort_by(|a, b| a.objective.total_cmp(&b.objective));
-            f.truncate(8);
-        }
-        e.objective
-    };
-    let constraint_fns: Vec<Box<dyn Func<()> + '_>> = (0..m)
-        .map(|j| Box::new(move |x: &[f64], _: &mut ()| at(x).constraints[j]) as Box<dyn Func<()>>)
-        .collect();
-    let cons: Vec<&dyn Func<()>> = constraint_fns.iter().map(|c| c.as_ref()).collect();
-    // Stop when an iteration gains less than 0.1 mm (or 1e-6 relative).
-    let stop = StopTols {
-        ftol_rel: 1e-6,
-        ftol_abs: 1e-4,
-        ..StopTols::default()
-    };
-    let run = catch_unwind(AssertUnwindSafe(|| {
-        minimize(
-            objective,
-            &x0,
-            &bounds,
-            &cons,
-            (),
-            settings.max_evals,
-            RhoBeg::All(0.03),
-            Some(stop),
-        )
-    }));
-    let final_x = match run {
-        Err(payload) if payload.is::<Expired>() => {
-            return Err(OptimizeFailure::Budget(term.budget()));
-        }
-        Err(payload) => resume_unwind(payload),
-        Ok(Ok((_, x, _))) => x,
-        Ok(Err((cobyla::FailStatus::RoundoffLimited, x, _))) => x,
-        Ok(Err((status, _, _))) => {
-            return Err(OptimizeFailure::Solver(match status {
-                cobyla::FailStatus::Failure => SolverFailure::Failure,
-                cobyla::FailStatus::InvalidArgs => SolverFailure::InvalidArgs,
-                cobyla::FailStatus::OutOfMemory => SolverFailure::OutOfMemory,
-                cobyla::FailStatus::ForcedStop => SolverFailure::ForcedStop,
-                _ => SolverFailure::UnexpectedError,
-            }));
+            feasible.push(e.clone());
+            feasible.sort_by(|a, b| a.objective.total_cmp(&b.objective));
+            feasible.truncate(8);
         }
     };
-    // Candidates, shortest first: COBYLA's final point and the shortest
+    let (final_x, evaluations) = match settings.solver {
+        Solver::Cobyla => cobyla_solve(&problem, &x0, term, &mut keep)?,
+        Solver::Sqp => sqp_solve(&problem, &x0, term, &mut keep)?,
+    };
+    // Candidates, shortest first: the solver's final point and the shortest
     // feasible evaluations; the first the validator proves valid wins.
-    let mut candidates = feasible.into_inner();
-    let fin = evaluate(&final_x);
+    let mut candidates = feasible;
+    let fin = problem.evaluate(&final_x);
     candidates.push(fin.clone());
     candidates.sort_by(|a, b| a.objective.total_cmp(&b.objective));
     for c in &candidates {
-        let path = unpack(&c.x);
+        let path = problem.unpack(&c.x);
         if path.iter().all(|q| space.robot.within_limits(q)) && space.path_is_valid(&path) {
             let min_sampled_clearance = path
                 .windows(2)
@@ -356,14 +426,14 @@ pub fn optimize(
                 .fold(f64::INFINITY, f64::min);
             return Ok(Optimized {
                 path,
-                evaluations: evals.get(),
+                evaluations,
                 polyline_length: c.objective,
                 min_sampled_clearance,
             });
         }
     }
-    // Nothing proved valid: where COBYLA's final path falls shortest.
-    let path = unpack(&fin.x);
+    // Nothing proved valid: where the solver's final path falls shortest.
+    let path = problem.unpack(&fin.x);
     let (motion, clearance) = path
         .windows(2)
         .enumerate()
@@ -381,4 +451,511 @@ pub fn optimize(
         clearance_mm: clearance * 1000.0,
         required_mm: space.clearance * 1000.0,
     })
+}
+
+/// COBYLA from `x0`: its final point and the evaluations used; `keep` sees
+/// every evaluation.
+fn cobyla_solve(
+    problem: &Problem,
+    x0: &[f64],
+    term: &Termination,
+    keep: &mut dyn FnMut(&Evaluation),
+) -> Result<(Vec<f64>, usize), OptimizeFailure> {
+    let limits = &problem.space.robot.limits;
+    let bounds: Vec<(f64, f64)> = (0..x0.len()).map(|k| limits[k % 6]).collect();
+    let m = problem.evaluate(x0).constraints.len();
+    // COBYLA asks for the objective, then every constraint, at the same x:
+    // evaluate once, serve the constraints from the cache.
+    let last: RefCell<Option<Evaluation>> = RefCell::new(None);
+    let keep = RefCell::new(keep);
+    let evals = std::cell::Cell::new(0usize);
+    // The cached evaluation at `x` (evaluated first when `x` is new), read
+    // by `read` without copying it.
+    let at = |x: &[f64], read: &mut dyn FnMut(&Evaluation)| {
+        let mut cache = last.borrow_mut();
+        if !cache.as_ref().is_some_and(|e| e.x.as_slice() == x) {
+            *cache = Some(problem.evaluate(x));
+        }
+        read(cache.as_ref().expect("evaluated"));
+    };
+    let objective = |x: &[f64], _: &mut ()| -> f64 {
+        if term.expired() {
+            resume_unwind(Box::new(Expired));
+        }
+        evals.set(evals.get() + 1);
+        let mut objective = 0.0;
+        at(x, &mut |e| {
+            objective = e.objective;
+            (keep.borrow_mut())(e);
+        });
+        objective
+    };
+    let constraint_fns: Vec<Box<dyn Func<()> + '_>> = (0..m)
+        .map(|j| {
+            Box::new(move |x: &[f64], _: &mut ()| {
+                let mut c = 0.0;
+                at(x, &mut |e| c = e.constraints[j]);
+                c
+            }) as Box<dyn Func<()>>
+        })
+        .collect();
+    let cons: Vec<&dyn Func<()>> = constraint_fns.iter().map(|c| c.as_ref()).collect();
+    // Stop when an iteration gains less than 0.1 mm (or 1e-6 relative).
+    let stop = StopTols {
+        ftol_rel: 1e-6,
+        ftol_abs: 1e-4,
+        ..StopTols::default()
+    };
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        minimize(
+            objective,
+            x0,
+            &bounds,
+            &cons,
+            (),
+            problem.settings.max_evals,
+            RhoBeg::All(0.03),
+            Some(stop),
+        )
+    }));
+    match run {
+        Err(payload) if payload.is::<Expired>() => Err(OptimizeFailure::Budget(term.budget())),
+        Err(payload) => resume_unwind(payload),
+        Ok(Ok((_, x, _))) => Ok((x, evals.get())),
+        Ok(Err((cobyla::FailStatus::RoundoffLimited, x, _))) => Ok((x, evals.get())),
+        Ok(Err((status, _, _))) => Err(OptimizeFailure::Solver(match status {
+            cobyla::FailStatus::Failure => SolverFailure::Failure,
+            cobyla::FailStatus::InvalidArgs => SolverFailure::InvalidArgs,
+            cobyla::FailStatus::OutOfMemory => SolverFailure::OutOfMemory,
+            cobyla::FailStatus::ForcedStop => SolverFailure::ForcedStop,
+            _ => SolverFailure::UnexpectedError,
+        })),
+    }
+}
+
+/// Forward-difference step of the TCP Jacobians, rad.
+const FD_TCP: f64 = 1e-7;
+/// Forward-difference step of the clearance gradients, rad (the exact
+/// distances are accurate to 1e-10 m, so the gradients to ~1e-4).
+const FD_CLEARANCE: f64 = 1e-6;
+/// The cap of the forward differences' certificates above the value they
+/// differ from, m (see [`linearise`]).
+const FD_CAP: f64 = 1e-3;
+/// The SQP's first trust-region radius (largest joint change per step), rad.
+const SQP_RADIUS: f64 = 0.05;
+/// Its largest trust-region radius, rad.
+const SQP_MAX_RADIUS: f64 = 0.5;
+/// It stops when the model promises less than this improvement of the merit
+/// function, m.
+const SQP_PREDICTED_TOLERANCE: f64 = 1e-5;
+/// Linearisations kept per sample (the newest), see [`Cut`].
+const CUTS_PER_POINT: usize = 4;
+/// A linearisation is dropped when its sample has moved this far from
+/// where it was taken, rad.
+const CUT_REACH: f64 = 0.2;
+
+/// The violation of an evaluation: the largest shortfall of a constraint.
+fn violation(e: &Evaluation) -> f64 {
+    e.constraints.iter().fold(0.0, |v: f64, &c| v.max(-c))
+}
+
+/// A linearisation of a sample's clearance constraint, taken at the
+/// sample's configuration `at`: c(q) ≈ value + gradᵀ(q − at).
+///
+/// The clearance is the smallest of many distances (every part against
+/// every obstacle, every self-collision pair), smooth each but not their
+/// minimum: one gradient describes only the distance that is smallest where
+/// it was taken. Where a step makes another one the smallest, the sample is
+/// linearised again there, and both linearisations constrain the next steps
+/// (a cutting-plane bundle): together they model the minimum.
+#[derive(Debug, Clone)]
+struct Cut {
+    point: usize,
+    at: Joints,
+    value: f64,
+    grad: [f64; 6],
+}
+
+/// The SQP's model at a point: the length's regularised Gauss–Newton
+/// Hessian (row-major), its gradient, and the polyline points.
+struct Model {
+    hessian: Vec<f64>,
+    gradient: Vec<f64>,
+    points: Vec<Point>,
+}
+
+/// A trust-region SQP from `x0` with an exact ℓ∞ penalty (Fletcher's Sℓ∞QP):
+/// its final point and the evaluations used (a gradient counts as six, the
+/// forward differences of every sample); `keep` sees every evaluation.
+///
+/// Each iteration models the length by its Gauss–Newton Hessian through the
+/// TCP Jacobians (each polyline piece's |v| has Hessian (I − ûûᵀ)/|v|) and
+/// its gradient, linearises the clearance at every sample below the cap (by
+/// forward differences, with the bundle of [`Cut`]) and the joint steps
+/// (exactly), and solves the quadratic program for the step (d, ζ)
+/// minimising the model of length + μ·(largest violation), ζ the elastic
+/// violation, within a box trust region and the joint limits
+/// ([`crate::qp`]). The step is taken when the merit function falls by at
+/// least a tenth of what the model promised.
+fn sqp_solve(
+    problem: &Problem,
+    x0: &[f64],
+    term: &Termination,
+    keep: &mut dyn FnMut(&Evaluation),
+) -> Result<(Vec<f64>, usize), OptimizeFailure> {
+    use crate::qp::{Inequality, solve};
+    let space = problem.space;
+    let nv = x0.len();
+    if nv == 0 {
+        return Ok((Vec::new(), 0));
+    }
+    let limits = &space.robot.limits;
+    let step = problem.settings.max_joint_step;
+    let nz = nv + 1;
+    let unit = |i: usize, sign: f64| -> Vec<f64> {
+        let mut v = vec![0.0; nz];
+        v[i] = sign;
+        v
+    };
+    let mut mu = 100.0;
+    let mut x = x0.to_vec();
+    let mut e = problem.evaluate(&x);
+    keep(&e);
+    // Certificates computed, in units of one evaluation's.
+    let per_eval = e.constraints.len().max(1);
+    let mut certificates = per_eval;
+    let mut radius = SQP_RADIUS;
+    let mut model: Option<Model> = None;
+    let mut cuts: Vec<Cut> = Vec::new();
+    while certificates / per_eval < problem.settings.max_evals {
+        if term.expired() {
+            return Err(OptimizeFailure::Budget(term.budget()));
+        }
+        let phi = e.objective + mu * violation(&e);
+        if model.is_none() {
+            let m = sqp_model(problem, &x);
+            // The samples' own linearisations at x.
+            for (t, p) in m.points.iter().enumerate() {
+                if let Some(ci) = p.constraint {
+                    let value = e.constraints[ci] + p.aim;
+                    if value < CAP {
+                        cuts.push(linearise(space, t, p, e.constraints[ci]));
+                        certificates += 6;
+                    }
+                }
+            }
+            // The bundle: the newest few per sample, near where it is now.
+            let mut seen = vec![0usize; m.points.len()];
+            let mut kept: Vec<Cut> = Vec::new();
+            for c in cuts.drain(..).rev() {
+                let q = &m.points[c.point].q;
+                let far = (0..6).any(|j| (q[j] - c.at[j]).abs() > CUT_REACH);
+                if !far && seen[c.point] < CUTS_PER_POINT {
+                    seen[c.point] += 1;
+                    kept.push(c);
+                }
+            }
+            kept.reverse();
+            cuts = kept;
+            model = Some(m);
+        }
+        let m = model.as_ref().expect("built");
+        // The program in (d, ζ): G = [B 0; 0 1], a = [∇f, μ].
+        let mut gq = vec![0.0; nz * nz];
+        for i in 0..nv {
+            gq[i * nz..i * nz + nv].copy_from_slice(&m.hessian[i * nv..(i + 1) * nv]);
+        }
+        gq[nz * nz - 1] = 1.0;
+        let mut a = m.gradient.clone();
+        a.push(mu);
+        let mut cons: Vec<Inequality> = cuts
+            .iter()
+            .map(|c| {
+                let p = &m.points[c.point];
+                let mut normal = vec![0.0; nz];
+                for &(b, w) in p.blocks.iter().flatten() {
+                    for j in 0..6 {
+                        normal[6 * b + j] += w * c.grad[j];
+                    }
+                }
+                normal[nv] = 1.0;
+                let here = c.value + (0..6).map(|j| c.grad[j] * (p.q[j] - c.at[j])).sum::<f64>();
+                Inequality {
+                    normal,
+                    bound: -here,
+                }
+            })
+            .collect();
+        let n_cuts = cons.len();
+        cons.push(Inequality {
+            normal: unit(nv, 1.0),
+            bound: 0.0,
+        });
+        for i in 0..nv {
+            let (lo, hi) = limits[i % 6];
+            cons.push(Inequality {
+                normal: unit(i, 1.0),
+                bound: (-radius).max(lo - x[i]),
+            });
+            cons.push(Inequality {
+                normal: unit(i, -1.0),
+                bound: -radius.min(hi - x[i]),
+            });
+        }
+        // Joint steps: |Δw + Δd| ≤ step for every motion and joint.
+        let p = problem.unpack(&x);
+        for k in 0..=problem.n {
+            for j in 0..6 {
+                let dw = p[k + 1][j] - p[k][j];
+                let mut up = vec![0.0; nz];
+                if k >= 1 {
+                    up[6 * (k - 1) + j] = -1.0;
+                }
+                if k < problem.n {
+                    up[6 * k + j] = 1.0;
+                }
+                let mut down: Vec<f64> = up.iter().map(|v| -v).collect();
+                up[nv] = 1.0;
+                down[nv] = 1.0;
+                cons.push(Inequality {
+                    normal: up,
+                    bound: -step - dw,
+                });
+                cons.push(Inequality {
+                    normal: down,
+                    bound: dw - step,
+                });
+            }
+        }
+        let sol = match solve(&gq, &a, &cons) {
+            Ok(s) => s,
+            Err(_) => {
+                radius *= 0.25;
+                if radius < 1e-7 {
+                    break;
+                }
+                continue;
+            }
+        };
+        let d = &sol.x[..nv];
+        let zeta = sol.x[nv].max(0.0);
+        let quad: f64 = (0..nv)
+            .map(|i| d[i] * (0..nv).map(|k| m.hessian[i * nv + k] * d[k]).sum::<f64>())
+            .sum();
+        let lin_f: f64 = m.gradient.iter().zip(d).map(|(a, b)| a * b).sum();
+        let predicted = phi - (e.objective + lin_f + 0.5 * quad + mu * zeta);
+        let lagrange: f64 = sol.multipliers[..n_cuts].iter().sum();
+        if zeta <= 1e-12 && lagrange > 0.5 * mu {
+            mu = 2.0 * lagrange;
+        }
+        if predicted < SQP_PREDICTED_TOLERANCE {
+            break;
+        }
+        let trial: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + b).collect();
+        let et = problem.evaluate(&trial);
+        certificates += per_eval;
+        keep(&et);
+        let actual = phi - (et.objective + mu * violation(&et));
+        let rho = actual / predicted;
+        let longest = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if rho >= 0.1 {
+            x = trial;
+            e = et;
+            model = None;
+        } else {
+            // Where the trial fell short of its linearisations, linearise
+            // again at the trial point (another distance became the
+            // smallest there).
+            let trial_points = problem.points(&trial);
+            for (t, tp) in trial_points.iter().enumerate() {
+                let Some(ci) = tp.constraint else { continue };
+                let c = et.constraints[ci];
+                if c + tp.aim >= CAP {
+                    continue;
+                }
+                let predicted_c = cons[..n_cuts]
+                    .iter()
+                    .zip(&cuts)
+                    .filter(|(_, cut)| cut.point == t)
+                    .map(|(row, _)| {
+                        row.normal[..nv]
+                            .iter()
+                            .zip(d)
+                            .map(|(a, b)| a * b)
+                            .sum::<f64>()
+                            - row.bound
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if c < predicted_c - 1e-7 && c < 0.01 {
+                    cuts.push(linearise(space, t, tp, c));
+                    certificates += 6;
+                }
+            }
+        }
+        if rho < 0.25 {
+            radius = 0.25 * longest;
+        } else if rho > 0.75 && longest >= 0.9 * radius {
+            radius = (2.0 * radius).min(SQP_MAX_RADIUS);
+        }
+        if radius < 1e-7 {
+            break;
+        }
+    }
+    Ok((x, certificates / per_eval))
+}
+
+/// The linearisation of point `t`'s constraint (value `c`) by forward
+/// differences at its configuration.
+fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64) -> Cut {
+    let value = c + p.aim;
+    let grad = std::array::from_fn(|j| {
+        let mut q = p.q;
+        q[j] += FD_CLEARANCE;
+        // A step of FD_CLEARANCE moves no point of the arm by more than
+        // ~1e-5 m, so the value stays far below this cap, which lets the
+        // distance queries prune more.
+        (space.certificate_value(&q, value + FD_CAP) - value) / FD_CLEARANCE
+    });
+    Cut {
+        point: t,
+        at: p.q,
+        value: c,
+        grad,
+    }
+}
+
+/// The SQP's model of the length at `x` (see [`Model`]).
+fn sqp_model(problem: &Problem, x: &[f64]) -> Model {
+    let space = problem.space;
+    let nv = x.len();
+    let points = problem.points(x);
+    let tcp: Vec<Vec3> = points.iter().map(|p| space.tcp(&p.q)).collect();
+    // TCP Jacobians (3 × 6, by column) at the points that move.
+    let jac: Vec<Option<[Vec3; 6]>> = points
+        .iter()
+        .zip(&tcp)
+        .map(|(p, t)| {
+            p.blocks.iter().any(Option::is_some).then(|| {
+                std::array::from_fn(|j| {
+                    let mut q = p.q;
+                    q[j] += FD_TCP;
+                    (space.tcp(&q) - t) / FD_TCP
+                })
+            })
+        })
+        .collect();
+    let mut gradient = vec![0.0; nv];
+    let mut hessian = vec![0.0; nv * nv];
+    let moves = |t: usize| -> Vec<(usize, f64, &[Vec3; 6])> {
+        match &jac[t] {
+            Some(jt) => points[t]
+                .blocks
+                .iter()
+                .flatten()
+                .map(|&(b, w)| (b, w, jt))
+                .collect(),
+            None => Vec::new(),
+        }
+    };
+    for k in 0..points.len() - 1 {
+        let v = tcp[k + 1] - tcp[k];
+        let len = v.norm();
+        if len < 1e-9 {
+            continue;
+        }
+        let u = v / len;
+        // ∂|v|/∂p_{k+1} = û, ∂|v|/∂p_k = −û; ∂²|v| = (I − ûûᵀ)/|v|.
+        let mut parts: Vec<(usize, f64, &[Vec3; 6])> = moves(k + 1);
+        parts.extend(moves(k).into_iter().map(|(b, w, j)| (b, -w, j)));
+        let m = (nalgebra::Matrix3::identity() - u * u.transpose()) / len;
+        for &(b, w, j) in &parts {
+            for c in 0..6 {
+                gradient[6 * b + c] += w * u.dot(&j[c]);
+            }
+        }
+        for &(ba, wa, ja) in &parts {
+            let mj: [Vec3; 6] = std::array::from_fn(|c| m * ja[c]);
+            for &(bb, wb, jb) in &parts {
+                for r in 0..6 {
+                    for c in 0..6 {
+                        hessian[(6 * ba + r) * nv + 6 * bb + c] += wa * wb * mj[r].dot(&jb[c]);
+                    }
+                }
+            }
+        }
+    }
+    let mean = (0..nv).map(|i| hessian[i * nv + i]).sum::<f64>() / nv as f64;
+    let reg = 1e-3 * mean.max(1e-6);
+    for i in 0..nv {
+        hessian[i * nv + i] += reg;
+    }
+    Model {
+        hessian,
+        gradient,
+        points,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinoplan_geom::{ObstacleSet, Shape, Sphere};
+    use kinoplan_ur5::Robot;
+    use proptest::prelude::*;
+
+    fn robot() -> Robot {
+        Robot::from_toml_str("ur5e.toml", include_str!("../../../../configs/ur5e.toml")).unwrap()
+    }
+
+    /// A start, an end and three waypoints within ±0.5 rad of the robot's
+    /// home, and a finite-difference direction.
+    fn case() -> impl Strategy<Value = ([f64; 6], [f64; 6], Vec<f64>, usize)> {
+        (
+            proptest::array::uniform6(-0.5..0.5f64),
+            proptest::array::uniform6(-0.5..0.5f64),
+            proptest::collection::vec(-0.5..0.5f64, 18),
+            0usize..18,
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// The SQP's length gradient (through the TCP Jacobians at every
+        /// polyline point) equals central differences of the objective, and
+        /// its Gauss–Newton Hessian is symmetric with a positive diagonal.
+        /// Fails when a point's Jacobian is missing (the first motion's
+        /// samples hang on the second configuration only) or a sign is off.
+        #[test]
+        fn the_length_model_matches_the_objective((s, t, dx, k) in case()) {
+            let robot = robot();
+            let obstacles = ObstacleSet::new(
+                vec![Shape::Sphere(Sphere { center: Vec3::new(0.5, 0.5, 0.5), radius: 0.05 })],
+                None,
+            );
+            let space = ArmSpace::new(&robot, &obstacles, None, 0.005);
+            let settings = OptimizeSettings::default();
+            let home = robot.home;
+            let start: Joints = std::array::from_fn(|j| home[j] + s[j]);
+            let end: Joints = std::array::from_fn(|j| home[j] + t[j]);
+            let problem = Problem { space: &space, settings: &settings, start, end, n: 3, ns: 5 };
+            let x: Vec<f64> = (0..18).map(|i| home[i % 6] + dx[i]).collect();
+            let model = sqp_model(&problem, &x);
+            let h = 1e-6;
+            let mut up = x.clone();
+            up[k] += h;
+            let mut down = x.clone();
+            down[k] -= h;
+            let fd = (problem.evaluate(&up).objective - problem.evaluate(&down).objective) / (2.0 * h);
+            prop_assert!((model.gradient[k] - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
+                "gradient {} against {}", model.gradient[k], fd);
+            for i in 0..18 {
+                prop_assert!(model.hessian[i * 18 + i] > 0.0);
+                for j in 0..18 {
+                    let (a, b) = (model.hessian[i * 18 + j], model.hessian[j * 18 + i]);
+                    prop_assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()));
+                }
+            }
+        }
+    }
 }

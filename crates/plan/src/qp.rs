@@ -1,0 +1,379 @@
+//! A dense, strictly convex quadratic program solver: Goldfarb and Idnani's
+//! dual active-set method (D. Goldfarb, A. Idnani, "A numerically stable dual
+//! method for solving strictly convex quadratic programs", Mathematical
+//! Programming 27, 1983), written from the paper for the small programs of
+//! the arm's SQP optimiser (tens of variables, around a hundred constraints).
+//!
+//! The program is
+//!
+//! ```text
+//! minimise  ½ xᵀ G x + aᵀ x   subject to  cᵢᵀ x ≥ bᵢ,  i = 1..m,
+//! ```
+//!
+//! with G symmetric positive definite. The method starts from the
+//! unconstrained minimum −G⁻¹a and adds the most violated constraint at a
+//! time, dropping active ones whose multiplier would turn negative, so every
+//! iterate is optimal for the constraints it holds (dual feasible) and the
+//! first primal-feasible one is the solution. The active set is kept through
+//! J = L⁻ᵀQ (G = LLᵀ) and an upper triangular R with J₁ᵀN = R, J₂ᵀN = 0 for
+//! the active normals N, updated by Givens rotations.
+
+use std::fmt;
+
+/// Why [`solve`] found no solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpError {
+    /// G is not (numerically) positive definite.
+    NotPositiveDefinite,
+    /// The constraints admit no point.
+    Infeasible,
+    /// The active-set iterations did not settle within their bound (a
+    /// degenerate program cycling on round-off).
+    NoConvergence,
+}
+
+impl fmt::Display for QpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::NotPositiveDefinite => "the quadratic term is not positive definite",
+            Self::Infeasible => "the constraints are inconsistent",
+            Self::NoConvergence => "the active set did not settle",
+        })
+    }
+}
+
+impl std::error::Error for QpError {}
+
+/// The solution of a quadratic program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSolution {
+    /// The minimiser.
+    pub x: Vec<f64>,
+    /// The multiplier of every constraint, in the order given (zero for the
+    /// inactive ones): G x + a = Σ λᵢ cᵢ, λ ≥ 0.
+    pub multipliers: Vec<f64>,
+}
+
+/// A linear inequality cᵀx ≥ b.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inequality {
+    /// The normal c (as many entries as variables).
+    pub normal: Vec<f64>,
+    /// The bound b.
+    pub bound: f64,
+}
+
+/// Solve the program of the module documentation: `g` is G row-major
+/// (n × n), `a` the linear term (n), `constraints` the inequalities.
+pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolution, QpError> {
+    let n = a.len();
+    assert_eq!(g.len(), n * n, "G is n × n");
+    let m = constraints.len();
+    // G = L Lᵀ; J = L⁻ᵀ (upper triangular), so that G⁻¹ = J Jᵀ.
+    let l = cholesky(g, n).ok_or(QpError::NotPositiveDefinite)?;
+    let mut j = vec![0.0; n * n]; // column-major: column k at j[k*n..(k+1)*n]
+    for k in 0..n {
+        // Solve Lᵀ y = e_k (back substitution): column k of L⁻ᵀ.
+        let col = &mut j[k * n..(k + 1) * n];
+        for i in (0..n).rev() {
+            let mut s = if i == k { 1.0 } else { 0.0 };
+            for r in i + 1..n {
+                s -= l[r * n + i] * col[r];
+            }
+            col[i] = s / l[i * n + i];
+        }
+    }
+    // x = −G⁻¹ a = −J (Jᵀ a).
+    let mut x = vec![0.0; n];
+    {
+        let jta: Vec<f64> = (0..n).map(|k| dot(&j[k * n..(k + 1) * n], a)).collect();
+        for (k, &v) in jta.iter().enumerate() {
+            axpy(&mut x, -v, &j[k * n..(k + 1) * n]);
+        }
+    }
+    let scale: Vec<f64> = constraints
+        .iter()
+        .map(|c| norm(&c.normal).max(f64::MIN_POSITIVE))
+        .collect();
+    let tol = 1e-12;
+    // Active set: constraint indices, multipliers, and R (column-major,
+    // column k holds its k+1 leading entries at r[k*n..]).
+    let mut active: Vec<usize> = Vec::with_capacity(n);
+    let mut u: Vec<f64> = Vec::with_capacity(n);
+    let mut r = vec![0.0; n * n];
+    let mut d = vec![0.0; n];
+    let mut z = vec![0.0; n];
+    let mut rv = vec![0.0; n];
+    let max_steps = 10 * (m + n) + 100;
+    let mut steps = 0;
+    loop {
+        // Step 1: the most violated constraint (relative to its normal).
+        let mut p = None;
+        let mut worst = -tol;
+        for (i, c) in constraints.iter().enumerate() {
+            if active.contains(&i) {
+                continue;
+            }
+            let s = (dot(&c.normal, &x) - c.bound) / scale[i];
+            if s < worst {
+                worst = s;
+                p = Some(i);
+            }
+        }
+        let Some(p) = p else {
+            let mut multipliers = vec![0.0; m];
+            for (k, &i) in active.iter().enumerate() {
+                multipliers[i] = u[k];
+            }
+            return Ok(QpSolution { x, multipliers });
+        };
+        let np = &constraints[p].normal;
+        let mut up = 0.0; // the multiplier of p while it is being added
+        // Step 2: move towards satisfying p, dropping constraints as needed.
+        loop {
+            steps += 1;
+            if steps > max_steps {
+                return Err(QpError::NoConvergence);
+            }
+            let q = active.len();
+            for k in 0..n {
+                d[k] = dot(&j[k * n..(k + 1) * n], np);
+            }
+            // z = J₂ d₂ (the primal direction), r = R⁻¹ d₁ (the dual one).
+            z.iter_mut().for_each(|v| *v = 0.0);
+            for k in q..n {
+                axpy(&mut z, d[k], &j[k * n..(k + 1) * n]);
+            }
+            for i in (0..q).rev() {
+                let mut s = d[i];
+                for k in i + 1..q {
+                    s -= r[k * n + i] * rv[k];
+                }
+                rv[i] = s / r[i * n + i];
+            }
+            // Partial step: the first active multiplier to reach zero.
+            let mut t1 = f64::INFINITY;
+            let mut drop = None;
+            for k in 0..q {
+                if rv[k] > 0.0 {
+                    let t = u[k] / rv[k];
+                    if t < t1 {
+                        t1 = t;
+                        drop = Some(k);
+                    }
+                }
+            }
+            // Full step: p becomes satisfied.
+            let zn = dot(&z, np);
+            let s = dot(np, &x) - constraints[p].bound;
+            let t2 = if norm(&z) <= 1e-14 * scale[p] || zn <= 0.0 {
+                f64::INFINITY
+            } else {
+                -s / zn
+            };
+            let t = t1.min(t2);
+            if t.is_infinite() {
+                return Err(QpError::Infeasible);
+            }
+            for k in 0..q {
+                u[k] -= t * rv[k];
+            }
+            up += t;
+            if t2.is_finite() {
+                axpy(&mut x, t, &z);
+            }
+            if t2 <= t1 {
+                // Add p: rotate d's tail into d[q], applying the rotations to
+                // J's columns; R gains the column d[0..=q].
+                for k in (q + 1..n).rev() {
+                    if d[k] == 0.0 {
+                        continue;
+                    }
+                    let h = d[k - 1].hypot(d[k]);
+                    let (c, sn) = (d[k - 1] / h, d[k] / h);
+                    d[k - 1] = h;
+                    d[k] = 0.0;
+                    rotate_columns(&mut j, n, k - 1, k, c, sn);
+                }
+                if d[q].abs() <= 1e-14 * scale[p] {
+                    // p is (numerically) dependent on the active normals.
+                    return Err(QpError::Infeasible);
+                }
+                r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+                active.push(p);
+                u.push(up);
+                break;
+            }
+            // Drop the active constraint whose multiplier reached zero, and
+            // restore R's triangle (rows k, k+1 rotated, with J's columns).
+            let l = drop.expect("a partial step drops a constraint");
+            active.remove(l);
+            u.remove(l);
+            for k in l..q - 1 {
+                let src = (k + 1) * n;
+                r.copy_within(src..src + k + 2, k * n);
+            }
+            for k in l..q - 1 {
+                let a0 = r[k * n + k];
+                let b0 = r[k * n + k + 1];
+                if b0 == 0.0 {
+                    continue;
+                }
+                let h = a0.hypot(b0);
+                let (c, sn) = (a0 / h, b0 / h);
+                for col in k..q - 1 {
+                    let (ra, rb) = (r[col * n + k], r[col * n + k + 1]);
+                    r[col * n + k] = c * ra + sn * rb;
+                    r[col * n + k + 1] = -sn * ra + c * rb;
+                }
+                rotate_columns(&mut j, n, k, k + 1, c, sn);
+            }
+        }
+    }
+}
+
+/// Columns i, k of the column-major n × n matrix `j` become
+/// (c·Jᵢ + s·Jₖ, −s·Jᵢ + c·Jₖ).
+fn rotate_columns(j: &mut [f64], n: usize, i: usize, k: usize, c: f64, s: f64) {
+    for row in 0..n {
+        let (a, b) = (j[i * n + row], j[k * n + row]);
+        j[i * n + row] = c * a + s * b;
+        j[k * n + row] = -s * a + c * b;
+    }
+}
+
+/// The lower triangular Cholesky factor of the row-major n × n `g`, or
+/// `None` when `g` is not positive definite.
+fn cholesky(g: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for k in 0..=i {
+            let mut s = g[i * n + k];
+            for p in 0..k {
+                s -= l[i * n + p] * l[k * n + p];
+            }
+            if i == k {
+                if s.is_nan() || s <= 0.0 || s.is_infinite() {
+                    return None;
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + k] = s / l[k * n + k];
+            }
+        }
+    }
+    Some(l)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn ineq(normal: &[f64], bound: f64) -> Inequality {
+        Inequality {
+            normal: normal.to_vec(),
+            bound,
+        }
+    }
+
+    #[test]
+    fn solves_a_small_program_by_hand() {
+        // min ½(x² + y²) + x  s.t.  x + 2y ≥ 1: x = -0.6, y = 0.8, λ = 0.4.
+        let s = solve(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[1.0, 0.0],
+            &[ineq(&[1.0, 2.0], 1.0)],
+        )
+        .unwrap();
+        assert!((s.x[0] + 0.6).abs() < 1e-12 && (s.x[1] - 0.8).abs() < 1e-12);
+        assert!((s.multipliers[0] - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reports_inconsistent_constraints() {
+        let c = [ineq(&[1.0, 0.0], 1.0), ineq(&[-1.0, 0.0], 0.0)];
+        assert_eq!(
+            solve(&[1.0, 0.0, 0.0, 1.0], &[0.0, 0.0], &c),
+            Err(QpError::Infeasible)
+        );
+        assert_eq!(
+            solve(&[1.0, 2.0, 2.0, 1.0], &[0.0, 0.0], &[]),
+            Err(QpError::NotPositiveDefinite)
+        );
+    }
+
+    /// A random program: G = MᵀM + I, constraints through a known feasible
+    /// point so the program is feasible.
+    fn program() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<Inequality>)> {
+        (1usize..9, 0usize..25).prop_flat_map(|(n, m)| {
+            (
+                proptest::collection::vec(-2.0..2.0f64, n * n),
+                proptest::collection::vec(-3.0..3.0f64, n),
+                proptest::collection::vec(-3.0..3.0f64, n),
+                proptest::collection::vec(
+                    (proptest::collection::vec(-1.0..1.0f64, n), 0.0..2.0f64),
+                    m,
+                ),
+            )
+                .prop_map(move |(mm, a, x0, cs)| {
+                    let mut g = vec![0.0; n * n];
+                    for i in 0..n {
+                        for k in 0..n {
+                            g[i * n + k] =
+                                (0..n).map(|p| mm[p * n + i] * mm[p * n + k]).sum::<f64>()
+                                    + if i == k { 1.0 } else { 0.0 };
+                        }
+                    }
+                    let cons = cs
+                        .into_iter()
+                        .map(|(c, slack)| {
+                            let b = dot(&c, &x0) - slack;
+                            Inequality {
+                                normal: c,
+                                bound: b,
+                            }
+                        })
+                        .collect();
+                    (n, g, a, cons)
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// The solution satisfies the KKT conditions, which for a strictly
+        /// convex program characterise the unique minimiser: primal and dual
+        /// feasibility, stationarity and complementary slackness.
+        #[test]
+        fn solutions_satisfy_the_kkt_conditions((n, g, a, cons) in program()) {
+            let s = solve(&g, &a, &cons).unwrap();
+            for (c, &l) in cons.iter().zip(&s.multipliers) {
+                let slack = dot(&c.normal, &s.x) - c.bound;
+                prop_assert!(slack >= -1e-8, "violated by {slack}");
+                prop_assert!(l >= -1e-10, "negative multiplier {l}");
+                prop_assert!((l * slack).abs() <= 1e-7, "complementarity {l} × {slack}");
+            }
+            for i in 0..n {
+                let grad = (0..n).map(|k| g[i * n + k] * s.x[k]).sum::<f64>() + a[i];
+                let pull: f64 = cons.iter().zip(&s.multipliers).map(|(c, l)| l * c.normal[i]).sum();
+                prop_assert!((grad - pull).abs() <= 1e-7 * (1.0 + grad.abs()), "stationarity {grad} vs {pull}");
+            }
+        }
+    }
+}

@@ -1,0 +1,76 @@
+//! The optimiser's two solvers on the shipped tree, through the study as
+//! `planarm prune --method optimize` runs them: the SQP pushes the smoothed
+//! RRT path out to the 60 mm clearance on most seeds of the branches where
+//! COBYLA rarely can (3, 7, 9: COBYLA's result there mostly comes from the
+//! RRT-Connect restoration), and where both optimise the smoothed path the
+//! SQP's is as short.
+
+mod common;
+
+use common::World;
+use kinoplan_plan::arm::optimize::Solver;
+use kinoplan_study::prune::{
+    Method, MethodOutcome, OptimizeStart, StudyOptions, prepare_branch, run_trials,
+};
+
+/// The optimiser's outcomes on branch `id`, seeds 1..=seeds, with `solver`.
+fn outcomes(w: &mut World, id: u32, solver: Solver, seeds: usize) -> Vec<MethodOutcome> {
+    w.scene.planner.optimize_solver = solver;
+    // Count budgets only, so that the machine's load cannot change a result.
+    w.scene.planner.time_limit = std::time::Duration::from_secs(1_000_000);
+    let options = StudyOptions::defaults(&w.scene, &w.robot);
+    let prepared = prepare_branch(&w.scene, &w.robot, id, &options);
+    let s = run_trials(
+        &w.scene,
+        &w.robot,
+        &prepared,
+        &[Method::Optimize],
+        seeds,
+        1,
+        &options,
+    );
+    s.trials.into_iter().flatten().collect()
+}
+
+fn from_smoothed(o: &[MethodOutcome]) -> usize {
+    o.iter()
+        .filter(|m| m.success && m.optimize_start == Some(OptimizeStart::Smoothed))
+        .count()
+}
+
+/// On branches 3, 7 and 9 the smoothed RRT path passes within 60 mm of
+/// other branches; over seeds 1–6 COBYLA pushes it out in 2 of the 18 trials
+/// (`planarm prune --branches 3,7,9 --method optimize` with `optimize_solver
+/// = "cobyla"`, seed by seed), the SQP in 11. Every trial succeeds either
+/// way (the RRT-Connect restoration), so the test asks for the start.
+#[test]
+fn sqp_reaches_the_clearance_from_the_smoothed_path_on_most_seeds() {
+    let mut w = World::new();
+    let mut smoothed = 0;
+    for id in [3, 7, 9] {
+        let sqp = outcomes(&mut w, id, Solver::Sqp, 6);
+        assert!(sqp.iter().all(|m| m.success), "branch {id}: the SQP failed");
+        smoothed += from_smoothed(&sqp);
+    }
+    assert!(smoothed >= 9, "from the smoothed path in {smoothed} of 18");
+}
+
+#[test]
+fn sqp_is_as_short_as_cobyla_where_both_optimise_the_smoothed_path() {
+    let mut w = World::new();
+    for id in [2, 6] {
+        let sqp = outcomes(&mut w, id, Solver::Sqp, 3);
+        let cobyla = outcomes(&mut w, id, Solver::Cobyla, 3);
+        for (s, c) in sqp.iter().zip(&cobyla) {
+            assert!(s.success && c.success);
+            assert_eq!(s.optimize_start, Some(OptimizeStart::Smoothed));
+            assert_eq!(c.optimize_start, Some(OptimizeStart::Smoothed));
+            assert!(
+                s.path_length_mm <= c.path_length_mm * 1.005,
+                "branch {id}: SQP {:.1} mm against COBYLA {:.1} mm",
+                s.path_length_mm,
+                c.path_length_mm
+            );
+        }
+    }
+}
