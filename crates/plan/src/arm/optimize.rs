@@ -170,7 +170,8 @@ pub enum SolverFailure {
 pub struct Optimized {
     /// start → waypoints → end, every motion proved valid.
     pub path: Vec<Joints>,
-    /// Objective evaluations used.
+    /// Evaluations used (the SQP counts its gradients as the certificates
+    /// they compute over one evaluation's, see [`OptimizeSettings::max_evals`]).
     pub evaluations: usize,
     /// The objective: the TCP polyline through the waypoints and the
     /// sampled points, m.
