@@ -219,6 +219,8 @@ struct Evaluation {
     x: Vec<f64>,
     objective: f64,
     constraints: Vec<f64>,
+    /// The TCP at every point of [`Problem::points`].
+    tcp: Vec<Vec3>,
 }
 
 impl Evaluation {
@@ -281,49 +283,38 @@ impl Problem<'_> {
         }
     }
 
-    /// The objective and every constraint at `x`. Constraint layout: per
-    /// motion, `ns` interior samples (the first motion also checks its end
-    /// point, a waypoint; the fixed ends need no check), then per motion the
+    /// The objective and every constraint at `x`: the TCP polyline through
+    /// [`Problem::points`], their constraints in order, then per motion the
     /// joint-step bound.
     fn evaluate(&self, x: &[f64]) -> Evaluation {
-        let (n, ns, space) = (self.n, self.ns, self.space);
-        let p = self.unpack(x);
-        let mut objective = 0.0;
-        let mut prev = space.tcp(&p[0]);
-        let mut constraints = Vec::with_capacity((n + 1) * (ns + 2));
-        for (i, w) in p.windows(2).enumerate() {
-            for k in 1..=ns {
-                let s = k as f64 / (ns + 1) as f64;
-                let q = lerp(&w[0], &w[1], s);
-                let tcp = space.tcp(&q);
-                objective += (tcp - prev).norm();
-                prev = tcp;
-                constraints.push(space.certificate_value(&q, CAP) - self.aim(i, s));
-            }
-            let tcp = space.tcp(&w[1]);
-            objective += (tcp - prev).norm();
-            prev = tcp;
-            if i < n {
-                constraints.push(space.certificate_value(&w[1], CAP) - self.settings.aim);
-            }
-        }
-        for w in p.windows(2) {
-            constraints.push(
+        let space = self.space;
+        let points = self.points(x);
+        let tcp: Vec<Vec3> = points.iter().map(|p| space.tcp(&p.q)).collect();
+        let objective = tcp.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        let steps = self.unpack(x);
+        let constraints = points
+            .iter()
+            .filter(|p| p.constraint.is_some())
+            .map(|p| space.certificate_value(&p.q, CAP) - p.aim)
+            .chain(steps.windows(2).map(|w| {
                 self.settings.max_joint_step
                     - (0..6)
                         .map(|j| (w[1][j] - w[0][j]).abs())
-                        .fold(0.0, f64::max),
-            );
-        }
+                        .fold(0.0, f64::max)
+            }))
+            .collect();
         Evaluation {
             x: x.to_vec(),
             objective,
             constraints,
+            tcp,
         }
     }
 
-    /// The objective's polyline points at `x`, in order (the same points and
-    /// constraint indices as [`Problem::evaluate`]).
+    /// The objective's polyline points at `x`, in order: the start, then per
+    /// motion its `ns` interior samples and its end. Every sample and every
+    /// waypoint has a constraint (indices in order); the fixed ends need
+    /// none.
     fn points(&self, x: &[f64]) -> Vec<Point> {
         let (n, ns) = (self.n, self.ns);
         let p = self.unpack(x);
@@ -634,7 +625,7 @@ fn sqp_solve(
         }
         let phi = e.objective + mu * violation(&e);
         if model.is_none() {
-            let m = sqp_model(problem, &x);
+            let m = sqp_model(problem, &x, &e.tcp);
             // The samples' own linearisations at x.
             for (t, p) in m.points.iter().enumerate() {
                 if let Some(ci) = p.constraint {
@@ -825,16 +816,16 @@ fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64) -> Cut {
     }
 }
 
-/// The SQP's model of the length at `x` (see [`Model`]).
-fn sqp_model(problem: &Problem, x: &[f64]) -> Model {
+/// The SQP's model of the length at `x`, whose evaluation found the TCP
+/// at `tcp` (see [`Model`]).
+fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3]) -> Model {
     let space = problem.space;
     let nv = x.len();
     let points = problem.points(x);
-    let tcp: Vec<Vec3> = points.iter().map(|p| space.tcp(&p.q)).collect();
     // TCP Jacobians (3 × 6, by column) at the points that move.
     let jac: Vec<Option<[Vec3; 6]>> = points
         .iter()
-        .zip(&tcp)
+        .zip(tcp)
         .map(|(p, t)| {
             p.blocks.iter().any(Option::is_some).then(|| {
                 std::array::from_fn(|j| {
@@ -941,7 +932,7 @@ mod tests {
             let end: Joints = std::array::from_fn(|j| home[j] + t[j]);
             let problem = Problem { space: &space, settings: &settings, start, end, n: 3, ns: 5 };
             let x: Vec<f64> = (0..18).map(|i| home[i % 6] + dx[i]).collect();
-            let model = sqp_model(&problem, &x);
+            let model = sqp_model(&problem, &x, &problem.evaluate(&x).tcp);
             let h = 1e-6;
             let mut up = x.clone();
             up[k] += h;
