@@ -1,8 +1,9 @@
-//! A dense, strictly convex quadratic program solver: Goldfarb and Idnani's
-//! dual active-set method (D. Goldfarb, A. Idnani, "A numerically stable dual
-//! method for solving strictly convex quadratic programs", Mathematical
-//! Programming 27, 1983), written from the paper for the small programs of
-//! the arm's SQP optimiser (tens of variables, around a hundred constraints).
+//! A strictly convex quadratic program solver (dense G, sparse constraint
+//! normals): Goldfarb and Idnani's dual active-set method (D. Goldfarb,
+//! A. Idnani, "A numerically stable dual method for solving strictly convex
+//! quadratic programs", Mathematical Programming 27, 1983), written from the
+//! paper for the small programs of the arm's SQP optimiser (tens of
+//! variables, a few hundred constraints of a few nonzeros each).
 //!
 //! The program is
 //!
@@ -54,13 +55,40 @@ pub struct QpSolution {
     pub multipliers: Vec<f64>,
 }
 
-/// A linear inequality cᵀx ≥ b.
+/// A linear inequality cᵀx ≥ b, its normal c stored sparse: the SQP's rows
+/// touch one or two waypoints of many (a cut has 13 nonzeros of ~50, a
+/// bound one), so the solver's scans and products cost what the nonzeros
+/// cost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inequality {
-    /// The normal c (as many entries as variables).
-    pub normal: Vec<f64>,
+    /// The normal's entries that may be nonzero, as (variable index,
+    /// coefficient), indices strictly ascending and below the number of
+    /// variables; the others are zero.
+    pub terms: Vec<(usize, f64)>,
     /// The bound b.
     pub bound: f64,
+}
+
+impl Inequality {
+    /// The inequality `normal`ᵀx ≥ `bound` from a dense normal (its zero
+    /// entries dropped).
+    pub fn dense(normal: &[f64], bound: f64) -> Self {
+        Self {
+            terms: normal
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v != 0.0)
+                .map(|(i, &v)| (i, v))
+                .collect(),
+            bound,
+        }
+    }
+
+    /// cᵀv. The nonzeros are summed in index order, so the value equals the
+    /// dense product's (its zero terms add nothing).
+    pub fn dot(&self, v: &[f64]) -> f64 {
+        self.terms.iter().map(|&(i, c)| c * v[i]).sum()
+    }
 }
 
 /// Solve the program of the module documentation: `g` is G row-major
@@ -69,6 +97,13 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
     let n = a.len();
     assert_eq!(g.len(), n * n, "G is n × n");
     let m = constraints.len();
+    assert!(
+        constraints
+            .iter()
+            .all(|c| c.terms.windows(2).all(|w| w[0].0 < w[1].0)
+                && c.terms.last().is_none_or(|t| t.0 < n)),
+        "terms ascending, below n"
+    );
     // G = L Lᵀ; J = L⁻ᵀ (upper triangular), so that G⁻¹ = J Jᵀ.
     let l = cholesky(g, n).ok_or(QpError::NotPositiveDefinite)?;
     let mut j = vec![0.0; n * n]; // column-major: column k at j[k*n..(k+1)*n]
@@ -93,12 +128,20 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
     }
     let scale: Vec<f64> = constraints
         .iter()
-        .map(|c| norm(&c.normal).max(f64::MIN_POSITIVE))
+        .map(|c| {
+            c.terms
+                .iter()
+                .map(|t| t.1 * t.1)
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE)
+        })
         .collect();
     let tol = 1e-12;
     // Active set: constraint indices, multipliers, and R (column-major,
     // column k holds its k+1 leading entries at r[k*n..]).
     let mut active: Vec<usize> = Vec::with_capacity(n);
+    let mut is_active = vec![false; m];
     let mut u: Vec<f64> = Vec::with_capacity(n);
     let mut r = vec![0.0; n * n];
     let mut d = vec![0.0; n];
@@ -111,10 +154,15 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
         let mut p = None;
         let mut worst = -tol;
         for (i, c) in constraints.iter().enumerate() {
-            if active.contains(&i) {
+            if is_active[i] {
                 continue;
             }
-            let s = (dot(&c.normal, &x) - c.bound) / scale[i];
+            // Satisfied constraints (most of them) skip the division.
+            let v = c.dot(&x) - c.bound;
+            if v >= 0.0 {
+                continue;
+            }
+            let s = v / scale[i];
             if s < worst {
                 worst = s;
                 p = Some(i);
@@ -127,7 +175,7 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
             }
             return Ok(QpSolution { x, multipliers });
         };
-        let np = &constraints[p].normal;
+        let np = &constraints[p];
         let mut up = 0.0; // the multiplier of p while it is being added
         // Step 2: move towards satisfying p, dropping constraints as needed.
         loop {
@@ -137,7 +185,7 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
             }
             let q = active.len();
             for k in 0..n {
-                d[k] = dot(&j[k * n..(k + 1) * n], np);
+                d[k] = np.dot(&j[k * n..(k + 1) * n]);
             }
             // z = J₂ d₂ (the primal direction), r = R⁻¹ d₁ (the dual one).
             z.iter_mut().for_each(|v| *v = 0.0);
@@ -164,8 +212,8 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
                 }
             }
             // Full step: p becomes satisfied.
-            let zn = dot(&z, np);
-            let s = dot(np, &x) - constraints[p].bound;
+            let zn = np.dot(&z);
+            let s = np.dot(&x) - np.bound;
             let t2 = if norm(&z) <= 1e-14 * scale[p] || zn <= 0.0 {
                 f64::INFINITY
             } else {
@@ -201,12 +249,14 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
                 }
                 r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
                 active.push(p);
+                is_active[p] = true;
                 u.push(up);
                 break;
             }
             // Drop the active constraint whose multiplier reached zero, and
             // restore R's triangle (rows k, k+1 rotated, with J's columns).
             let l = drop.expect("a partial step drops a constraint");
+            is_active[active[l]] = false;
             active.remove(l);
             u.remove(l);
             for k in l..q - 1 {
@@ -285,10 +335,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn ineq(normal: &[f64], bound: f64) -> Inequality {
-        Inequality {
-            normal: normal.to_vec(),
-            bound,
-        }
+        Inequality::dense(normal, bound)
     }
 
     #[test]
@@ -326,7 +373,15 @@ mod tests {
                 proptest::collection::vec(-3.0..3.0f64, n),
                 proptest::collection::vec(-3.0..3.0f64, n),
                 proptest::collection::vec(
-                    (proptest::collection::vec(-1.0..1.0f64, n), 0.0..2.0f64),
+                    // Sparse normals, as the SQP's rows are: a third of the
+                    // entries zero.
+                    (
+                        proptest::collection::vec(
+                            prop_oneof![1 => Just(0.0), 2 => -1.0..1.0f64],
+                            n,
+                        ),
+                        0.0..2.0f64,
+                    ),
                     m,
                 ),
             )
@@ -343,10 +398,7 @@ mod tests {
                         .into_iter()
                         .map(|(c, slack)| {
                             let b = dot(&c, &x0) - slack;
-                            Inequality {
-                                normal: c,
-                                bound: b,
-                            }
+                            Inequality::dense(&c, b)
                         })
                         .collect();
                     (n, g, a, cons)
@@ -364,14 +416,18 @@ mod tests {
         fn solutions_satisfy_the_kkt_conditions((n, g, a, cons) in program()) {
             let s = solve(&g, &a, &cons).unwrap();
             for (c, &l) in cons.iter().zip(&s.multipliers) {
-                let slack = dot(&c.normal, &s.x) - c.bound;
+                let slack = c.dot(&s.x) - c.bound;
                 prop_assert!(slack >= -1e-8, "violated by {slack}");
                 prop_assert!(l >= -1e-10, "negative multiplier {l}");
                 prop_assert!((l * slack).abs() <= 1e-7, "complementarity {l} × {slack}");
             }
             for i in 0..n {
                 let grad = (0..n).map(|k| g[i * n + k] * s.x[k]).sum::<f64>() + a[i];
-                let pull: f64 = cons.iter().zip(&s.multipliers).map(|(c, l)| l * c.normal[i]).sum();
+                let pull: f64 = cons
+                    .iter()
+                    .zip(&s.multipliers)
+                    .map(|(c, l)| l * c.terms.iter().find(|t| t.0 == i).map_or(0.0, |t| t.1))
+                    .sum();
                 prop_assert!((grad - pull).abs() <= 1e-7 * (1.0 + grad.abs()), "stationarity {grad} vs {pull}");
             }
         }

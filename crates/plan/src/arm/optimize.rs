@@ -604,11 +604,6 @@ fn sqp_solve(
     let limits = &space.robot.limits;
     let step = problem.settings.max_joint_step;
     let nz = nv + 1;
-    let unit = |i: usize, sign: f64| -> Vec<f64> {
-        let mut v = vec![0.0; nz];
-        v[i] = sign;
-        v
-    };
     let mut mu = 100.0;
     let mut x = x0.to_vec();
     let mut e = problem.evaluate(&x);
@@ -664,57 +659,52 @@ fn sqp_solve(
             .iter()
             .map(|c| {
                 let p = &m.points[c.point];
-                let mut normal = vec![0.0; nz];
-                for &(b, w) in p.blocks.iter().flatten() {
-                    for j in 0..6 {
-                        normal[6 * b + j] += w * c.grad[j];
-                    }
-                }
-                normal[nv] = 1.0;
+                let mut blocks: Vec<(usize, f64)> = p.blocks.iter().flatten().copied().collect();
+                blocks.sort_by_key(|b| b.0);
+                let mut terms: Vec<(usize, f64)> = blocks
+                    .iter()
+                    .flat_map(|&(b, w)| (0..6).map(move |j| (6 * b + j, w * c.grad[j])))
+                    .collect();
+                terms.push((nv, 1.0));
                 let here = c.value + (0..6).map(|j| c.grad[j] * (p.q[j] - c.at[j])).sum::<f64>();
                 Inequality {
-                    normal,
+                    terms,
                     bound: -here,
                 }
             })
             .collect();
         let n_cuts = cons.len();
-        cons.push(Inequality {
-            normal: unit(nv, 1.0),
-            bound: 0.0,
-        });
+        let single = |i: usize, sign: f64, bound: f64| Inequality {
+            terms: vec![(i, sign)],
+            bound,
+        };
+        cons.push(single(nv, 1.0, 0.0));
         for i in 0..nv {
             let (lo, hi) = limits[i % 6];
-            cons.push(Inequality {
-                normal: unit(i, 1.0),
-                bound: (-radius).max(lo - x[i]),
-            });
-            cons.push(Inequality {
-                normal: unit(i, -1.0),
-                bound: -radius.min(hi - x[i]),
-            });
+            cons.push(single(i, 1.0, (-radius).max(lo - x[i])));
+            cons.push(single(i, -1.0, -radius.min(hi - x[i])));
         }
         // Joint steps: |Δw + Δd| ≤ step for every motion and joint.
         let p = problem.unpack(&x);
-        for k in 0..=problem.n {
-            for j in 0..6 {
-                let dw = p[k + 1][j] - p[k][j];
-                let mut up = vec![0.0; nz];
+        for (k, w) in p.windows(2).enumerate() {
+            for (j, (after, before)) in w[1].iter().zip(&w[0]).enumerate() {
+                let dw = after - before;
+                let mut up = Vec::with_capacity(3);
                 if k >= 1 {
-                    up[6 * (k - 1) + j] = -1.0;
+                    up.push((6 * (k - 1) + j, -1.0));
                 }
                 if k < problem.n {
-                    up[6 * k + j] = 1.0;
+                    up.push((6 * k + j, 1.0));
                 }
-                let mut down: Vec<f64> = up.iter().map(|v| -v).collect();
-                up[nv] = 1.0;
-                down[nv] = 1.0;
+                let mut down: Vec<(usize, f64)> = up.iter().map(|&(i, v)| (i, -v)).collect();
+                up.push((nv, 1.0));
+                down.push((nv, 1.0));
                 cons.push(Inequality {
-                    normal: up,
+                    terms: up,
                     bound: -step - dw,
                 });
                 cons.push(Inequality {
-                    normal: down,
+                    terms: down,
                     bound: dw - step,
                 });
             }
@@ -770,10 +760,10 @@ fn sqp_solve(
                     .zip(&cuts)
                     .filter(|(_, cut)| cut.point == t)
                     .map(|(row, _)| {
-                        row.normal[..nv]
+                        row.terms
                             .iter()
-                            .zip(d)
-                            .map(|(a, b)| a * b)
+                            .filter(|t| t.0 < nv)
+                            .map(|&(i, v)| v * d[i])
                             .sum::<f64>()
                             - row.bound
                     })
