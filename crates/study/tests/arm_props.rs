@@ -360,3 +360,84 @@ fn timed_trajectory_is_within_limits_and_clear() {
     });
     assert!(timed >= 22, "only {timed} of {cases} planned");
 }
+
+/// The term a certificate names reproduces its value: measured alone by
+/// [`ArmSpace::term_slack`], the part–obstacle distance or self-collision
+/// pair that sets the certificate gives the certificate's value (what the
+/// optimiser's forward differences of that term rely on), for
+/// configurations near the pre-cut poses, the target met as an obstacle or
+/// through the slot, with and without the 60 mm clearance. Obstacle terms,
+/// blade terms and pair terms all occur.
+#[test]
+fn certificate_terms_reproduce_the_certificate() {
+    use kinoplan_plan::arm::space::Contact;
+    use kinoplan_ur5::{Body, ClearanceTerm};
+    let w = World::new();
+    let ids = [2u32, 3, 6, 7, 8];
+    // Per branch: a pre-cut pose and its cut pose.
+    let poses: Vec<(Joints, Joints)> = ids
+        .iter()
+        .map(|&id| {
+            let a = &w.pose(id).approaches[0];
+            (a.pre_cut(), a.cut)
+        })
+        .collect();
+    let kinds = Cell::new([0u32; 3]);
+    check_counting(
+        file!(),
+        512,
+        (
+            0..ids.len(),
+            prop::array::uniform6(-0.3..0.3f64),
+            any::<bool>(),
+            any::<bool>(),
+        ),
+        |(i, d, slot, clear)| {
+            let id = ids[i];
+            let mut space = if clear {
+                w.clear_space(id)
+            } else {
+                w.space(id)
+            };
+            if slot {
+                space = space.with_contact(Contact::Slot);
+            }
+            // Through the slot, near the cut pose itself (the blades
+            // against the branch).
+            let (base, scale) = if slot {
+                (poses[i].1, 0.1)
+            } else {
+                (poses[i].0, 1.0)
+            };
+            let q: Joints = std::array::from_fn(|j| base[j] + scale * d[j]);
+            let (value, term) = space.certificate_term(&q, 0.05);
+            prop_assert_eq!(value, space.certificate_value(&q, 0.05));
+            let Some(term) = term else {
+                prop_assert!(value >= 0.05 - 1e-12, "no term below the cap: {value}");
+                return Ok(false);
+            };
+            let alone = space.term_slack(&q, &term);
+            prop_assert!(
+                (alone - value).abs() <= 1e-9,
+                "{term:?}: alone {alone}, certificate {value}"
+            );
+            let mut k = kinds.get();
+            k[match term.term {
+                ClearanceTerm::Obstacle {
+                    body: Body::Jaws,
+                    slot: true,
+                    ..
+                } => 1,
+                ClearanceTerm::Obstacle { .. } => 0,
+                ClearanceTerm::Pair(..) => 2,
+            }] += 1;
+            kinds.set(k);
+            Ok(true)
+        },
+    );
+    let k = kinds.get();
+    assert!(
+        k.iter().all(|&n| n >= 5),
+        "obstacle, blade and pair terms {k:?}: some kind hardly occurred"
+    );
+}

@@ -89,6 +89,27 @@ pub struct SelfClearance {
     pub pair: Option<(Body, Body)>,
 }
 
+/// One distance of the arm's clearance: a part against one obstacle, or a
+/// self-collision pair. The clearance is the smallest of many such
+/// distances; each is smooth where the clearance is not, which is what a
+/// gradient of the clearance needs (see
+/// [`CollisionModel::term_distance`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClearanceTerm {
+    /// A part against an obstacle shape.
+    Obstacle {
+        /// The part.
+        body: Body,
+        /// The obstacle, an index into the set's shapes.
+        obstacle: usize,
+        /// The obstacle sits in the jaws' slot (then the jaws meet it
+        /// through their blades only).
+        slot: bool,
+    },
+    /// A self-collision pair.
+    Pair(Body, Body),
+}
+
 /// The collision model of an arm with its cutter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollisionModel {
@@ -289,6 +310,45 @@ impl CollisionModel {
             keep(&mut best, n.distance - c.radius, Body::Link(i), n.obstacle);
         }
         best
+    }
+
+    /// The distance of one term, measured as the clearance queries measure
+    /// it (the same kernels; a term the queries would not measure, the
+    /// jaws against a slot obstacle where the slot spans the whole box, is
+    /// +∞), m.
+    pub fn term_distance(
+        &self,
+        g: &ArmGeometry,
+        obstacles: &ObstacleSet,
+        term: ClearanceTerm,
+    ) -> f64 {
+        match term {
+            ClearanceTerm::Pair(a, b) => self.body_pair_distance(g, a, b),
+            ClearanceTerm::Obstacle {
+                body,
+                obstacle,
+                slot,
+            } => {
+                let to_box =
+                    |b: &Obb| obstacles.shape_obb_distance_below(obstacle, b, f64::INFINITY);
+                match body {
+                    Body::Link(i) => {
+                        let c = &g.capsules[i];
+                        obstacles.shapes()[obstacle].segment_distance_below(
+                            &c.a,
+                            &c.b,
+                            f64::INFINITY,
+                        ) - c.radius
+                    }
+                    Body::Tool => g.tool.as_ref().map_or(f64::INFINITY, to_box),
+                    Body::Jaws if slot => self
+                        .target_blades(g)
+                        .map(to_box)
+                        .fold(f64::INFINITY, f64::min),
+                    Body::Jaws => g.jaws.as_ref().map_or(f64::INFINITY, to_box),
+                }
+            }
+        }
     }
 
     /// Does every part keep at least `margin` from `obstacles` (the jaws

@@ -41,7 +41,7 @@ pub mod fk;
 pub mod ik;
 pub mod robot;
 
-pub use collision::{Among, ArmClearance, Body, CollisionModel};
+pub use collision::{Among, ArmClearance, Body, ClearanceTerm, CollisionModel};
 pub use fk::{Frames, Pose};
 pub use ik::{BranchFailure, IkBranch, IkSolutions};
 pub use robot::Robot;

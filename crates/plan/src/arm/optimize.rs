@@ -19,9 +19,9 @@
 //!
 //! The SQP (`sqp_solve`) models the length to second order (its
 //! Gauss–Newton Hessian through the TCP Jacobians), linearises the
-//! constraints (the clearance by forward differences, kept as a bundle of
-//! linearisations per sample since the clearance is a minimum of many
-//! distances), and takes steps of the quadratic program solved by
+//! constraints (the clearance by forward differences of the one distance
+//! that sets it, kept as a bundle of linearisations per sample since the
+//! clearance is a minimum of many distances), and takes steps of the quadratic program solved by
 //! [`crate::qp`] within a trust region, judged by an exact ℓ∞ penalty.
 //!
 //! The solver's iterate is not trusted: every evaluation whose samples all
@@ -45,6 +45,7 @@ use cobyla::{Func, RhoBeg, StopTols, minimize};
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
 
+use crate::arm::space::SlackTerm;
 use crate::arm::{ArmSpace, lerp};
 use crate::{Budget, Termination};
 use kinoplan_geom::Vec3;
@@ -221,6 +222,9 @@ struct Evaluation {
     constraints: Vec<f64>,
     /// The TCP at every point of [`Problem::points`].
     tcp: Vec<Vec3>,
+    /// The term that sets each clearance constraint (in the order of
+    /// `constraints`), where one does.
+    terms: Vec<Option<SlackTerm>>,
 }
 
 impl Evaluation {
@@ -292,10 +296,16 @@ impl Problem<'_> {
         let tcp: Vec<Vec3> = points.iter().map(|p| space.tcp(&p.q)).collect();
         let objective = tcp.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         let steps = self.unpack(x);
-        let constraints = points
+        let (values, terms): (Vec<f64>, Vec<Option<SlackTerm>>) = points
             .iter()
             .filter(|p| p.constraint.is_some())
-            .map(|p| space.certificate_value(&p.q, CAP) - p.aim)
+            .map(|p| {
+                let (v, t) = space.certificate_term(&p.q, CAP);
+                (v - p.aim, t)
+            })
+            .unzip();
+        let constraints = values
+            .into_iter()
             .chain(steps.windows(2).map(|w| {
                 self.settings.max_joint_step
                     - (0..6)
@@ -308,6 +318,7 @@ impl Problem<'_> {
             objective,
             constraints,
             tcp,
+            terms,
         }
     }
 
@@ -626,7 +637,7 @@ fn sqp_solve(
                 if let Some(ci) = p.constraint {
                     let value = e.constraints[ci] + p.aim;
                     if value < CAP {
-                        cuts.push(linearise(space, t, p, e.constraints[ci]));
+                        cuts.push(linearise(space, t, p, e.constraints[ci], e.terms[ci]));
                         certificates += 6;
                     }
                 }
@@ -769,7 +780,7 @@ fn sqp_solve(
                     })
                     .fold(f64::INFINITY, f64::min);
                 if c < predicted_c - 1e-7 && c < 0.01 {
-                    cuts.push(linearise(space, t, tp, c));
+                    cuts.push(linearise(space, t, tp, c, et.terms[ci]));
                     certificates += 6;
                 }
             }
@@ -786,18 +797,30 @@ fn sqp_solve(
     Ok((x, certificates / per_eval))
 }
 
-/// The linearisation of point `t`'s constraint (value `c`) by forward
-/// differences at its configuration.
-fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64) -> Cut {
+/// The linearisation of point `t`'s constraint (value `c`, set by `term`)
+/// by forward differences at its configuration: of the term alone when it
+/// is known (the clearance's smooth piece that is smallest there, measured
+/// by one distance kernel), otherwise of the whole certificate.
+fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTerm>) -> Cut {
     let value = c + p.aim;
-    let grad = std::array::from_fn(|j| {
-        let mut q = p.q;
-        q[j] += FD_CLEARANCE;
-        // A step of FD_CLEARANCE moves no point of the arm by more than
-        // ~1e-5 m, so the value stays far below this cap, which lets the
-        // distance queries prune more.
-        (space.certificate_value(&q, value + FD_CAP) - value) / FD_CLEARANCE
-    });
+    let grad = match term {
+        Some(term) => {
+            let base = space.term_slack(&p.q, &term);
+            std::array::from_fn(|j| {
+                let mut q = p.q;
+                q[j] += FD_CLEARANCE;
+                (space.term_slack(&q, &term) - base) / FD_CLEARANCE
+            })
+        }
+        None => std::array::from_fn(|j| {
+            let mut q = p.q;
+            q[j] += FD_CLEARANCE;
+            // A step of FD_CLEARANCE moves no point of the arm by more than
+            // ~1e-5 m, so the value stays far below this cap, which lets the
+            // distance queries prune more.
+            (space.certificate_value(&q, value + FD_CAP) - value) / FD_CLEARANCE
+        }),
+    };
     Cut {
         point: t,
         at: p.q,

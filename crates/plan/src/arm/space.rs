@@ -36,7 +36,7 @@ use super::lerp;
 
 use kinoplan_geom::{ObstacleId, ObstacleSet, Vec3};
 use kinoplan_ur5::collision::ArmGeometry;
-use kinoplan_ur5::{Among, Body, Joints, Robot};
+use kinoplan_ur5::{Among, Body, ClearanceTerm, Joints, Robot};
 
 /// How far above the smallest value so far the reports' sampled minima
 /// measure each sample, m: what lets them skip the samples after it that
@@ -119,6 +119,17 @@ pub struct Certificate {
     pub pairs: [f64; 7],
     /// Reach from each joint axis, m.
     pub reach: [f64; 6],
+}
+
+/// The distance term that sets a certificate's value, and how the value
+/// follows from its distance d: d − `need` for an obstacle, d/2 − margin for
+/// a self-collision pair (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlackTerm {
+    /// The term.
+    pub term: ClearanceTerm,
+    /// The distance an obstacle term must keep, m (unused for pairs).
+    pub need: f64,
 }
 
 impl<'a> ArmSpace<'a> {
@@ -216,16 +227,65 @@ impl<'a> ArmSpace<'a> {
         })
     }
 
+    /// [`Self::certificate_value`] with the term that sets it: `None` when
+    /// the value is the cap, or set by the walls.
+    pub fn certificate_term(&self, q: &Joints, cap: f64) -> (f64, Option<SlackTerm>) {
+        with_geometry(self.robot, &self.robot.dh.frames(q), |g| {
+            self.slack_term_of(g, cap)
+        })
+    }
+
+    /// The slack of one term at `q`, as the certificate would have it if
+    /// that term were the smallest, m: the term's distance less its
+    /// requirement. Smooth where the certificate is only piecewise so.
+    pub fn term_slack(&self, q: &Joints, t: &SlackTerm) -> f64 {
+        with_geometry(self.robot, &self.robot.dh.frames(q), |g| {
+            let d = self
+                .robot
+                .collision
+                .term_distance(g, self.obstacles, t.term);
+            match t.term {
+                ClearanceTerm::Pair(..) => d / 2.0 - self.margin,
+                ClearanceTerm::Obstacle { .. } => d - t.need,
+            }
+        })
+    }
+
     fn slack_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
-        let env = self.obstacle_slack(g, cap).0.min(cap);
-        let own = self
+        self.slack_term_of(g, cap).0
+    }
+
+    fn slack_term_of(&self, g: &ArmGeometry, cap: f64) -> (f64, Option<SlackTerm>) {
+        let (env, near) = self.obstacle_slack(g, cap);
+        let env = env.min(cap);
+        let pair = self
             .robot
             .collision
-            .self_clearance_below(g, 2.0 * (env + self.margin))
-            .distance
-            / 2.0
-            - self.margin;
-        env.min(own)
+            .self_clearance_below(g, 2.0 * (env + self.margin));
+        let own = pair.distance / 2.0 - self.margin;
+        // Without a pair below its bound, `own` is `env` up to the rounding
+        // of (env + margin) − margin: the value may be an ulp below `env`,
+        // the term is the obstacles'.
+        if let (true, Some((a, b))) = (own < env, pair.pair) {
+            let term = SlackTerm {
+                term: ClearanceTerm::Pair(a, b),
+                need: 0.0,
+            };
+            (own, Some(term))
+        } else {
+            let term = near.and_then(|(body, id, need)| match id {
+                ObstacleId::Shape(o) => Some(SlackTerm {
+                    term: ClearanceTerm::Obstacle {
+                        body,
+                        obstacle: o,
+                        slot: body == Body::Jaws && self.slot() == Some(o),
+                    },
+                    need,
+                }),
+                ObstacleId::Walls => None,
+            });
+            (env.min(own), term)
+        }
     }
 
     /// The common preconditions of a planning query: `home` valid and at least
