@@ -333,6 +333,21 @@ impl Robot {
         self.dh.flange(q) * self.tcp
     }
 
+    /// The TCP position at `q` and its Jacobian, by column: column j is
+    /// ∂tcp/∂θ_j = z_j × (tcp − o_j), with z_j, o_j the axis and origin of
+    /// DH frame j (joint j + 1 of the standard convention turns about frame
+    /// j's z axis), base frame, m per rad. One forward kinematics pass.
+    pub fn tcp_jacobian(&self, q: &Joints) -> (Vec3, [Vec3; 6]) {
+        let frames = self.dh.frames(q);
+        let p = (frames[6] * self.tcp).translation.vector;
+        let columns = std::array::from_fn(|j| {
+            let f = &frames[j];
+            let z = f.rotation.matrix().column(2).into_owned();
+            z.cross(&(p - f.translation.vector))
+        });
+        (p, columns)
+    }
+
     /// All IK branches for a flange pose (limits applied); θ6 at a wrist
     /// singularity takes `theta6_preference`.
     pub fn ik_flange(&self, flange: &Pose, theta6_preference: f64) -> IkSolutions {

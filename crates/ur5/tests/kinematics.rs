@@ -177,6 +177,26 @@ proptest! {
         prop_assert!(n.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-7), "{n:?} vs {q:?}");
     }
 
+    /// The analytic TCP Jacobian equals central differences of the TCP
+    /// position (step 1e-6 rad, whose error is ~1e-12 m/rad here), and its
+    /// position is the TCP pose's. Fails with the axis of frame j + 1 in
+    /// column j (the modified-DH reading) or the flange instead of the TCP.
+    #[test]
+    fn tcp_jacobian_matches_central_differences(q in joints()) {
+        let r = robot("ur5e.toml");
+        let (p, jac) = r.tcp_jacobian(&q);
+        prop_assert!((p - r.tcp_pose(&q).translation.vector).norm() < 1e-12);
+        let h = 1e-6;
+        for (j, col) in jac.iter().enumerate() {
+            let (mut up, mut down) = (q, q);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (r.tcp_pose(&up).translation.vector - r.tcp_pose(&down).translation.vector)
+                / (2.0 * h);
+            prop_assert!((fd - col).norm() < 1e-8, "column {j}: {col:?} vs {fd:?}");
+        }
+    }
+
     /// TCP poses round-trip too.
     #[test]
     fn tcp_ik_round_trips(q in joints()) {

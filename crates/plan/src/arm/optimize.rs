@@ -536,8 +536,6 @@ fn cobyla_solve(
     }
 }
 
-/// Forward-difference step of the TCP Jacobians, rad.
-const FD_TCP: f64 = 1e-7;
 /// Forward-difference step of the clearance gradients, rad (the exact
 /// distances are accurate to 1e-10 m, so the gradients to ~1e-4).
 const FD_CLEARANCE: f64 = 1e-6;
@@ -838,15 +836,11 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3]) -> Model {
     // TCP Jacobians (3 × 6, by column) at the points that move.
     let jac: Vec<Option<[Vec3; 6]>> = points
         .iter()
-        .zip(tcp)
-        .map(|(p, t)| {
-            p.blocks.iter().any(Option::is_some).then(|| {
-                std::array::from_fn(|j| {
-                    let mut q = p.q;
-                    q[j] += FD_TCP;
-                    (space.tcp(&q) - t) / FD_TCP
-                })
-            })
+        .map(|p| {
+            p.blocks
+                .iter()
+                .any(Option::is_some)
+                .then(|| space.robot.tcp_jacobian(&p.q).1)
         })
         .collect();
     let mut gradient = vec![0.0; nv];
