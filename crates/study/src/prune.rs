@@ -21,10 +21,10 @@
 use std::time::Instant;
 
 use kinoplan_geom::Vec3;
-use kinoplan_plan::arm::optimize::{OptimizeFailure, optimize};
+use kinoplan_plan::arm::optimize::{MAX_WAYPOINTS, OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
-use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
+use kinoplan_plan::arm::smooth::{densify, node_elimination, shortcut};
 use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
 use kinoplan_plan::{Budget, PlanError, PlanResult, PlanStats};
@@ -792,7 +792,16 @@ fn run_optimize(
             );
         }
     };
-    let r = optimize(&sp.clear, &path, &settings, &term);
+    // The same motions through more waypoints, where that brings every
+    // joint step within the optimiser's bound: a start that meets every
+    // constraint (the shortcut path's long motions would not).
+    let dense = densify(&path, settings.max_joint_step);
+    let start = if dense.len() <= MAX_WAYPOINTS + 2 {
+        &dense
+    } else {
+        &path
+    };
+    let r = optimize(&sp.clear, start, &settings, &term);
     let optimized = match r {
         Ok(o) if sp.clear.tcp_length(&o.path) < sp.clear.tcp_length(&path) => o.path,
         Err(e @ OptimizeFailure::Budget(_)) => return fail(OptimizeBlock::Failed(e), &t),

@@ -74,3 +74,61 @@ fn sqp_is_as_short_as_cobyla_where_both_optimise_the_smoothed_path() {
         }
     }
 }
+
+/// The restoration (RRT-Connect in the 60 mm space, then shortcuts) ends in
+/// a few long motions whose joint steps break the optimiser's
+/// `max_joint_step`, so the optimiser starts infeasible and shortens it by
+/// about a quarter (9.34 → 7.13 m over branches 8 and 11, seeds 1–4). The
+/// study hands it the same motions through more waypoints (`densify`), a
+/// start that meets every constraint: by more than half (→ 4.31 m).
+#[test]
+fn the_restoration_path_is_shortened_once_densified() {
+    use kinoplan_plan::Termination;
+    use kinoplan_plan::arm::optimize::optimize;
+    use kinoplan_plan::arm::rrtconnect;
+    use kinoplan_plan::arm::smooth::{densify, shortcut};
+    use kinoplan_study::cut::Approach;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    let w = World::new();
+    let cfg = &w.scene.planner;
+    let settings = cfg.optimize();
+    let term = Termination::none();
+    let (mut as_is, mut dense, mut restored) = (0.0, 0.0, 0.0);
+    for id in [8, 11] {
+        let space = w.clear_space(id);
+        let goals: Vec<_> = w
+            .pose(id)
+            .approaches
+            .iter()
+            .filter_map(Approach::clear_pre_cut)
+            .collect();
+        for seed in 1..=4 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let r = rrtconnect::solve(&space, &w.home, &goals, &cfg.rrt_connect(), &mut rng, &term)
+                .expect("RRT-Connect at 60 mm");
+            let path = shortcut(&space, &r.path, cfg.shortcut_attempts, &mut rng, &term).unwrap();
+            let length = space.tcp_length(&path);
+            let optimised = |start: &[kinoplan_ur5::Joints]| {
+                optimize(&space, start, &settings, &term)
+                    .map_or(length, |o| space.tcp_length(&o.path).min(length))
+            };
+            let steps = path
+                .windows(2)
+                .any(|m| (0..6).any(|j| (m[1][j] - m[0][j]).abs() > settings.max_joint_step));
+            assert!(
+                steps,
+                "branch {id} seed {seed}: no joint step over the bound"
+            );
+            restored += length;
+            as_is += optimised(&path);
+            dense += optimised(&densify(&path, settings.max_joint_step));
+        }
+    }
+    eprintln!("restored {restored:.3} m, optimised as is {as_is:.3} m, densified {dense:.3} m");
+    assert!(
+        dense < 0.6 * restored && dense < 0.75 * as_is,
+        "densified {dense:.3} m, as is {as_is:.3} m, restored {restored:.3} m"
+    );
+}

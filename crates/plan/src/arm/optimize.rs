@@ -664,7 +664,7 @@ fn sqp_solve(
         gq[nz * nz - 1] = 1.0;
         let mut a = m.gradient.clone();
         a.push(mu);
-        let mut cons: Vec<Inequality> = cuts
+        let cut_rows: Vec<Inequality> = cuts
             .iter()
             .map(|c| {
                 let p = &m.points[c.point];
@@ -682,6 +682,14 @@ fn sqp_solve(
                 }
             })
             .collect();
+        // A cut the trust region implies (its sample's linearisation cannot
+        // fall below 0 within it: here − radius·‖normal‖₁ > 0) is left out:
+        // the same program, fewer rows for the solver to visit.
+        let mut cons: Vec<Inequality> = cut_rows
+            .iter()
+            .filter(|row| !implied_within(row, nv, radius))
+            .cloned()
+            .collect();
         let n_cuts = cons.len();
         let single = |i: usize, sign: f64, bound: f64| Inequality {
             terms: vec![(i, sign)],
@@ -693,11 +701,16 @@ fn sqp_solve(
             cons.push(single(i, 1.0, (-radius).max(lo - x[i])));
             cons.push(single(i, -1.0, -radius.min(hi - x[i])));
         }
-        // Joint steps: |Δw + Δd| ≤ step for every motion and joint.
+        // Joint steps: |Δw + Δd| ≤ step for every motion and joint, where
+        // the trust region does not already imply it (each end moves at
+        // most `radius`).
         let p = problem.unpack(&x);
         for (k, w) in p.windows(2).enumerate() {
             for (j, (after, before)) in w[1].iter().zip(&w[0]).enumerate() {
                 let dw = after - before;
+                if dw.abs() + 2.0 * radius <= step {
+                    continue;
+                }
                 let mut up = Vec::with_capacity(3);
                 if k >= 1 {
                     up.push((6 * (k - 1) + j, -1.0));
@@ -764,7 +777,7 @@ fn sqp_solve(
                 if c + tp.aim >= CAP {
                     continue;
                 }
-                let predicted_c = cons[..n_cuts]
+                let predicted_c = cut_rows
                     .iter()
                     .zip(&cuts)
                     .filter(|(_, cut)| cut.point == t)
@@ -793,6 +806,21 @@ fn sqp_solve(
         }
     }
     Ok((x, certificates / per_eval))
+}
+
+/// Does every step d with |dᵢ| ≤ `radius` for the first `nv` variables
+/// (and any ζ ≥ 0 after them, with a nonnegative coefficient) meet `row`?
+/// The smallest value of its left side over that box is
+/// Σ −radius·|cᵢ| (at the corner against the normal), so it is implied when
+/// that is still ≥ its bound.
+fn implied_within(row: &crate::qp::Inequality, nv: usize, radius: f64) -> bool {
+    let reach: f64 = row
+        .terms
+        .iter()
+        .filter(|t| t.0 < nv)
+        .map(|t| t.1.abs())
+        .sum();
+    -radius * reach > row.bound
 }
 
 /// The linearisation of point `t`'s constraint (value `c`, set by `term`)
@@ -919,6 +947,33 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// A row `implied_within` a box holds at every corner of the box
+        /// (where a linear function takes its smallest value), and a row it
+        /// keeps fails at one (so nothing needed is left out, and nothing
+        /// implied is kept).
+        #[test]
+        fn implied_rows_hold_over_the_whole_box(
+            coeffs in proptest::collection::vec(-2.0..2.0f64, 1..8),
+            bound in -1.0..1.0f64,
+            radius in 0.0..0.5f64,
+        ) {
+            let nv = coeffs.len();
+            let mut terms: Vec<(usize, f64)> = coeffs.iter().copied().enumerate().collect();
+            terms.push((nv, 1.0));
+            let row = crate::qp::Inequality { terms, bound };
+            let corner: Vec<f64> = coeffs
+                .iter()
+                .map(|c| if *c > 0.0 { -radius } else { radius })
+                .chain([0.0])
+                .collect();
+            let worst = row.dot(&corner);
+            if implied_within(&row, nv, radius) {
+                prop_assert!(worst >= bound, "{worst} < {bound}");
+            } else {
+                prop_assert!(worst <= bound + 1e-12, "kept, though {worst} > {bound}");
+            }
+        }
 
         /// The SQP's length gradient (through the TCP Jacobians at every
         /// polyline point) equals central differences of the objective, and
