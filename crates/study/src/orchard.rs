@@ -142,6 +142,12 @@ struct PlannerTable {
     optimize_aim_mm: f64,
     #[serde(default = "default_optimize_solver")]
     optimize_solver: String,
+    #[serde(default = "default_optimize_tolerance_mm")]
+    optimize_tolerance_mm: f64,
+}
+
+fn default_optimize_tolerance_mm() -> f64 {
+    OptimizeSettings::default().tolerance * 1000.0
 }
 
 fn default_optimize_solver() -> String {
@@ -219,6 +225,8 @@ pub struct PlannerConfig {
     pub rrt_orientation: Orientation,
     /// The optimiser's solver.
     pub optimize_solver: Solver,
+    /// The SQP's stopping tolerance ([`OptimizeSettings::tolerance`]), m.
+    pub optimize_tolerance: f64,
     /// RRT-Connect's joint-space step, rad.
     pub connect_step: f64,
     /// Random shortcut attempts after RRT-Connect.
@@ -284,6 +292,8 @@ impl PlannerConfig {
         })?;
         let max_retreat = c.positive("planner.max_retreat_mm", p.max_retreat_mm)? / 1000.0;
         let optimize_aim = c.non_negative("planner.optimize_aim_mm", p.optimize_aim_mm)? / 1000.0;
+        let optimize_tolerance =
+            c.positive("planner.optimize_tolerance_mm", p.optimize_tolerance_mm)? / 1000.0;
         if p.optimize_samples == 0 {
             return Err(c.error("planner.optimize_samples", "must be ≥ 1"));
         }
@@ -320,6 +330,7 @@ impl PlannerConfig {
             optimize_aim,
             rrt_orientation,
             optimize_solver,
+            optimize_tolerance,
             connect_step: p.connect_step_rad,
             shortcut_attempts: p.shortcut_attempts,
             trials: p.trials,
@@ -359,6 +370,7 @@ impl PlannerConfig {
             aim: self.optimize_aim,
             solver: self.optimize_solver,
             max_evals: self.optimize_max_evals,
+            tolerance: self.optimize_tolerance,
             ..OptimizeSettings::default()
         }
     }

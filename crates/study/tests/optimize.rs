@@ -78,9 +78,9 @@ fn sqp_is_as_short_as_cobyla_where_both_optimise_the_smoothed_path() {
 /// The restoration (RRT-Connect in the 60 mm space, then shortcuts) ends in
 /// a few long motions whose joint steps break the optimiser's
 /// `max_joint_step`, so the optimiser starts infeasible and shortens it by
-/// about a quarter (9.34 → 7.13 m over branches 8 and 11, seeds 1–4). The
+/// less than a third (9.34 → 6.60 m over branches 8 and 11, seeds 1–4). The
 /// study hands it the same motions through more waypoints (`densify`), a
-/// start that meets every constraint: by more than half (→ 4.31 m).
+/// start that meets every constraint: by more than half (→ 4.32 m).
 #[test]
 fn the_restoration_path_is_shortened_once_densified() {
     use kinoplan_plan::Termination;

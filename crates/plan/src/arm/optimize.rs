@@ -69,6 +69,9 @@ pub struct OptimizeSettings {
     pub max_joint_step: f64,
     /// The solver.
     pub solver: Solver,
+    /// The SQP stops when its model promises to shorten the path by less
+    /// than this, m (COBYLA keeps its own tolerances).
+    pub tolerance: f64,
 }
 
 /// The solver [`optimize`] uses.
@@ -122,6 +125,7 @@ impl Default for OptimizeSettings {
             max_evals: 1500,
             max_joint_step: 0.6,
             solver: Solver::Sqp,
+            tolerance: 1e-4,
         }
     }
 }
@@ -546,9 +550,6 @@ const FD_CAP: f64 = 1e-3;
 const SQP_RADIUS: f64 = 0.05;
 /// Its largest trust-region radius, rad.
 const SQP_MAX_RADIUS: f64 = 0.5;
-/// It stops when the model promises less than this improvement of the merit
-/// function, m.
-const SQP_PREDICTED_TOLERANCE: f64 = 1e-5;
 /// Linearisations kept per sample (the newest), see [`Cut`].
 const CUTS_PER_POINT: usize = 4;
 /// A linearisation is dropped when its sample has moved this far from
@@ -752,7 +753,7 @@ fn sqp_solve(
         if zeta <= 1e-12 && lagrange > 0.5 * mu {
             mu = 2.0 * lagrange;
         }
-        if predicted < SQP_PREDICTED_TOLERANCE {
+        if predicted < problem.settings.tolerance {
             break;
         }
         let trial: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + b).collect();
