@@ -18,11 +18,13 @@
 //! `max_joint_step` between consecutive waypoints.
 //!
 //! The SQP (`sqp_solve`) models the length to second order (its
-//! Gauss–Newton Hessian through the TCP Jacobians), linearises the
+//! Gauss–Newton Hessian through the analytic TCP Jacobians), linearises the
 //! constraints (the clearance by forward differences of the one distance
 //! that sets it, kept as a bundle of linearisations per sample since the
-//! clearance is a minimum of many distances), and takes steps of the quadratic program solved by
-//! [`crate::qp`] within a trust region, judged by an exact ℓ∞ penalty.
+//! clearance is a minimum of many distances), and takes steps of the
+//! quadratic program solved by [`crate::qp`] within a trust region, judged
+//! by an exact ℓ∞ penalty, until the model promises less than
+//! [`OptimizeSettings::tolerance`].
 //!
 //! The solver's iterate is not trusted: every evaluation whose samples all
 //! meet the constraint is remembered, and the result is the shortest of
