@@ -14,6 +14,8 @@
 //! [`Termination`]: when it expires they stop and report the time limit (the
 //! study counts an unfinished simplification as a failure of its method).
 
+use std::collections::HashSet;
+
 use kinoplan_ur5::Joints;
 use rand::{Rng, RngExt};
 
@@ -103,6 +105,11 @@ pub fn shortcut<R: Rng + ?Sized>(
         .windows(2)
         .map(|w| space.tcp_edge_length(&w[0], &w[1]))
         .collect();
+    // The spans tried since the path last changed: trying one again would
+    // decide the same (the same motion, the same proof), so it is skipped,
+    // its draws still made (the same choices after it). Once the path has
+    // shrunk to a few waypoints most attempts are such repeats.
+    let mut tried: HashSet<(usize, usize)> = HashSet::new();
     for attempt in 0..attempts {
         if p.len() < 3 {
             break;
@@ -112,6 +119,9 @@ pub fn shortcut<R: Rng + ?Sized>(
         }
         let i = rng.random_range(0..p.len() - 2);
         let j = rng.random_range(i + 2..p.len());
+        if !tried.insert((i, j)) {
+            continue;
+        }
         let before: f64 = lens[i..j].iter().sum();
         if rejected_early(space, &p[i], &p[j], before) {
             continue;
@@ -120,6 +130,7 @@ pub fn shortcut<R: Rng + ?Sized>(
         if direct < before && space.edge_is_valid(&p[i], &p[j]) {
             p.drain(i + 1..j);
             lens.splice(i..j, [direct]);
+            tried.clear();
         }
     }
     node_elimination(space, &p, term)
