@@ -209,9 +209,21 @@ impl Bvh {
             return (best, best_item);
         }
         if self.order.len() <= SMALL {
-            // Few items: the node tests would cost more than they save.
-            for k in 0..self.order.len() {
-                if q.may_reach(&self.boxes[k], best) {
+            // Few items: the node tests would cost more than they save. The
+            // item with the nearest box first (its value prunes the others),
+            // then the rest in order.
+            let n = self.order.len();
+            let mut bounds = [0.0; SMALL];
+            let mut first = 0;
+            for k in 0..n {
+                bounds[k] = q.bound(&self.boxes[k]);
+                if bounds[k] < bounds[first] {
+                    first = k;
+                }
+            }
+            for k in std::iter::once(first).chain((0..n).filter(|&k| k != first)) {
+                let b = bounds[k];
+                if (b <= 0.0 || b < best) && q.may_reach(&self.boxes[k], best) {
                     let item = self.order[k] as usize;
                     let d = exact(item, best);
                     if d < best {

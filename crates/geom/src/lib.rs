@@ -41,8 +41,10 @@ pub mod obstacles;
 pub mod shapes;
 
 pub use arc::Arc3;
-pub use obstacles::{Nearest, ObstacleId, ObstacleSet};
-pub use shapes::{Aabb, Capsule, Cylinder, Obb, Shape, SignedDistance, Sphere, WorkspaceBox};
+pub use obstacles::{Against, Nearest, ObstacleId, ObstacleSet, Part, PartsNearest};
+pub use shapes::{
+    Aabb, Capsule, Cylinder, First, Obb, Shape, SignedDistance, Sphere, WorkspaceBox,
+};
 
 /// The unit vector along `v`, or `None` when `v` is zero or not finite.
 ///

@@ -3,7 +3,7 @@
 use crate::Vec3;
 use crate::arc::Arc3;
 use crate::bvh::{Bvh, SegmentQuery};
-use crate::shapes::{Obb, Shape, SignedDistance, WorkspaceBox};
+use crate::shapes::{Capsule, First, Obb, Shape, SignedDistance, WorkspaceBox};
 
 /// Which obstacle a distance was measured to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -34,6 +34,44 @@ impl Nearest {
             self
         }
     }
+}
+
+/// A part of a moving body (an arm's link or tool), for
+/// [`ObstacleSet::parts_clearance_below`].
+#[derive(Debug, Clone, Copy)]
+pub enum Part<'a> {
+    /// A capsule.
+    Capsule(&'a Capsule),
+    /// An oriented box.
+    Obb(&'a Obb),
+}
+
+/// The obstacles one part is measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Against {
+    /// Every shape and the walls, but the shape with index `except`, if any.
+    AllBut(Option<usize>),
+    /// The shape with this index alone (no walls).
+    Only(usize),
+}
+
+/// The nearest approach of several parts to the obstacles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartsNearest {
+    /// Signed distance, m (the query's `upper` when nothing is nearer).
+    pub distance: f64,
+    /// The part, by the index the query gave it (0 when nothing is nearer).
+    pub part: usize,
+    /// The obstacle, `None` when nothing is nearer than `upper`.
+    pub obstacle: Option<ObstacleId>,
+}
+
+/// The pairs whose first step gave only a lower bound, kept for the second
+/// pass: (lower bound, part, shape). A full buffer refines at once instead
+/// (the same value, only less pruning).
+struct Deferred {
+    items: [(f64, usize, usize); 32],
+    len: usize,
 }
 
 /// A fixed set of obstacle shapes and, optionally, workspace walls.
@@ -167,6 +205,160 @@ impl ObstacleSet {
             |i, m| Some(i) != except && self.shapes[i].segment_within(a, b, m),
             margin,
         )
+    }
+
+    /// The nearest approach of several parts to the obstacles each is
+    /// measured against, if below `upper` (otherwise `upper` with no
+    /// obstacle): the minimum over parts `0..count`, where `part(k)` gives
+    /// part `k` (or `None` to skip it) and what it is measured against.
+    ///
+    /// The same minimum as one query per part, found with fewer iterative
+    /// searches: every pair first gets its closed-form step (see
+    /// [`First`]), the exact values lower the best distance, and only the
+    /// pairs whose lower bounds are still below it are refined, nearest
+    /// bound first, while their bounds are below the best so far. Parts
+    /// are visited in index order (put those likely nearest first).
+    pub fn parts_clearance_below<'a>(
+        &self,
+        count: usize,
+        part: impl Fn(usize) -> Option<(Part<'a>, Against)>,
+        upper: f64,
+    ) -> PartsNearest {
+        let mut best = PartsNearest {
+            distance: upper,
+            part: 0,
+            obstacle: None,
+        };
+        let keep = |best: &mut PartsNearest, d: f64, k: usize, id: ObstacleId| {
+            if d < best.distance {
+                *best = PartsNearest {
+                    distance: d,
+                    part: k,
+                    obstacle: Some(id),
+                };
+            }
+        };
+        let mut deferred = Deferred {
+            items: [(0.0, 0, 0); 32],
+            len: 0,
+        };
+        // The smallest upper bound over the deferred pairs: the minimum is
+        // at most this, so it prunes like an exact value (the pair that set
+        // it is refined in the second pass, its lower bound being below).
+        let mut prune = upper;
+        for k in 0..count {
+            let Some((p, against)) = part(k) else {
+                continue;
+            };
+            // The first step of shape i against the part: an exact value is
+            // kept, bounds deferred; returns the new pruning bound, in the
+            // units of the query (a capsule's are its axis', `grow` nearer).
+            let mut first = |i: usize, bound: f64, best: &mut PartsNearest| -> f64 {
+                let (f, grow) = match p {
+                    Part::Capsule(c) => {
+                        (self.shapes[i].segment_distance_first(&c.a, &c.b), c.radius)
+                    }
+                    Part::Obb(b) => (self.shapes[i].obb_distance_first(b, bound), 0.0),
+                };
+                match f {
+                    First::Exact(d) => {
+                        keep(best, d - grow, k, ObstacleId::Shape(i));
+                        d
+                    }
+                    First::Bounds { lower, .. } if lower >= bound => bound,
+                    First::Bounds { lower, upper } if deferred.len < deferred.items.len() => {
+                        deferred.items[deferred.len] = (lower - grow, k, i);
+                        deferred.len += 1;
+                        upper.min(bound)
+                    }
+                    First::Bounds { .. } => {
+                        let d = self.refine(i, p, bound - grow);
+                        keep(best, d, k, ObstacleId::Shape(i));
+                        (d + grow).min(bound)
+                    }
+                }
+            };
+            let bound = best.distance.min(prune);
+            match (p, against) {
+                (Part::Capsule(c), Against::AllBut(except)) => {
+                    if let Some(w) = &self.walls {
+                        keep(
+                            &mut best,
+                            w.segment_distance(&c.a, &c.b) - c.radius,
+                            k,
+                            ObstacleId::Walls,
+                        );
+                    }
+                    let q = SegmentQuery::new(c.a, c.b);
+                    let start = bound.min(best.distance) + c.radius;
+                    let (d, _) = self.bvh.nearest(
+                        &q,
+                        |i, bound| {
+                            if Some(i) == except {
+                                f64::INFINITY
+                            } else {
+                                first(i, bound, &mut best)
+                            }
+                        },
+                        start,
+                    );
+                    prune = prune.min(d - c.radius);
+                }
+                (Part::Obb(b), Against::AllBut(except)) => {
+                    if let Some(w) = &self.walls {
+                        let d = b
+                            .corners()
+                            .iter()
+                            .map(|c| w.point_distance(c))
+                            .fold(f64::INFINITY, f64::min);
+                        keep(&mut best, d, k, ObstacleId::Walls);
+                    }
+                    let start = bound.min(best.distance);
+                    let (d, _) = self.bvh.nearest(
+                        &b.aabb(),
+                        |i, bound| {
+                            if Some(i) == except {
+                                f64::INFINITY
+                            } else {
+                                first(i, bound, &mut best)
+                            }
+                        },
+                        start,
+                    );
+                    prune = prune.min(d);
+                }
+                (Part::Capsule(c), Against::Only(i)) => {
+                    let d = first(i, bound + c.radius, &mut best);
+                    prune = prune.min(d - c.radius);
+                }
+                (Part::Obb(_), Against::Only(i)) => {
+                    let d = first(i, bound, &mut best);
+                    prune = prune.min(d);
+                }
+            }
+        }
+        let items = &mut deferred.items[..deferred.len];
+        items.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        for &(lower, k, i) in items.iter() {
+            if lower >= best.distance {
+                break;
+            }
+            let Some((p, _)) = part(k) else { continue };
+            let d = self.refine(i, p, best.distance);
+            keep(&mut best, d, k, ObstacleId::Shape(i));
+        }
+        best
+    }
+
+    /// The exact distance of shape `i` to the part when below `bound`
+    /// (otherwise some value ≥ `bound`), m.
+    fn refine(&self, i: usize, p: Part<'_>, bound: f64) -> f64 {
+        match p {
+            Part::Capsule(c) => {
+                self.shapes[i].segment_distance_below(&c.a, &c.b, bound + c.radius) - c.radius
+            }
+            Part::Obb(b) => self.shapes[i].obb_distance_below(b, bound),
+        }
     }
 
     /// Signed distance from an oriented box to the nearest obstacle or wall,

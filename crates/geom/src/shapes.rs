@@ -36,6 +36,26 @@ pub trait SignedDistance {
     fn aabb(&self) -> Aabb;
 }
 
+/// The cheap first step of a distance query: the exact value, or bounds on
+/// it whose exact value needs an iterative search (a cylinder's cap or rim,
+/// or GJK against a box). A query over many pairs measures every pair's
+/// first step, prunes by the smallest upper bound, and then refines the
+/// lower bounds in ascending order, only while they are below the best
+/// exact value found: most searches are then never run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum First {
+    /// The exact distance (up to rounding), m.
+    Exact(f64),
+    /// Bounds on the distance, m: `lower` ≤ distance ≤ `upper` (the upper
+    /// bound is a distance between two points of the shapes, or +∞).
+    Bounds {
+        /// A certified lower bound.
+        lower: f64,
+        /// An upper bound.
+        upper: f64,
+    },
+}
+
 /// A solid ball.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sphere {
@@ -118,6 +138,27 @@ impl Cylinder {
 }
 
 impl Cylinder {
+    /// The closed-form first step of [`SignedDistance::segment_distance`]:
+    /// the distance to the bounding capsule, which is the cylinder's exact
+    /// distance when the capsule's minimiser lies beside the axis interior
+    /// (where the cylinder and its bounding capsule have the same surface),
+    /// and a lower bound otherwise.
+    ///
+    /// The upper bound is the cylinder's distance from the segment's point
+    /// nearest the axis.
+    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3) -> First {
+        let pair = segment_segment(a, b, &self.a, &self.b);
+        let d = pair.distance();
+        if pair.t > 0.0 && pair.t < 1.0 && d >= self.radius {
+            First::Exact(d - self.radius)
+        } else {
+            First::Bounds {
+                lower: d - self.radius,
+                upper: self.point_distance(&(a + (b - a) * pair.s)),
+            }
+        }
+    }
+
     /// Signed distance from `p` and a subgradient of it (unit length outside).
     pub fn point_distance_and_gradient(&self, p: &Vec3) -> (f64, Vec3) {
         CylinderAxis::of(self).point_distance_and_gradient(p)
@@ -210,18 +251,12 @@ impl SignedDistance for Cylinder {
     }
 
     fn segment_distance_below(&self, a: &Vec3, b: &Vec3, bound: f64) -> f64 {
-        let pair = segment_segment(a, b, &self.a, &self.b);
-        let d = pair.distance();
-        let capsule = d - self.radius;
-        if pair.t > 0.0 && pair.t < 1.0 && d >= self.radius {
-            // The capsule's minimiser lies beside the axis interior, where the
-            // cylinder and its bounding capsule have the same surface.
-            return capsule;
-        }
-        if capsule >= bound {
+        let capsule = match self.segment_distance_first(a, b) {
+            First::Exact(d) => return d,
             // The bounding capsule is a lower bound of the cylinder's distance.
-            return capsule;
-        }
+            First::Bounds { lower, .. } if lower >= bound => return lower,
+            First::Bounds { lower, .. } => lower,
+        };
         let axis = CylinderAxis::of(self);
         let (lower, _) = convex_segment_bounds(
             |x| axis.point_distance_and_gradient(x),
@@ -491,6 +526,18 @@ impl Obb {
 }
 
 impl Obb {
+    /// The point of the (solid) box nearest `p`; `p` itself inside.
+    pub fn closest_point(&self, p: &Vec3) -> Vec3 {
+        let local = self.world_to_local(p);
+        let h = &self.half_extents;
+        let clamped = Vec3::new(
+            local.x.clamp(-h.x, h.x),
+            local.y.clamp(-h.y, h.y),
+            local.z.clamp(-h.z, h.z),
+        );
+        self.center + self.rotation * clamped
+    }
+
     /// Distance from the segment `[a, b]` to the box and a segment parameter
     /// `t ∈ [0, 1]` of a closest point; `t` is NaN when the segment enters
     /// the box (the distance is then ≤ 0, as [`SignedDistance::segment_distance`]).
@@ -666,6 +713,24 @@ impl Shape {
     /// [`Self::obb_distance`] when it is below `bound`; otherwise some value
     /// ≥ `bound` (from a bounding-sphere test of the box, which is cheap).
     pub fn obb_distance_below(&self, b: &Obb, bound: f64) -> f64 {
+        match (self.obb_distance_first(b, bound), self) {
+            (First::Exact(d), _) => d,
+            (First::Bounds { lower, .. }, Shape::Cylinder(c)) if lower < bound => {
+                Shape::obb_cylinder_distance_below(b, c, bound).max(lower)
+            }
+            (First::Bounds { lower, .. }, _) => lower,
+        }
+    }
+
+    /// The closed-form first step of [`Self::obb_distance_below`]: exact for
+    /// spheres, capsules and boxes; for a cylinder the distance to its
+    /// bounding capsule, exact when the box is apart from it and nearest to
+    /// the inside of the axis, bounds otherwise (the upper one the
+    /// cylinder's distance from the box point nearest the axis point nearest
+    /// the box). Bounds with a lower bound ≥ `bound` may come from a
+    /// bounding-sphere test of the box (upper bound +∞); bounds with a lower
+    /// bound below `bound` are only ever a cylinder's.
+    pub fn obb_distance_first(&self, b: &Obb, bound: f64) -> First {
         let reach = b.half_extents.norm();
         let coarse = match self {
             Shape::Sphere(s) => (b.center - s.center).norm() - s.radius - reach,
@@ -676,9 +741,12 @@ impl Shape {
             _ => f64::NEG_INFINITY,
         };
         if coarse >= bound {
-            return coarse;
+            return First::Bounds {
+                lower: coarse,
+                upper: f64::INFINITY,
+            };
         }
-        match self {
+        First::Exact(match self {
             Shape::Sphere(s) => b.point_distance(&s.center) - s.radius,
             Shape::Capsule(c) => b.segment_distance(&c.a, &c.b) - c.radius,
             Shape::Cylinder(c) => {
@@ -690,10 +758,20 @@ impl Shape {
                 // there), a point of the cylinder at that distance.
                 let (to_axis, t) = b.segment_distance_at(&c.a, &c.b);
                 let capsule = to_axis - c.radius;
-                if capsule >= bound || (capsule > 0.0 && t > 1e-9 && t < 1.0 - 1e-9) {
+                if capsule > 0.0 && capsule < bound && t > 1e-9 && t < 1.0 - 1e-9 {
                     capsule
                 } else {
-                    Shape::obb_cylinder_distance_below(b, c, bound).max(capsule)
+                    let upper = if t.is_nan() {
+                        // The axis enters the box: no cheap upper bound.
+                        f64::INFINITY
+                    } else {
+                        let axis = c.a + (c.b - c.a) * t;
+                        c.point_distance(&b.closest_point(&axis))
+                    };
+                    return First::Bounds {
+                        lower: capsule,
+                        upper,
+                    };
                 }
             }
             Shape::Aabb(a) => obb_obb_distance(
@@ -705,6 +783,15 @@ impl Shape {
                 },
             ),
             Shape::Obb(o) => obb_obb_distance(b, o),
+        })
+    }
+
+    /// The closed-form first step of the segment distance: exact for every
+    /// shape but the cylinder (see [`Cylinder::segment_distance_first`]).
+    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3) -> First {
+        match self {
+            Shape::Cylinder(c) => c.segment_distance_first(a, b),
+            other => First::Exact(other.segment_distance(a, b)),
         }
     }
 }

@@ -9,7 +9,7 @@
 
 use kinoplan_geom::shapes::obb_obb_distance;
 use kinoplan_geom::{
-    Aabb, Capsule, Cylinder, Mat3, Obb, ObstacleSet, Shape, SignedDistance, Sphere, Vec3,
+    Aabb, Capsule, Cylinder, First, Mat3, Obb, ObstacleSet, Shape, SignedDistance, Sphere, Vec3,
 };
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
@@ -191,6 +191,36 @@ proptest! {
         check_against(ours, parry_distance(&id, &seg, &cp, &cyl), parry_intersects(&id, &seg, &cp, &cyl), 1e-5)?;
         check_sampled(&s, &a, &b, ours)?;
         prop_assert!((s.point_distance(&a) - parry_signed_point(&cp, &cyl, &a)).abs() < 1e-9);
+    }
+
+    /// The closed-form first steps bracket the exact distances: an exact
+    /// first step is the distance, bounds hold it between them (the
+    /// deferred queries prune by the upper bound and refine from the
+    /// lower), for segments and boxes near a cylinder's caps and sides.
+    #[test]
+    fn first_steps_bracket_the_distance(ca in v3(1.0), cb in v3(1.0), r in 0.01..0.3f64, a in v3(1.5), b in v3(1.5), he in v3(0.3), rot in rotation(), bound in prop::option::of(0.0..0.5f64)) {
+        prop_assume!((cb - ca).norm() > 0.05);
+        let cy = Cylinder { a: ca, b: cb, radius: r };
+        let shape = Shape::Cylinder(cy);
+        let exact = cy.segment_distance(&a, &b);
+        match shape.segment_distance_first(&a, &b) {
+            First::Exact(d) => prop_assert!((d - exact).abs() < 1e-12, "exact {d} vs {exact}"),
+            First::Bounds { lower, upper } => {
+                prop_assert!(lower <= exact + 1e-12 && exact <= upper + 1e-12, "{lower} {exact} {upper}");
+            }
+        }
+        let o = Obb { center: a, rotation: rot, half_extents: he.abs().add_scalar(0.01) };
+        let bound = bound.unwrap_or(f64::INFINITY);
+        let exact = shape.obb_distance(&o);
+        match shape.obb_distance_first(&o, bound) {
+            First::Exact(d) => {
+                prop_assert!(d < bound, "exact {d} at or above the bound {bound}");
+                prop_assert!((d - exact).abs() < 1e-9, "exact {d} vs {exact}");
+            }
+            First::Bounds { lower, upper } => {
+                prop_assert!(lower <= exact + 1e-12 && exact <= upper + 1e-9, "{lower} {exact} {upper}");
+            }
+        }
     }
 
     #[test]

@@ -16,7 +16,7 @@
 //! GJK. Clearance is never over-estimated.
 
 use kinoplan_geom::shapes::{Obb, SignedDistance};
-use kinoplan_geom::{Aabb, Capsule, Mat3, ObstacleId, ObstacleSet, Vec3};
+use kinoplan_geom::{Aabb, Against, Capsule, Mat3, ObstacleId, ObstacleSet, Part, Vec3};
 use nalgebra::Point3;
 
 use crate::fk::Pose;
@@ -247,69 +247,54 @@ impl CollisionModel {
         among: Among,
         upper: f64,
     ) -> ArmClearance {
-        fn keep(best: &mut ArmClearance, d: f64, body: Body, obstacle: Option<ObstacleId>) {
-            if obstacle.is_some() && d < best.distance {
-                *best = ArmClearance {
-                    distance: d,
-                    body,
-                    obstacle,
-                };
-            }
-        }
-        let mut best = ArmClearance {
-            distance: upper,
-            body: Body::Link(0),
-            obstacle: None,
+        // Parts in the order the query visits them: the cutter first (jaws,
+        // tool, blades), then the links from the wrist back to the base, the
+        // parts nearest the tree first.
+        let n = g.capsules.len();
+        let body = |k: usize| match k {
+            0 | 2 | 3 => Body::Jaws,
+            1 => Body::Tool,
+            k => Body::Link(n + 3 - k),
         };
-        // The cutter first, then the links from the wrist back to the base:
-        // the parts nearest the tree come first, so the best distance found
-        // early prunes most of the later queries.
-        let (slot, skip) = match among {
-            Among::All { slot } => (slot, None),
-            Among::AllBut(s) => (None, Some(s)),
+        let (jaws, tool, blades, links) = match among {
+            Among::All { slot } => (
+                Against::AllBut(slot),
+                Against::AllBut(None),
+                slot.map(Against::Only),
+                Against::AllBut(None),
+            ),
+            Among::AllBut(s) => {
+                let a = Against::AllBut(Some(s));
+                (a, a, None, a)
+            }
             Among::Only { index, slot } => {
-                let id = Some(ObstacleId::Shape(index));
-                if slot {
-                    for blade in self.target_blades(g) {
-                        let d = obstacles.shape_obb_distance_below(index, blade, best.distance);
-                        keep(&mut best, d, Body::Jaws, id);
-                    }
-                } else if let Some(b) = &g.jaws {
-                    let d = obstacles.shape_obb_distance_below(index, b, best.distance);
-                    keep(&mut best, d, Body::Jaws, id);
-                }
-                if let Some(b) = &g.tool {
-                    let d = obstacles.shape_obb_distance_below(index, b, best.distance);
-                    keep(&mut best, d, Body::Tool, id);
-                }
-                let shape = &obstacles.shapes()[index];
-                for (i, c) in g.capsules.iter().enumerate().rev() {
-                    let d = shape.segment_distance_below(&c.a, &c.b, best.distance + c.radius);
-                    keep(&mut best, d - c.radius, Body::Link(i), id);
-                }
-                return best;
+                let a = Against::Only(index);
+                // With the slot, the jaws meet the target through their
+                // blades only.
+                (a, a, slot.then_some(a), a)
             }
         };
-        for (body, part, except) in [
-            (Body::Jaws, &g.jaws, slot.or(skip)),
-            (Body::Tool, &g.tool, skip),
-        ] {
-            if let Some(b) = part {
-                let n = obstacles.obb_clearance_below(b, best.distance, except);
-                keep(&mut best, n.distance, body, n.obstacle);
-            }
+        let jaws_whole = !matches!(among, Among::Only { slot: true, .. });
+        let blades_of = |i: usize| g.blades.as_ref().map(|b| &b[i]);
+        let found = obstacles.parts_clearance_below(
+            n + 4,
+            |k| match k {
+                0 => g
+                    .jaws
+                    .as_ref()
+                    .filter(|_| jaws_whole)
+                    .map(|b| (Part::Obb(b), jaws)),
+                1 => g.tool.as_ref().map(|b| (Part::Obb(b), tool)),
+                2 | 3 => blades.and_then(|a| blades_of(k - 2).map(|b| (Part::Obb(b), a))),
+                k => Some((Part::Capsule(&g.capsules[n + 3 - k]), links)),
+            },
+            upper,
+        );
+        ArmClearance {
+            distance: found.distance,
+            body: found.obstacle.map_or(Body::Link(0), |_| body(found.part)),
+            obstacle: found.obstacle,
         }
-        if let Some(t) = slot {
-            for blade in self.target_blades(g) {
-                let d = obstacles.shape_obb_distance_below(t, blade, best.distance);
-                keep(&mut best, d, Body::Jaws, Some(ObstacleId::Shape(t)));
-            }
-        }
-        for (i, c) in g.capsules.iter().enumerate().rev() {
-            let n = obstacles.segment_clearance_below(&c.a, &c.b, best.distance + c.radius, skip);
-            keep(&mut best, n.distance - c.radius, Body::Link(i), n.obstacle);
-        }
-        best
     }
 
     /// The distance of one term, measured as the clearance queries measure

@@ -7,9 +7,10 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use kinoplan_geom::{
-    Capsule, Cylinder, ObstacleId, ObstacleSet, Shape, SignedDistance, Sphere, Vec3,
+    Capsule, Cylinder, ObstacleId, ObstacleSet, Shape, SignedDistance, Sphere, Vec3, WorkspaceBox,
 };
-use kinoplan_ur5::collision::{ArmGeometry, Body};
+use kinoplan_ur5::Among;
+use kinoplan_ur5::collision::{ArmGeometry, Body, ClearanceTerm};
 use kinoplan_ur5::{Joints, Robot};
 use parry3d_f64::math::{Pose as PPose, Vector};
 use parry3d_f64::shape as ps;
@@ -136,6 +137,61 @@ fn brute(r: &Robot, g: &ArmGeometry, set: &ObstacleSet) -> f64 {
     best
 }
 
+/// The clearance `among` selects, one pair at a time: every part against
+/// every obstacle it is measured against, the walls for the parts measured
+/// against all obstacles.
+fn brute_among(g: &ArmGeometry, set: &ObstacleSet, among: Among) -> f64 {
+    let n = set.shapes().len();
+    let (others, slot): (Vec<usize>, Option<usize>) = match among {
+        Among::All { slot } => ((0..n).collect(), slot),
+        Among::AllBut(s) => ((0..n).filter(|&i| i != s).collect(), None),
+        Among::Only { index, slot } => (vec![index], slot.then_some(index)),
+    };
+    let walls = !matches!(among, Among::Only { .. });
+    let mut best = f64::INFINITY;
+    let mut boxes: Vec<(kinoplan_geom::Obb, Vec<usize>)> = Vec::new();
+    if let Some(t) = g.tool {
+        boxes.push((t, others.clone()));
+    }
+    if let Some(j) = g.jaws {
+        boxes.push((
+            j,
+            others
+                .iter()
+                .copied()
+                .filter(|&i| Some(i) != slot)
+                .collect(),
+        ));
+    }
+    if let (Some(t), Some(blades)) = (slot, g.blades) {
+        for b in blades {
+            boxes.push((b, vec![t]));
+        }
+    }
+    for c in &g.capsules {
+        for &i in &others {
+            best = best.min(set.shapes()[i].segment_distance(&c.a, &c.b) - c.radius);
+        }
+        if let (true, Some(w)) = (walls, set.walls()) {
+            best = best.min(w.segment_distance(&c.a, &c.b) - c.radius);
+        }
+    }
+    for (b, against) in &boxes {
+        for &i in against {
+            best = best.min(set.shapes()[i].obb_distance(b));
+        }
+        if let (true, Some(w)) = (walls, set.walls()) {
+            let d = b
+                .corners()
+                .iter()
+                .map(|c| w.point_distance(c))
+                .fold(f64::INFINITY, f64::min);
+            best = best.min(d);
+        }
+    }
+    best
+}
+
 fn pv(v: &Vec3) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
@@ -163,6 +219,70 @@ proptest! {
         let got = r.collision.clearance(&g, &set, None);
         prop_assert!((got.distance - want).abs() < 1e-12, "{} vs {}", got.distance, want);
         prop_assert_eq!(r.collision.is_clear(&g, &set, margin, None), want >= margin);
+    }
+
+    /// Every kind of query (all obstacles with or without a slot, all but
+    /// one, one alone, bounded above or not) gives the minimum over the
+    /// pairs it selects, and names a part and obstacle at that distance.
+    /// Cylinders crossing near the arm make most pairs need the cap and
+    /// GJK searches the query defers, so it fails if a deferred pair is
+    /// skipped, an upper bound is reported, or a bound is in the wrong units.
+    #[test]
+    fn among_queries_match_brute_force(
+        q in prop::array::uniform6(-PI..PI),
+        obs in prop::collection::vec((0..4u8, prop::array::uniform3(-0.8..0.8f64), prop::array::uniform3(-0.4..0.4f64), 0.005..0.05f64), 1..40),
+        pick in 0..40usize,
+        kind in 0..5u8,
+        walls in any::<bool>(),
+        upper in prop::option::of(0.0..0.3f64),
+    ) {
+        let r = robot();
+        let shapes: Vec<Shape> = obs.iter().map(|(k, c, d, rad)| {
+            let c = Vec3::from(*c);
+            let d = Vec3::from(*d);
+            match k {
+                0 => Shape::Sphere(Sphere { center: c, radius: *rad }),
+                1 => Shape::Capsule(Capsule { a: c, b: c + d, radius: *rad }),
+                _ => Shape::Cylinder(Cylinder { a: c, b: c + d.add_scalar(0.01), radius: *rad }),
+            }
+        }).collect();
+        let t = pick % shapes.len();
+        let walls = walls.then(|| WorkspaceBox { min: Vec3::new(-1.2, -1.2, -0.2), max: Vec3::new(1.2, 1.2, 1.3) });
+        let set = ObstacleSet::new(shapes, walls);
+        let among = match kind {
+            0 => Among::All { slot: None },
+            1 => Among::All { slot: Some(t) },
+            2 => Among::AllBut(t),
+            3 => Among::Only { index: t, slot: false },
+            _ => Among::Only { index: t, slot: true },
+        };
+        let g = r.geometry(&q);
+        let want = brute_among(&g, &set, among);
+        let upper = upper.unwrap_or(f64::INFINITY);
+        let got = r.collision.clearance_among_below(&g, &set, among, upper);
+        if want < upper - 1e-9 {
+            prop_assert!((got.distance - want).abs() < 1e-12, "{:?}: {} vs {}", among, got.distance, want);
+            match got.obstacle {
+                Some(ObstacleId::Shape(i)) => {
+                    let slot = got.body == Body::Jaws && match among {
+                        Among::All { slot } => slot == Some(i),
+                        Among::Only { slot, .. } => slot,
+                        Among::AllBut(_) => false,
+                    };
+                    let term = ClearanceTerm::Obstacle { body: got.body, obstacle: i, slot };
+                    let d = r.collision.term_distance(&g, &set, term);
+                    prop_assert!((d - got.distance).abs() < 1e-12, "{:?}: term {} vs {}", got, d, got.distance);
+                }
+                Some(ObstacleId::Walls) => {
+                    let only = matches!(among, Among::Only { .. });
+                    prop_assert!(!only, "walls named by a one-obstacle query");
+                }
+                None => prop_assert!(false, "no obstacle named at {}", got.distance),
+            }
+        } else if want > upper + 1e-9 {
+            prop_assert_eq!(got.distance, upper);
+            prop_assert_eq!(got.obstacle, None);
+        }
     }
 
     /// Link capsules against spheres and capsules agree with parry (whose GJK
