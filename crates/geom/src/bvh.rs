@@ -36,6 +36,11 @@ pub trait BvhQuery {
     /// A lower bound on the (unsigned) distance from the query to any point of
     /// `b`; 0 when they may overlap.
     fn bound(&self, b: &Aabb) -> f64;
+    /// A lower bound on the squared distance from the query to `b` (0 when
+    /// they may overlap), with [`Self::may_reach`]`(b, m)` false whenever it
+    /// is positive and at least `m²` (or `m` ≤ 0): a prefilter without a
+    /// square root.
+    fn bound2(&self, b: &Aabb) -> f64;
     /// `false` only if every shape inside `b` certainly has a signed distance
     /// ≥ `m` from the query. Shapes inside a box the query may overlap can have
     /// any negative signed distance, so such boxes are always reachable.
@@ -112,6 +117,10 @@ impl BvhQuery for SegmentQuery {
         box_gap2(&self.bounds, b).sqrt()
     }
     #[inline]
+    fn bound2(&self, b: &Aabb) -> f64 {
+        box_gap2(&self.bounds, b)
+    }
+    #[inline]
     fn may_reach(&self, b: &Aabb, m: f64) -> bool {
         let d2 = box_gap2(&self.bounds, b);
         if d2 > 0.0 && (m <= 0.0 || d2 >= m * m) {
@@ -130,6 +139,15 @@ impl BvhQuery for Aabb {
     #[inline]
     fn bound(&self, b: &Aabb) -> f64 {
         self.box_distance(b)
+    }
+    #[inline]
+    fn bound2(&self, b: &Aabb) -> f64 {
+        box_gap2(self, b)
+    }
+    #[inline]
+    fn may_reach(&self, b: &Aabb, m: f64) -> bool {
+        let d2 = box_gap2(self, b);
+        d2 <= 0.0 || (m > 0.0 && d2 < m * m)
     }
 }
 
@@ -216,14 +234,16 @@ impl Bvh {
             let mut bounds = [0.0; SMALL];
             let mut first = 0;
             for k in 0..n {
-                bounds[k] = q.bound(&self.boxes[k]);
+                bounds[k] = q.bound2(&self.boxes[k]);
                 if bounds[k] < bounds[first] {
                     first = k;
                 }
             }
             for k in std::iter::once(first).chain((0..n).filter(|&k| k != first)) {
-                let b = bounds[k];
-                if (b <= 0.0 || b < best) && q.may_reach(&self.boxes[k], best) {
+                let b2 = bounds[k];
+                if (b2 <= 0.0 || (best > 0.0 && b2 < best * best))
+                    && q.may_reach(&self.boxes[k], best)
+                {
                     let item = self.order[k] as usize;
                     let d = exact(item, best);
                     if d < best {
