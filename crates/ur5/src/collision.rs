@@ -481,6 +481,37 @@ impl CollisionModel {
     /// the motion of the arm between two configurations (see `kinoplan-plan`'s
     /// motion validator).
     ///
+    /// The bounding sphere of the parts fixed to frame `f` (capsules, and
+    /// on the flange the whole cutter box): centre in that frame and
+    /// radius, m; `None` when no part is fixed to it.
+    pub fn frame_sphere(&self, f: usize) -> Option<(Vec3, f64)> {
+        let mut points: Vec<(Vec3, f64)> = self
+            .capsules
+            .iter()
+            .filter(|c| c.frame == f)
+            .flat_map(|c| [(c.a, c.radius), (c.b, c.radius)])
+            .collect();
+        if f == 6 && self.tool_half_extents.z > 0.0 {
+            let (c, h) = (self.tool_center, self.tool_half_extents);
+            points.extend(Aabb::new(c - h, c + h).corners().map(|p| (p, 0.0)));
+        }
+        if points.is_empty() {
+            return None;
+        }
+        let lo = points
+            .iter()
+            .fold(Vec3::repeat(f64::INFINITY), |m, p| m.inf(&p.0));
+        let hi = points
+            .iter()
+            .fold(Vec3::repeat(f64::NEG_INFINITY), |m, p| m.sup(&p.0));
+        let center = (lo + hi) / 2.0;
+        let radius = points
+            .iter()
+            .map(|(p, r)| (p - center).norm() + r)
+            .fold(0.0, f64::max);
+        Some((center, radius))
+    }
+
     /// Joint j turns about z of frame j. A point fixed in frame k is reached
     /// from frame j's origin (on the axis) by the link translations
     /// d_i·z_i + a_i·x_{i+1} (i = j..k−1) and then its own offset. The distance

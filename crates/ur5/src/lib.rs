@@ -44,7 +44,7 @@ pub mod robot;
 pub use collision::{Among, ArmClearance, Body, ClearanceTerm, CollisionModel};
 pub use fk::{Frames, Pose};
 pub use ik::{BranchFailure, IkBranch, IkSolutions};
-pub use robot::Robot;
+pub use robot::{Axes, Robot};
 
 /// The joint names of Universal Robots' controllers and ROS drivers, base
 /// to wrist (the order of [`Joints`]).

@@ -99,6 +99,26 @@ pub struct Robot {
     pub collision: CollisionModel,
     /// Reach of the arm from each joint axis, m (see [`Robot::motion_bound`]).
     reach: [f64; 6],
+    /// The bounding sphere of the parts fixed to each frame (centre in
+    /// that frame, radius), m; `None` for a frame without parts.
+    spheres: [Option<(Vec3, f64)>; 7],
+    /// The largest distance from each joint's frame origin (on its axis) of
+    /// any part that moves with the joint, in any configuration, m.
+    origin_reach: [f64; 6],
+}
+
+/// The joint axes and the parts' bounding spheres of one configuration, in
+/// the world: what [`Robot::motion_bounds_at`] needs to bound how far the
+/// arm moves along a motion starting there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes {
+    /// A point of each joint's axis (the origin of DH frame j), m.
+    pub origin: [Vec3; 6],
+    /// Each joint's unit axis (z of DH frame j).
+    pub axis: [Vec3; 6],
+    /// The centre of the bounding sphere of the parts fixed to each frame
+    /// (0 = base … 6 = flange; the origin for a frame without parts), m.
+    pub center: [Vec3; 7],
 }
 
 impl Robot {
@@ -292,11 +312,28 @@ impl Robot {
                 self_pairs,
             },
             reach: [0.0; 6],
+            spheres: [None; 7],
+            origin_reach: [0.0; 6],
         };
         robot.reach = std::array::from_fn(|j| {
             robot
                 .collision
                 .reach_from_joint(&robot.dh.a, &robot.dh.d, &robot.dh.alpha, j)
+        });
+        robot.spheres = std::array::from_fn(|f| robot.collision.frame_sphere(f));
+        robot.origin_reach = std::array::from_fn(|j| {
+            // Frame g's origin is reached from frame j's by the link
+            // translations (a_i along x, d_i along z: |a_i| + |d_i| at most
+            // each), then the parts within the sphere around its centre.
+            (j + 1..7)
+                .filter_map(|g| {
+                    let (c, r) = robot.spheres[g]?;
+                    let chain: f64 = (j..g)
+                        .map(|i| robot.dh.a[i].abs() + robot.dh.d[i].abs())
+                        .sum();
+                    Some(chain + c.norm() + r)
+                })
+                .fold(0.0, f64::max)
         });
         let sc = robot.self_clearance(&robot.home);
         if sc.distance < 0.0 {
@@ -462,6 +499,90 @@ impl Robot {
     /// is `reach_here`, by `dq`, m. Never larger than [`Robot::motion_bound`].
     pub fn motion_bound_from(&self, reach_here: &[f64; 6], dq: &[f64; 6]) -> f64 {
         self.motion_bounds_from(reach_here, dq)[0]
+    }
+
+    /// The joint axes and the parts' sphere centres at the DH frames
+    /// `frames`, for [`Robot::motion_bounds_at`].
+    pub fn axes_at(&self, frames: &[Pose; 7]) -> Axes {
+        Axes {
+            origin: std::array::from_fn(|j| frames[j].translation.vector),
+            axis: std::array::from_fn(|j| frames[j].rotation.matrix().column(2).into_owned()),
+            center: std::array::from_fn(|f| match self.spheres[f] {
+                Some((c, _)) => (frames[f] * nalgebra::Point3::from(c)).coords,
+                None => frames[f].translation.vector,
+            }),
+        }
+    }
+
+    /// A bound on the *speed* of every point of the arm along the straight
+    /// joint-space motion by `dq` from the configuration whose
+    /// [`Robot::axes_at`] is `axes`, per unit of the motion's parameter s ∈
+    /// [0, 1], relative to every frame as [`Robot::motion_bounds_from`]
+    /// (`out[f]` for the points that move with frame f or a later one, in
+    /// frame f: only joints f + 1 … 6 moving), m. A speed bound holds at
+    /// every s, so it bounds how far a point moves over any part of the
+    /// motion from either end, as the motion validator uses it.
+    ///
+    /// The velocity of the points of the parts fixed to frame g is
+    /// v + ω × (x − c) at s = 0, with c the centre of their bounding sphere
+    /// (radius R), ω = Σ dq_j z_j and v = Σ dq_j z_j × (c − o_j) over the
+    /// joints j before g: at most |v| + |ω|·R, where the joints' motions
+    /// partly cancel (which the sum of each joint's reach does not see).
+    /// Along the motion the speed changes by at most A per unit s, with
+    /// A = Σ_j |dq_j|·(2·S_j·L_j + Σ_{k ≥ j} |dq_k|·ρ_k): S_j = Σ_{k<j} |dq_k|
+    /// bounds how fast axis j turns, L_j the distance from its origin of
+    /// any point that moves with it ([`Robot::origin_reach`]), ρ_k the reach
+    /// from axis k (from the derivative of Σ dq_j z_j × (x − o_j)). So the
+    /// speed is at most |v| + |ω|·R + A everywhere on the motion. Tight for
+    /// the small motions a proof bisects to (A is second order in dq), and
+    /// 1.1–1.3× the true travel where [`Robot::motion_bounds_from`] is
+    /// 2–3×; the validator uses the smaller of the two.
+    pub fn motion_bounds_at(&self, axes: &Axes, dq: &[f64; 6]) -> [f64; 7] {
+        let mut out = [0.0f64; 7];
+        for g in 1..7 {
+            let Some((_, radius)) = self.spheres[g] else {
+                continue;
+            };
+            let c = axes.center[g];
+            let (mut v, mut w) = (Vec3::zeros(), Vec3::zeros());
+            // Joints g−1 down to 0: after joint j the sums are those of the
+            // motion relative to frame j.
+            for j in (0..g).rev() {
+                let z = axes.axis[j] * dq[j];
+                v += z.cross(&(c - axes.origin[j]));
+                w += z;
+                out[j] = out[j].max(v.norm() + w.norm() * radius);
+            }
+        }
+        // The change of speed, relative to each frame f (joints f.. moving).
+        let abs: [f64; 6] = dq.map(f64::abs);
+        let mut tail = [0.0; 7];
+        for k in (0..6).rev() {
+            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
+        }
+        for (f, bound) in out.iter_mut().enumerate().take(6) {
+            let mut turn = 0.0;
+            let mut a = 0.0;
+            for j in f..6 {
+                a += abs[j] * (2.0 * turn * self.origin_reach[j] + tail[j]);
+                turn += abs[j];
+            }
+            *bound += a;
+        }
+        // A frame's bound covers the later frames' points too: keep the
+        // bounds non-increasing (cancelling joints can make an earlier
+        // frame's first-order sum the smaller).
+        for f in (0..6).rev() {
+            out[f] = out[f].max(out[f + 1]);
+        }
+        out
+    }
+
+    /// The largest distance from each joint's frame origin of any part that
+    /// moves with the joint, over every configuration, m (L_j of
+    /// [`Robot::motion_bounds_at`]).
+    pub fn origin_reach(&self) -> [f64; 6] {
+        self.origin_reach
     }
 
     /// [`Robot::motion_bound_from`] relative to every frame: `out[f]` bounds

@@ -376,6 +376,72 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The axes' bounds are speed bounds over the whole motion: along the
+    /// straight joint-space motion from `a` by `dq` (small steps as a
+    /// proof bisects to, and whole motions), no capsule end, point of a
+    /// capsule's surface beside its ends, or box corner that moves with
+    /// frame f or a later one moves faster *in frame f* than
+    /// `motion_bounds_at(…)[f]` per unit of the motion, over any of 64
+    /// equal pieces (the chord of a piece is at most its arc); the flange's
+    /// bound is 0 and a later frame's never exceeds an earlier one's. It
+    /// fails without the second-order term (on the long motions) or
+    /// without the spheres' radii.
+    #[test]
+    fn axes_bounds_bound_every_speed(a in prop::array::uniform6(-PI..PI), dir in prop::array::uniform6(-1.0..1.0f64), scale in prop::sample::select(vec![0.002, 0.02, 0.2, 1.0, 3.0])) {
+        let r = robot();
+        let dq: Joints = std::array::from_fn(|i| dir[i] * scale);
+        let bounds = r.motion_bounds_at(&r.axes_at(&r.dh.frames(&a)), &dq);
+        prop_assert_eq!(bounds[6], 0.0);
+        for f in 1..7 {
+            prop_assert!(bounds[f] <= bounds[f - 1]);
+        }
+        // Each point with the frame it moves with, at every sample.
+        // (The surface points are offset along the axes of the capsule's
+        // frame, so they are fixed to it.)
+        let points = |q: &Joints| -> Vec<(usize, Vec3)> {
+            let g = r.geometry(q);
+            let frames = r.dh.frames(q);
+            let mut out = Vec::new();
+            for (cap, c) in g.capsules.iter().zip(&r.collision.capsules) {
+                for e in [cap.a, cap.b] {
+                    out.push((c.frame, e));
+                    for k in 0..3 {
+                        let off = frames[c.frame].rotation.matrix().column(k) * cap.radius;
+                        out.push((c.frame, e + off));
+                        out.push((c.frame, e - off));
+                    }
+                }
+            }
+            for b in [g.tool, g.jaws].into_iter().flatten() {
+                out.extend(b.corners().into_iter().map(|p| (6, p)));
+            }
+            out
+        };
+        let n = 64;
+        let at = |k: usize| -> Joints { std::array::from_fn(|i| a[i] + dq[i] * k as f64 / n as f64) };
+        let mut prev = (r.dh.frames(&at(0)), points(&at(0)));
+        for k in 1..=n {
+            let q = at(k);
+            let next = (r.dh.frames(&q), points(&q));
+            for (f, bound) in bounds.iter().enumerate() {
+                for ((frame, p0), (_, p1)) in prev.1.iter().zip(&next.1) {
+                    if *frame < f {
+                        continue;
+                    }
+                    let l0 = prev.0[f].inverse_transform_point(&(*p0).into());
+                    let l1 = next.0[f].inverse_transform_point(&(*p1).into());
+                    let step = (l0 - l1).norm();
+                    prop_assert!(step <= bound / n as f64 + 1e-12, "frame {} piece {}: {} > {}", f, k, step * n as f64, bound);
+                }
+            }
+            prev = next;
+        }
+    }
+}
+
 /// A robot file with one edit; the error must be one line naming the key.
 fn expect_bad(edit: (&str, &str), key: &str) {
     let text = std::fs::read_to_string(configs().join("ur5e.toml")).unwrap();

@@ -19,8 +19,14 @@
 //! the joints after f moving, [`Robot::motion_bounds_from`]), so a pair's
 //! half-distance slack changes at most M_f/2 — for the forearm and the
 //! cutter, which the folded UR5e keeps a few centimetres apart, only the
-//! wrist joints count. Where a bound is not met the motion is bisected, down
-//! to [`MAX_EDGE_DEPTH`] levels.
+//! wrist joints count. M is the smallest of four bounds on how fast any point
+//! moves along the motion, each valid over all of it: the sums of each
+//! joint's reach times its step ([`Robot::motion_bounds_from`]) and the
+//! parts' velocities through the joint axes plus a second-order term
+//! ([`Robot::motion_bounds_at`], where the joints' motions partly cancel;
+//! about half the former on the short pieces a proof bisects to), each from
+//! either end. Where a bound is not met the motion is bisected, down to
+//! [`MAX_EDGE_DEPTH`] levels.
 //!
 //! The branch being cut (the *target*) is met according to [`Contact`]: as an
 //! ordinary obstacle for every part (the approach), or through the jaws' slot
@@ -36,7 +42,7 @@ use super::lerp;
 
 use kinoplan_geom::{ObstacleId, ObstacleSet, Vec3};
 use kinoplan_ur5::collision::ArmGeometry;
-use kinoplan_ur5::{Among, Body, ClearanceTerm, Joints, Robot};
+use kinoplan_ur5::{Among, Axes, Body, ClearanceTerm, Joints, Robot};
 
 /// How far above the smallest value so far the reports' sampled minima
 /// measure each sample, m: what lets them skip the samples after it that
@@ -119,6 +125,9 @@ pub struct Certificate {
     pub pairs: [f64; 7],
     /// Reach from each joint axis, m.
     pub reach: [f64; 6],
+    /// The joint axes and the parts' sphere centres (see
+    /// [`Robot::motion_bounds_at`]).
+    pub axes: Axes,
 }
 
 /// The distance term that sets a certificate's value, and how the value
@@ -327,6 +336,7 @@ impl<'a> ArmSpace<'a> {
                 obstacles: env,
                 pairs: by_frame.map(|d| (d / 2.0 - self.margin).min(cap)),
                 reach: self.robot.reach_at(&frames, g),
+                axes: self.robot.axes_at(&frames),
             }
         })
     }
@@ -349,9 +359,13 @@ impl<'a> ArmSpace<'a> {
     ) -> [f64; 7] {
         let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
         let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
+        // Four speed bounds, each valid along the whole motion: the reach
+        // sums and the axes' (tighter on short motions) from either end.
         let from_a = self.robot.motion_bounds_from(&ca.reach, &ab);
         let from_b = self.robot.motion_bounds_from(&cb.reach, &ba);
-        std::array::from_fn(|f| from_a[f].min(from_b[f]))
+        let axes_a = self.robot.motion_bounds_at(&ca.axes, &ab);
+        let axes_b = self.robot.motion_bounds_at(&cb.axes, &ba);
+        std::array::from_fn(|f| from_a[f].min(from_b[f]).min(axes_a[f]).min(axes_b[f]))
     }
 
     /// Is the motion between two configurations with certificates `cp`,
