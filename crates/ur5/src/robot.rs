@@ -465,15 +465,35 @@ impl Robot {
     /// by at most Σ_{i>j} ρ_i·|dq_i|; so every point moves at most
     /// Σ_j |dq_j|·(R_j + Σ_{i>j} ρ_i·|dq_i|) — see [`Robot::motion_bound_from`].
     pub fn reach_at(&self, frames: &[Pose; 7], g: &ArmGeometry) -> [f64; 6] {
-        // The boxes move with the flange, after every joint. Distances are
+        // The boxes move with the flange, after every joint. The tool body
+        // and the jaws together make the cutter box, and a distance from an
+        // axis is largest over a box at one of its corners: the farther
+        // corners of the two boxes (the body's back face, the jaws' front
+        // face) are the only ones that can set the reach. Distances are
         // compared squared and rooted once: the square root is monotone and
         // correctly rounded, so the result is the same as rooting each.
         let mut corners = [Vec3::zeros(); 16];
         let mut count = 0;
-        for b in [&g.tool, &g.jaws].into_iter().flatten() {
-            for c in b.corners() {
-                corners[count] = c;
-                count += 1;
+        let outer = |b: &kinoplan_geom::Obb, front: bool| {
+            let z = if front { 1.0 } else { -1.0 };
+            let h = b.half_extents;
+            [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+                .map(|(x, y)| b.center + b.rotation * Vec3::new(x * h.x, y * h.y, z * h.z))
+        };
+        match (&g.tool, &g.jaws) {
+            (Some(t), Some(j)) => {
+                for c in outer(t, false).into_iter().chain(outer(j, true)) {
+                    corners[count] = c;
+                    count += 1;
+                }
+            }
+            (t, j) => {
+                for b in [t, j].into_iter().flatten() {
+                    for c in b.corners() {
+                        corners[count] = c;
+                        count += 1;
+                    }
+                }
             }
         }
         let corners = &corners[..count];
