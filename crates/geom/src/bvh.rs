@@ -227,23 +227,25 @@ impl Bvh {
             return (best, best_item);
         }
         if self.order.len() <= SMALL {
-            // Few items: the node tests would cost more than they save. The
-            // item with the nearest box first (its value prunes the others),
-            // then the rest in order.
+            // Few items: the node tests would cost more than they save. With
+            // nothing to prune by yet, the item with the nearest box first
+            // (its value prunes the others), then the rest in order.
             let n = self.order.len();
-            let mut bounds = [0.0; SMALL];
-            let mut first = 0;
-            for k in 0..n {
-                bounds[k] = q.bound2(&self.boxes[k]);
-                if bounds[k] < bounds[first] {
-                    first = k;
-                }
-            }
-            for k in std::iter::once(first).chain((0..n).filter(|&k| k != first)) {
-                let b2 = bounds[k];
-                if (b2 <= 0.0 || (best > 0.0 && b2 < best * best))
-                    && q.may_reach(&self.boxes[k], best)
-                {
+            let first = if best.is_finite() {
+                0
+            } else {
+                (0..n)
+                    .map(|k| (q.bound2(&self.boxes[k]), k))
+                    .fold((f64::INFINITY, 0), |m, x| if x.0 < m.0 { x } else { m })
+                    .1
+            };
+            for i in 0..n {
+                let k = match i {
+                    0 => first,
+                    i if i <= first => i - 1,
+                    i => i,
+                };
+                if q.may_reach(&self.boxes[k], best) {
                     let item = self.order[k] as usize;
                     let d = exact(item, best);
                     if d < best {

@@ -255,9 +255,10 @@ impl ObstacleSet {
             // units of the query (a capsule's are its axis', `grow` nearer).
             let mut first = |i: usize, bound: f64, best: &mut PartsNearest| -> f64 {
                 let (f, grow) = match p {
-                    Part::Capsule(c) => {
-                        (self.shapes[i].segment_distance_first(&c.a, &c.b), c.radius)
-                    }
+                    Part::Capsule(c) => (
+                        self.shapes[i].segment_distance_first(&c.a, &c.b, bound),
+                        c.radius,
+                    ),
                     Part::Obb(b) => (self.shapes[i].obb_distance_first(b, bound), 0.0),
                 };
                 match f {

@@ -145,15 +145,22 @@ impl Cylinder {
     /// and a lower bound otherwise.
     ///
     /// The upper bound is the cylinder's distance from the segment's point
-    /// nearest the axis.
-    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3) -> First {
+    /// nearest the axis, or +∞ when the lower bound is already at least
+    /// `bound` (the caller then needs neither).
+    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3, bound: f64) -> First {
         let pair = segment_segment(a, b, &self.a, &self.b);
         let d = pair.distance();
+        let lower = d - self.radius;
         if pair.t > 0.0 && pair.t < 1.0 && d >= self.radius {
-            First::Exact(d - self.radius)
+            First::Exact(lower)
+        } else if lower >= bound {
+            First::Bounds {
+                lower,
+                upper: f64::INFINITY,
+            }
         } else {
             First::Bounds {
-                lower: d - self.radius,
+                lower,
                 upper: self.point_distance(&(a + (b - a) * pair.s)),
             }
         }
@@ -251,7 +258,7 @@ impl SignedDistance for Cylinder {
     }
 
     fn segment_distance_below(&self, a: &Vec3, b: &Vec3, bound: f64) -> f64 {
-        let capsule = match self.segment_distance_first(a, b) {
+        let capsule = match self.segment_distance_first(a, b, bound) {
             First::Exact(d) => return d,
             // The bounding capsule is a lower bound of the cylinder's distance.
             First::Bounds { lower, .. } if lower >= bound => return lower,
@@ -761,8 +768,9 @@ impl Shape {
                 if capsule > 0.0 && capsule < bound && t > 1e-9 && t < 1.0 - 1e-9 {
                     capsule
                 } else {
-                    let upper = if t.is_nan() {
-                        // The axis enters the box: no cheap upper bound.
+                    let upper = if t.is_nan() || capsule >= bound {
+                        // The axis enters the box (no cheap upper bound), or
+                        // the lower bound already settles the query.
                         f64::INFINITY
                     } else {
                         let axis = c.a + (c.b - c.a) * t;
@@ -788,9 +796,9 @@ impl Shape {
 
     /// The closed-form first step of the segment distance: exact for every
     /// shape but the cylinder (see [`Cylinder::segment_distance_first`]).
-    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3) -> First {
+    pub fn segment_distance_first(&self, a: &Vec3, b: &Vec3, bound: f64) -> First {
         match self {
-            Shape::Cylinder(c) => c.segment_distance_first(a, b),
+            Shape::Cylinder(c) => c.segment_distance_first(a, b, bound),
             other => First::Exact(other.segment_distance(a, b)),
         }
     }

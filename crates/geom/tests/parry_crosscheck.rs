@@ -203,14 +203,14 @@ proptest! {
         let cy = Cylinder { a: ca, b: cb, radius: r };
         let shape = Shape::Cylinder(cy);
         let exact = cy.segment_distance(&a, &b);
-        match shape.segment_distance_first(&a, &b) {
+        let bound = bound.unwrap_or(f64::INFINITY);
+        match shape.segment_distance_first(&a, &b, bound) {
             First::Exact(d) => prop_assert!((d - exact).abs() < 1e-12, "exact {d} vs {exact}"),
             First::Bounds { lower, upper } => {
                 prop_assert!(lower <= exact + 1e-12 && exact <= upper + 1e-12, "{lower} {exact} {upper}");
             }
         }
         let o = Obb { center: a, rotation: rot, half_extents: he.abs().add_scalar(0.01) };
-        let bound = bound.unwrap_or(f64::INFINITY);
         let exact = shape.obb_distance(&o);
         match shape.obb_distance_first(&o, bound) {
             First::Exact(d) => {

@@ -558,6 +558,37 @@ impl Robot {
     /// 1.1–1.3× the true travel where [`Robot::motion_bounds_from`] is
     /// 2–3×; the validator uses the smaller of the two.
     pub fn motion_bounds_at(&self, axes: &Axes, dq: &[f64; 6]) -> [f64; 7] {
+        self.motion_bounds_with(axes, dq, &self.speed_change_bounds(dq))
+    }
+
+    /// The second-order part A of [`Robot::motion_bounds_at`] relative to
+    /// every frame (`out[6]` is 0): how much the speed of any point can
+    /// change along the motion by `dq`, per unit of its parameter, m. It
+    /// depends on |dq| only, so it is the same from either end of a
+    /// motion; where it alone reaches another bound, the axes' bound cannot
+    /// be the smaller.
+    pub fn speed_change_bounds(&self, dq: &[f64; 6]) -> [f64; 7] {
+        let abs: [f64; 6] = dq.map(f64::abs);
+        let mut tail = [0.0; 7];
+        for k in (0..6).rev() {
+            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
+        }
+        let mut out = [0.0; 7];
+        for (f, change) in out.iter_mut().enumerate().take(6) {
+            let mut turn = 0.0;
+            let mut a = 0.0;
+            for j in f..6 {
+                a += abs[j] * (2.0 * turn * self.origin_reach[j] + tail[j]);
+                turn += abs[j];
+            }
+            *change = a;
+        }
+        out
+    }
+
+    /// [`Robot::motion_bounds_at`] with its second-order part `change`
+    /// ([`Robot::speed_change_bounds`]`(dq)`) already computed.
+    pub fn motion_bounds_with(&self, axes: &Axes, dq: &[f64; 6], change: &[f64; 7]) -> [f64; 7] {
         let mut out = [0.0f64; 7];
         for g in 1..7 {
             let Some((_, radius)) = self.spheres[g] else {
@@ -574,19 +605,7 @@ impl Robot {
                 out[j] = out[j].max(v.norm() + w.norm() * radius);
             }
         }
-        // The change of speed, relative to each frame f (joints f.. moving).
-        let abs: [f64; 6] = dq.map(f64::abs);
-        let mut tail = [0.0; 7];
-        for k in (0..6).rev() {
-            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
-        }
-        for (f, bound) in out.iter_mut().enumerate().take(6) {
-            let mut turn = 0.0;
-            let mut a = 0.0;
-            for j in f..6 {
-                a += abs[j] * (2.0 * turn * self.origin_reach[j] + tail[j]);
-                turn += abs[j];
-            }
+        for (bound, a) in out.iter_mut().zip(change) {
             *bound += a;
         }
         // A frame's bound covers the later frames' points too: keep the

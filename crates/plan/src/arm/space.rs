@@ -363,9 +363,17 @@ impl<'a> ArmSpace<'a> {
         // sums and the axes' (tighter on short motions) from either end.
         let from_a = self.robot.motion_bounds_from(&ca.reach, &ab);
         let from_b = self.robot.motion_bounds_from(&cb.reach, &ba);
-        let axes_a = self.robot.motion_bounds_at(&ca.axes, &ab);
-        let axes_b = self.robot.motion_bounds_at(&cb.axes, &ba);
-        std::array::from_fn(|f| from_a[f].min(from_b[f]).min(axes_a[f]).min(axes_b[f]))
+        let reach: [f64; 7] = std::array::from_fn(|f| from_a[f].min(from_b[f]));
+        // The axes' bounds are at least their second-order part: on long
+        // motions, where that alone reaches the reach sums', they are not
+        // computed (the same minimum).
+        let change = self.robot.speed_change_bounds(&ab);
+        if change.iter().zip(&reach).all(|(a, r)| a >= r) {
+            return reach;
+        }
+        let axes_a = self.robot.motion_bounds_with(&ca.axes, &ab, &change);
+        let axes_b = self.robot.motion_bounds_with(&cb.axes, &ba, &change);
+        std::array::from_fn(|f| reach[f].min(axes_a[f]).min(axes_b[f]))
     }
 
     /// Is the motion between two configurations with certificates `cp`,
