@@ -30,8 +30,8 @@
 use std::f64::consts::PI;
 
 use kinoplan_geom::Vec3;
-use kinoplan_plan::arm::ArmSpace;
 use kinoplan_plan::arm::space::Blocker;
+use kinoplan_plan::arm::{ArmSpace, Certificate};
 use kinoplan_ur5::ik::{displacement, nearest_representative};
 use kinoplan_ur5::{BranchFailure, IkBranch, Joints, Pose, Robot};
 use nalgebra::{Matrix3, Rotation3, Translation3, Unit};
@@ -295,6 +295,8 @@ pub fn approach_line(
     let mut standard = None;
     let mut clear = None;
     let mut best_clearance = (f64::NEG_INFINITY, s_min);
+    // The last point's certificate, and whether it is the cut space's.
+    let mut last: Option<(bool, Certificate)> = None;
     for &s in &grid {
         let (_, from) = *points.last().expect("non-empty");
         let q = match robot
@@ -305,19 +307,22 @@ pub fn approach_line(
             Some(_) => Err(InsertionFailure::Jump { retreat: s }),
             None => Err(InsertionFailure::NoIk { retreat: s }),
         };
-        let space = if s <= s_min + 1e-12 {
-            &sp.cut
-        } else {
-            &sp.approach
-        };
+        let in_cut = s <= s_min + 1e-12;
+        let space = if in_cut { &sp.cut } else { &sp.approach };
         let step = q.and_then(|q| {
-            if space.is_valid(&q) && space.edge_is_valid(&from, &q) {
-                Ok(q)
-            } else {
-                Err(InsertionFailure::Blocked {
+            let cf = match last {
+                Some((k, c)) if k == in_cut => c,
+                _ => space.certificate(&from, robot.motion_bound(&from, &q)),
+            };
+            match space.certify_step(&from, &cf, &q) {
+                Some(c) => {
+                    last = Some((in_cut, c));
+                    Ok(q)
+                }
+                None => Err(InsertionFailure::Blocked {
                     retreat: s,
                     blocker: space.blocker(&q),
-                })
+                }),
             }
         });
         let q = match step {

@@ -57,7 +57,9 @@ fn densely(space: &ArmSpace, path: &[Joints], ok: impl Fn(&Joints) -> bool) -> b
 /// Over `cases` motions drawn by `motion` (a space and two configurations),
 /// those between valid ends that the motion validator proves valid are valid
 /// at states every ≤ 1 mm of arm motion, both verdicts occur at least 8
-/// times, and each end's certificate has the state checker's slack.
+/// times, each end's certificate has the state checker's slack, and a
+/// chain's step (`certify_step`, from a certificate with another cap)
+/// gives the same verdict.
 fn assert_validator_is_sound<'w, S: Strategy>(
     cases: u32,
     strategy: S,
@@ -76,6 +78,17 @@ fn assert_validator_is_sound<'w, S: Strategy>(
         }
         if !space.is_valid(&a) || !space.is_valid(&b) {
             return Ok(false);
+        }
+        // A chain's step, from a certificate capped elsewhere, agrees.
+        let stepped = space.certify_step(&a, &space.certificate(&a, 0.05), &b);
+        prop_assert_eq!(stepped.is_some(), space.edge_is_valid(&a, &b));
+        if let Some(c) = stepped {
+            prop_assert_eq!(
+                c.slack,
+                space
+                    .certificate(&b, space.robot.motion_bound(&a, &b))
+                    .slack
+            );
         }
         if space.edge_is_valid(&a, &b) {
             valid.set(valid.get() + 1);

@@ -425,6 +425,18 @@ impl<'a> ArmSpace<'a> {
         self.edge_is_valid_from(a, b, &ca, &cb)
     }
 
+    /// One step of a chain of motions: is the straight motion from `from`
+    /// (whose certificate, at any cap, is `cf`) to `q` valid? Returns `q`'s
+    /// certificate when it is (capped at the motion bound of this step), to
+    /// prove the next step from: a chain of n steps computes n + 1
+    /// certificates instead of 2n. Sound as [`Self::edge_is_valid`] is (the
+    /// same proof; `cf` capped lower than that method's cap may need more
+    /// bisection, and so could only meet [`MAX_EDGE_DEPTH`] sooner).
+    pub fn certify_step(&self, from: &Joints, cf: &Certificate, q: &Joints) -> Option<Certificate> {
+        let c = self.certificate(q, self.robot.motion_bound(from, q));
+        (c.slack >= 0.0 && self.edge_is_valid_from(from, q, cf, &c)).then_some(c)
+    }
+
     /// [`Self::edge_is_valid`] with what is known at the ends (certificates no
     /// larger than the true ones, e.g. capped).
     pub(crate) fn edge_is_valid_from(
