@@ -46,6 +46,17 @@ pub enum Part<'a> {
     Obb(&'a Obb),
 }
 
+impl Part<'_> {
+    /// How far the part's surface lies beyond its query shape (a capsule's
+    /// radius around its axis, 0 for a box), m.
+    fn radius(&self) -> f64 {
+        match self {
+            Part::Capsule(c) => c.radius,
+            Part::Obb(_) => 0.0,
+        }
+    }
+}
+
 /// The obstacles one part is measured against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Against {
@@ -250,16 +261,15 @@ impl ObstacleSet {
             let Some((p, against)) = part(k) else {
                 continue;
             };
+            // A capsule's queries are its axis': its radius nearer.
+            let grow = p.radius();
             // The first step of shape i against the part: an exact value is
             // kept, bounds deferred; returns the new pruning bound, in the
-            // units of the query (a capsule's are its axis', `grow` nearer).
+            // units of the query.
             let mut first = |i: usize, bound: f64, best: &mut PartsNearest| -> f64 {
-                let (f, grow) = match p {
-                    Part::Capsule(c) => (
-                        self.shapes[i].segment_distance_first(&c.a, &c.b, bound),
-                        c.radius,
-                    ),
-                    Part::Obb(b) => (self.shapes[i].obb_distance_first(b, bound), 0.0),
+                let f = match p {
+                    Part::Capsule(c) => self.shapes[i].segment_distance_first(&c.a, &c.b, bound),
+                    Part::Obb(b) => self.shapes[i].obb_distance_first(b, bound),
                 };
                 match f {
                     First::Exact(d) => {
@@ -280,61 +290,38 @@ impl ObstacleSet {
                 }
             };
             let bound = best.distance.min(prune);
-            match (p, against) {
-                (Part::Capsule(c), Against::AllBut(except)) => {
+            match against {
+                Against::AllBut(except) => {
                     if let Some(w) = &self.walls {
-                        keep(
-                            &mut best,
-                            w.segment_distance(&c.a, &c.b) - c.radius,
-                            k,
-                            ObstacleId::Walls,
-                        );
-                    }
-                    let q = SegmentQuery::new(c.a, c.b);
-                    let start = bound.min(best.distance) + c.radius;
-                    let (d, _) = self.bvh.nearest(
-                        &q,
-                        |i, bound| {
-                            if Some(i) == except {
-                                f64::INFINITY
-                            } else {
-                                first(i, bound, &mut best)
-                            }
-                        },
-                        start,
-                    );
-                    prune = prune.min(d - c.radius);
-                }
-                (Part::Obb(b), Against::AllBut(except)) => {
-                    if let Some(w) = &self.walls {
-                        let d = b
-                            .corners()
-                            .iter()
-                            .map(|c| w.point_distance(c))
-                            .fold(f64::INFINITY, f64::min);
+                        let d = match p {
+                            Part::Capsule(c) => w.segment_distance(&c.a, &c.b) - c.radius,
+                            Part::Obb(b) => b
+                                .corners()
+                                .iter()
+                                .map(|c| w.point_distance(c))
+                                .fold(f64::INFINITY, f64::min),
+                        };
                         keep(&mut best, d, k, ObstacleId::Walls);
                     }
-                    let start = bound.min(best.distance);
-                    let (d, _) = self.bvh.nearest(
-                        &b.aabb(),
-                        |i, bound| {
-                            if Some(i) == except {
-                                f64::INFINITY
-                            } else {
-                                first(i, bound, &mut best)
-                            }
-                        },
-                        start,
-                    );
-                    prune = prune.min(d);
+                    let start = bound.min(best.distance) + grow;
+                    let scan = |i, bound| {
+                        if Some(i) == except {
+                            f64::INFINITY
+                        } else {
+                            first(i, bound, &mut best)
+                        }
+                    };
+                    let (d, _) = match p {
+                        Part::Capsule(c) => {
+                            self.bvh.nearest(&SegmentQuery::new(c.a, c.b), scan, start)
+                        }
+                        Part::Obb(b) => self.bvh.nearest(&b.aabb(), scan, start),
+                    };
+                    prune = prune.min(d - grow);
                 }
-                (Part::Capsule(c), Against::Only(i)) => {
-                    let d = first(i, bound + c.radius, &mut best);
-                    prune = prune.min(d - c.radius);
-                }
-                (Part::Obb(_), Against::Only(i)) => {
-                    let d = first(i, bound, &mut best);
-                    prune = prune.min(d);
+                Against::Only(i) => {
+                    let d = first(i, bound + grow, &mut best);
+                    prune = prune.min(d - grow);
                 }
             }
         }

@@ -192,6 +192,33 @@ fn brute_among(g: &ArmGeometry, set: &ObstacleSet, among: Among) -> f64 {
     best
 }
 
+/// Random obstacles as the proptests draw them: (kind, centre, direction,
+/// radius) → a sphere, a capsule or a cylinder (kind 2 and above).
+fn shapes_of(obs: &[(u8, [f64; 3], [f64; 3], f64)]) -> Vec<Shape> {
+    obs.iter()
+        .map(|(k, c, d, rad)| {
+            let c = Vec3::from(*c);
+            let d = Vec3::from(*d);
+            match k {
+                0 => Shape::Sphere(Sphere {
+                    center: c,
+                    radius: *rad,
+                }),
+                1 => Shape::Capsule(Capsule {
+                    a: c,
+                    b: c + d,
+                    radius: *rad,
+                }),
+                _ => Shape::Cylinder(Cylinder {
+                    a: c,
+                    b: c + d.add_scalar(0.01),
+                    radius: *rad,
+                }),
+            }
+        })
+        .collect()
+}
+
 fn pv(v: &Vec3) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
@@ -204,15 +231,7 @@ proptest! {
     #[test]
     fn arm_clearance_matches_brute_force(q in prop::array::uniform6(-PI..PI), obs in prop::collection::vec((0..3u8, prop::array::uniform3(-0.9..0.9f64), prop::array::uniform3(-0.3..0.3f64), 0.005..0.05f64), 1..30), margin in 0.0..0.1f64) {
         let r = robot();
-        let shapes: Vec<Shape> = obs.iter().map(|(k, c, d, rad)| {
-            let c = Vec3::from(*c);
-            let d = Vec3::from(*d);
-            match k {
-                0 => Shape::Sphere(Sphere { center: c, radius: *rad }),
-                1 => Shape::Capsule(Capsule { a: c, b: c + d, radius: *rad }),
-                _ => Shape::Cylinder(Cylinder { a: c, b: c + d.add_scalar(0.01), radius: *rad }),
-            }
-        }).collect();
+        let shapes = shapes_of(&obs);
         let set = ObstacleSet::new(shapes, None);
         let g = r.geometry(&q);
         let want = brute(&r, &g, &set);
@@ -237,15 +256,7 @@ proptest! {
         upper in prop::option::of(0.0..0.3f64),
     ) {
         let r = robot();
-        let shapes: Vec<Shape> = obs.iter().map(|(k, c, d, rad)| {
-            let c = Vec3::from(*c);
-            let d = Vec3::from(*d);
-            match k {
-                0 => Shape::Sphere(Sphere { center: c, radius: *rad }),
-                1 => Shape::Capsule(Capsule { a: c, b: c + d, radius: *rad }),
-                _ => Shape::Cylinder(Cylinder { a: c, b: c + d.add_scalar(0.01), radius: *rad }),
-            }
-        }).collect();
+        let shapes = shapes_of(&obs);
         let t = pick % shapes.len();
         let walls = walls.then(|| WorkspaceBox { min: Vec3::new(-1.2, -1.2, -0.2), max: Vec3::new(1.2, 1.2, 1.3) });
         let set = ObstacleSet::new(shapes, walls);
