@@ -106,16 +106,26 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
     );
     // G = L Lᵀ; J = L⁻ᵀ (upper triangular), so that G⁻¹ = J Jᵀ.
     let l = cholesky(g, n).ok_or(QpError::NotPositiveDefinite)?;
+    // Lᵀ row-major (row i is L's column i), so the substitution reads rows.
+    let mut lt = vec![0.0; n * n];
+    for r in 0..n {
+        for i in 0..=r {
+            lt[i * n + r] = l[r * n + i];
+        }
+    }
     let mut j = vec![0.0; n * n]; // column-major: column k at j[k*n..(k+1)*n]
     for k in 0..n {
-        // Solve Lᵀ y = e_k (back substitution): column k of L⁻ᵀ.
+        // Solve Lᵀ y = e_k (back substitution): column k of L⁻ᵀ, upper
+        // triangular, so its entries below row k are zero and the
+        // substitution starts at row k (the zero products it skips would
+        // leave every sum unchanged: a sum that starts at +0 or 1 is never −0).
         let col = &mut j[k * n..(k + 1) * n];
-        for i in (0..n).rev() {
+        for i in (0..=k).rev() {
             let mut s = if i == k { 1.0 } else { 0.0 };
-            for r in i + 1..n {
-                s -= l[r * n + i] * col[r];
+            for (lv, cv) in lt[i * n + i + 1..i * n + k + 1].iter().zip(&col[i + 1..=k]) {
+                s -= lv * cv;
             }
-            col[i] = s / l[i * n + i];
+            col[i] = s / lt[i * n + i];
         }
     }
     // x = −G⁻¹ a = −J (Jᵀ a).
@@ -285,10 +295,15 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
 /// Columns i, k of the column-major n × n matrix `j` become
 /// (c·Jᵢ + s·Jₖ, −s·Jᵢ + c·Jₖ).
 fn rotate_columns(j: &mut [f64], n: usize, i: usize, k: usize, c: f64, s: f64) {
-    for row in 0..n {
-        let (a, b) = (j[i * n + row], j[k * n + row]);
-        j[i * n + row] = c * a + s * b;
-        j[k * n + row] = -s * a + c * b;
+    debug_assert!(i < k);
+    // Two disjoint column slices, so the loop has no bounds checks and
+    // vectorises; the same operations per entry.
+    let (head, tail) = j.split_at_mut(k * n);
+    let (ci, ck) = (&mut head[i * n..(i + 1) * n], &mut tail[..n]);
+    for (a, b) in ci.iter_mut().zip(ck.iter_mut()) {
+        let (x, y) = (*a, *b);
+        *a = c * x + s * y;
+        *b = -s * x + c * y;
     }
 }
 
@@ -299,8 +314,9 @@ fn cholesky(g: &[f64], n: usize) -> Option<Vec<f64>> {
     for i in 0..n {
         for k in 0..=i {
             let mut s = g[i * n + k];
-            for p in 0..k {
-                s -= l[i * n + p] * l[k * n + p];
+            let (ri, rk) = (&l[i * n..i * n + k], &l[k * n..k * n + k]);
+            for (a, b) in ri.iter().zip(rk) {
+                s -= a * b;
             }
             if i == k {
                 if s.is_nan() || s <= 0.0 || s.is_infinite() {
