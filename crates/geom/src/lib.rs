@@ -43,7 +43,7 @@ pub mod shapes;
 pub use arc::Arc3;
 pub use obstacles::{Against, Nearest, ObstacleId, ObstacleSet, Part, PartsNearest};
 pub use shapes::{
-    Aabb, Capsule, Cylinder, First, Obb, Shape, SignedDistance, Sphere, WorkspaceBox,
+    Aabb, Capsule, Cylinder, First, Obb, Shape, SignedDistance, Sphere, Witness, WorkspaceBox,
 };
 
 /// The unit vector along `v`, or `None` when `v` is zero or not finite.

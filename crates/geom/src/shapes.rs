@@ -2,7 +2,8 @@
 
 use crate::gjk::{Support, distance_bounds};
 use crate::kernels::{
-    convex_segment_bounds, convex_segment_min, point_segment_distance, segment_segment,
+    closest_param_on_segment, convex_segment_bounds, convex_segment_min, point_segment_distance,
+    segment_segment,
 };
 use crate::{Mat3, Vec3};
 
@@ -800,6 +801,104 @@ impl Shape {
         match self {
             Shape::Cylinder(c) => c.segment_distance_first(a, b, bound),
             other => First::Exact(other.segment_distance(a, b)),
+        }
+    }
+}
+
+/// Where the distance between a moving body and a shape is attained, for
+/// its gradient: `point` is the body's nearest point (on a capsule's axis
+/// segment, or on a box), `normal` the unit direction from the shape's
+/// nearest point towards it. Moving the body rigidly so that `point` moves
+/// by v changes the distance at the rate `normal · v` (the nearest points
+/// are unique there, and the distance is differentiable).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Witness {
+    /// The body's nearest point, m.
+    pub point: Vec3,
+    /// Unit normal from the shape towards `point`.
+    pub normal: Vec3,
+}
+
+impl Witness {
+    /// The witness of nearest points `on_body` and `on_shape`, if they are
+    /// apart (by more than 1e-9 m, so that the normal is well defined).
+    pub fn between(on_body: Vec3, on_shape: Vec3) -> Option<Self> {
+        let gap = on_body - on_shape;
+        let n = gap.norm();
+        (n > 1e-9).then(|| Self {
+            point: on_body,
+            normal: gap / n,
+        })
+    }
+
+    /// The witness of a segment `[a, b]` against a box: the segment's point
+    /// nearest the box and the box's point nearest it (`None` where the
+    /// segment enters the box).
+    pub fn segment_box(a: &Vec3, b: &Vec3, o: &Obb) -> Option<Self> {
+        let (_, t) = o.segment_distance_at(a, b);
+        if t.is_nan() {
+            return None;
+        }
+        let p = a + (b - a) * t;
+        Self::between(p, o.closest_point(&p))
+    }
+}
+
+impl Shape {
+    /// The witness of the segment `[a, b]` (a capsule's axis) against this
+    /// shape, where a closed form gives the nearest points: every shape but
+    /// a cylinder whose nearest point is on a cap or its rim (the case
+    /// [`Cylinder::segment_distance_first`] leaves to a search); `None` there
+    /// and where the segment meets the shape.
+    pub fn segment_witness(&self, a: &Vec3, b: &Vec3) -> Option<Witness> {
+        match self {
+            Shape::Sphere(s) => {
+                let t = closest_param_on_segment(&s.center, a, b);
+                Witness::between(a + (b - a) * t, s.center)
+            }
+            Shape::Capsule(c) => {
+                let pair = segment_segment(a, b, &c.a, &c.b);
+                Witness::between(a + (b - a) * pair.s, c.a + (c.b - c.a) * pair.t)
+            }
+            Shape::Cylinder(c) => {
+                let pair = segment_segment(a, b, &c.a, &c.b);
+                if !(pair.t > 0.0 && pair.t < 1.0 && pair.distance() >= c.radius) {
+                    return None;
+                }
+                Witness::between(a + (b - a) * pair.s, c.a + (c.b - c.a) * pair.t)
+            }
+            Shape::Aabb(x) => Witness::segment_box(
+                a,
+                b,
+                &Obb {
+                    center: x.center(),
+                    rotation: Mat3::identity(),
+                    half_extents: (x.max - x.min) * 0.5,
+                },
+            ),
+            Shape::Obb(o) => Witness::segment_box(a, b, o),
+        }
+    }
+
+    /// The witness of the box `b` against this shape, where a closed form
+    /// gives the nearest points: a sphere, a capsule, or a cylinder whose
+    /// nearest point is on its side (the exact case of
+    /// [`Self::obb_distance_first`]); `None` for boxes, a cylinder's caps
+    /// and rims, and where the box meets the shape.
+    pub fn obb_witness(&self, b: &Obb) -> Option<Witness> {
+        let axis_witness = |a: &Vec3, e: &Vec3, radius: f64, side: bool| {
+            let (to_axis, t) = b.segment_distance_at(a, e);
+            if t.is_nan() || to_axis <= radius || (side && !(t > 1e-9 && t < 1.0 - 1e-9)) {
+                return None;
+            }
+            let axis = a + (e - a) * t;
+            Witness::between(b.closest_point(&axis), axis)
+        };
+        match self {
+            Shape::Sphere(s) => Witness::between(b.closest_point(&s.center), s.center),
+            Shape::Capsule(c) => axis_witness(&c.a, &c.b, c.radius, false),
+            Shape::Cylinder(c) => axis_witness(&c.a, &c.b, c.radius, true),
+            Shape::Aabb(_) | Shape::Obb(_) => None,
         }
     }
 }

@@ -407,3 +407,74 @@ proptest! {
         prop_assert_eq!(set.segment_is_clear(&a, &b, margin), brute >= margin);
     }
 }
+
+/// A random obstacle shape of every kind.
+fn any_shape() -> impl Strategy<Value = Shape> {
+    prop_oneof![
+        (v3(2.0), 0.05..1.0f64)
+            .prop_map(|(center, radius)| Shape::Sphere(Sphere { center, radius })),
+        (v3(2.0), v3(2.0), 0.05..1.0f64).prop_map(|(a, b, radius)| Shape::Capsule(Capsule {
+            a,
+            b,
+            radius
+        })),
+        (v3(2.0), v3(2.0), 0.05..1.0f64).prop_map(|(a, b, radius)| Shape::Cylinder(Cylinder {
+            a,
+            b,
+            radius
+        })),
+        (v3(2.0), v3(1.0)).prop_map(|(c, h)| {
+            let h = h.abs() + Vec3::repeat(0.05);
+            Shape::Aabb(Aabb::new(c - h, c + h))
+        }),
+        (v3(2.0), v3(1.0), rotation()).prop_map(|(center, h, rotation)| Shape::Obb(Obb {
+            center,
+            rotation,
+            half_extents: h.abs() + Vec3::repeat(0.05),
+        })),
+    ]
+}
+
+proptest! {
+    #![proptest_config(kinoplan_testkit::proptest_config(1024))]
+
+    /// Where a witness is given, its point lies on the moving body and
+    /// translating the body by v changes the distance at the rate
+    /// normal · v (central differences), for a segment against every shape
+    /// and a box against spheres, capsules and cylinders. Rotations are
+    /// checked through the arm's terms (`term_gradients_match_central_differences`).
+    #[test]
+    fn witnesses_give_the_distance_rate(
+        shape in any_shape(),
+        a in v3(4.0),
+        b in v3(4.0),
+        c in v3(3.0),
+        he in v3(0.6),
+        rot in rotation(),
+        dir in v3(1.0),
+    ) {
+        prop_assume!(dir.norm() > 1e-3);
+        let v = dir.normalize();
+        let h = 1e-6;
+        if let Some(w) = shape.segment_witness(&a, &b) {
+            prop_assert!(kinoplan_geom::kernels::point_segment_distance(&w.point, &a, &b) <= 1e-9);
+            prop_assert!((w.normal.norm() - 1.0).abs() <= 1e-12);
+            let d0 = shape.segment_distance(&a, &b);
+            if d0 > 1e-3 {
+                let at = |s: f64| shape.segment_distance(&(a + v * s), &(b + v * s));
+                let rate = (at(h) - at(-h)) / (2.0 * h);
+                prop_assert!((rate - w.normal.dot(&v)).abs() <= 1e-5, "segment: rate {rate}, witness {}", w.normal.dot(&v));
+            }
+        }
+        let o = Obb { center: c, rotation: rot, half_extents: he.abs() + Vec3::repeat(0.02) };
+        if let Some(w) = shape.obb_witness(&o) {
+            prop_assert!(o.point_distance(&w.point) <= 1e-9);
+            let d0 = shape.obb_distance(&o);
+            if d0 > 1e-3 {
+                let at = |s: f64| shape.obb_distance(&Obb { center: c + v * s, ..o });
+                let rate = (at(h) - at(-h)) / (2.0 * h);
+                prop_assert!((rate - w.normal.dot(&v)).abs() <= 1e-5, "box: rate {rate}, witness {}", w.normal.dot(&v));
+            }
+        }
+    }
+}

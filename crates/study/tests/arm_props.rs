@@ -454,3 +454,77 @@ fn certificate_terms_reproduce_the_certificate() {
         "obstacle, blade and pair terms {k:?}: some kind hardly occurred"
     );
 }
+
+/// The terms' gradients from their nearest points
+/// (`ArmSpace::term_slack_gradient`, which the optimiser's linearisations
+/// use) equal central differences of the term's slack, for configurations
+/// near the pre-cut poses with and without the 60 mm clearance; link,
+/// cutter-box and pair terms all get a closed form often, and where none
+/// exists (`None`) the optimiser falls back to differences.
+#[test]
+fn term_gradients_match_central_differences() {
+    use kinoplan_ur5::{Body, ClearanceTerm};
+    let w = World::new();
+    let ids = [2u32, 3, 6, 7, 8];
+    let pre_cuts: Vec<Joints> = ids
+        .iter()
+        .map(|&id| w.pose(id).approaches[0].pre_cut())
+        .collect();
+    // Link, box and pair terms with a closed form; terms without one.
+    let kinds = Cell::new([0u32; 4]);
+    check_counting(
+        file!(),
+        512,
+        (
+            0..ids.len(),
+            prop::array::uniform6(-0.3..0.3f64),
+            any::<bool>(),
+        ),
+        |(i, d, clear)| {
+            let id = ids[i];
+            let space = if clear {
+                w.clear_space(id)
+            } else {
+                w.space(id)
+            };
+            let q: Joints = std::array::from_fn(|j| pre_cuts[i][j] + d[j]);
+            let (_, Some(term)) = space.certificate_term(&q, 0.05) else {
+                return Ok(false);
+            };
+            let mut k = kinds.get();
+            let Some(grad) = space.term_slack_gradient(&q, &term) else {
+                k[3] += 1;
+                kinds.set(k);
+                return Ok(false);
+            };
+            let h = 1e-6;
+            for j in 0..6 {
+                let (mut up, mut down) = (q, q);
+                up[j] += h;
+                down[j] -= h;
+                let cd =
+                    (space.term_slack(&up, &term) - space.term_slack(&down, &term)) / (2.0 * h);
+                prop_assert!(
+                    (grad[j] - cd).abs() <= 1e-6 + 1e-4 * cd.abs(),
+                    "{term:?} joint {j}: nearest points {}, differences {cd}",
+                    grad[j]
+                );
+            }
+            k[match term.term {
+                ClearanceTerm::Obstacle {
+                    body: Body::Link(_),
+                    ..
+                } => 0,
+                ClearanceTerm::Obstacle { .. } => 1,
+                ClearanceTerm::Pair(..) => 2,
+            }] += 1;
+            kinds.set(k);
+            Ok(true)
+        },
+    );
+    let k = kinds.get();
+    assert!(
+        k[..3].iter().all(|&n| n >= 5),
+        "link, box and pair terms, and terms without a closed form {k:?}: some kind hardly occurred"
+    );
+}

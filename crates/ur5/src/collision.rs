@@ -15,7 +15,7 @@
 //! surface, certified lower bound at the caps), box–cylinder by certified
 //! GJK. Clearance is never over-estimated.
 
-use kinoplan_geom::shapes::{Obb, SignedDistance};
+use kinoplan_geom::shapes::{Obb, SignedDistance, Witness};
 use kinoplan_geom::{Aabb, Against, Capsule, Mat3, ObstacleId, ObstacleSet, Part, Vec3};
 use nalgebra::Point3;
 
@@ -332,6 +332,81 @@ impl CollisionModel {
                         .fold(f64::INFINITY, f64::min),
                     Body::Jaws => g.jaws.as_ref().map_or(f64::INFINITY, to_box),
                 }
+            }
+        }
+    }
+
+    /// The nearest points of one term, for its gradient: per body of the
+    /// term its frame ([`Self::body_frame`]) and [`Witness`] (the body's
+    /// nearest point, and the unit normal along which moving that point
+    /// increases the term's distance; a pair's second body gets the
+    /// opposite normal; an obstacle term's second entry is the obstacle, as
+    /// frame 0, which no joint moves).
+    /// `None` where no closed form gives the nearest points: box–box pairs,
+    /// the jaws' blades against the branch in the slot, the cases
+    /// [`kinoplan_geom::Shape::segment_witness`] and
+    /// [`kinoplan_geom::Shape::obb_witness`] leave out, and parts that touch.
+    pub fn term_witnesses(
+        &self,
+        g: &ArmGeometry,
+        obstacles: &ObstacleSet,
+        term: ClearanceTerm,
+    ) -> Option<[(usize, Witness); 2]> {
+        let obb = |x: Body| match x {
+            Body::Tool => g.tool,
+            Body::Jaws => g.jaws,
+            Body::Link(_) => None,
+        };
+        let still = |w: Witness| (0, w);
+        match term {
+            ClearanceTerm::Pair(a, b) => {
+                let (wa, wb) = match (a, b) {
+                    (Body::Link(i), Body::Link(j)) => {
+                        let (p, q) = (&g.capsules[i], &g.capsules[j]);
+                        let pair = kinoplan_geom::kernels::segment_segment(&p.a, &p.b, &q.a, &q.b);
+                        let on_a = p.a + (p.b - p.a) * pair.s;
+                        let on_b = q.a + (q.b - q.a) * pair.t;
+                        (Witness::between(on_a, on_b)?, Witness::between(on_b, on_a)?)
+                    }
+                    (Body::Link(i), other) | (other, Body::Link(i)) => {
+                        let (c, o) = (&g.capsules[i], obb(other)?);
+                        let (_, t) = o.segment_distance_at(&c.a, &c.b);
+                        if t.is_nan() {
+                            return None;
+                        }
+                        let on_link = c.a + (c.b - c.a) * t;
+                        let on_box = o.closest_point(&on_link);
+                        let (wl, wo) = (
+                            Witness::between(on_link, on_box)?,
+                            Witness::between(on_box, on_link)?,
+                        );
+                        // In the order of the pair.
+                        if matches!(a, Body::Link(_)) {
+                            (wl, wo)
+                        } else {
+                            (wo, wl)
+                        }
+                    }
+                    _ => return None,
+                };
+                Some([(self.body_frame(a), wa), (self.body_frame(b), wb)])
+            }
+            ClearanceTerm::Obstacle {
+                body,
+                obstacle,
+                slot,
+            } => {
+                let shape = &obstacles.shapes()[obstacle];
+                let w = match body {
+                    Body::Link(i) => {
+                        let c = &g.capsules[i];
+                        shape.segment_witness(&c.a, &c.b)?
+                    }
+                    Body::Jaws if slot => return None,
+                    Body::Tool | Body::Jaws => shape.obb_witness(&obb(body)?)?,
+                };
+                // The obstacle's entry: frame 0 moves with no joint.
+                Some([(self.body_frame(body), w), still(w)])
             }
         }
     }

@@ -19,8 +19,8 @@
 //!
 //! The SQP (`sqp_solve`) models the length to second order (its
 //! Gauss–Newton Hessian through the analytic TCP Jacobians), linearises the
-//! constraints (the clearance by forward differences of the one distance
-//! that sets it, kept as a bundle of linearisations per sample since the
+//! constraints (the clearance by the gradient of the one distance that
+//! sets it, from its nearest points or by forward differences, kept as a bundle of linearisations per sample since the
 //! clearance is a minimum of many distances), and takes steps of the
 //! quadratic program solved by [`crate::qp`] within a trust region, judged
 //! by an exact ℓ∞ penalty, until the model promises less than
@@ -589,13 +589,15 @@ struct Model {
 }
 
 /// A trust-region SQP from `x0` with an exact ℓ∞ penalty (Fletcher's Sℓ∞QP):
-/// its final point and the evaluations used (a gradient counts as six, the
-/// forward differences of every sample); `keep` sees every evaluation.
+/// its final point and the evaluations used (a sample's gradient counts as
+/// six, its forward differences, whether or not its nearest points gave it
+/// instead: the budget is the same number of iterations either way); `keep`
+/// sees every evaluation.
 ///
 /// Each iteration models the length by its Gauss–Newton Hessian through the
 /// TCP Jacobians (each polyline piece's |v| has Hessian (I − ûûᵀ)/|v|) and
-/// its gradient, linearises the clearance at every sample below the cap (by
-/// forward differences, with the bundle of [`Cut`]) and the joint steps
+/// its gradient, linearises the clearance at every sample below the cap
+/// ([`linearise`], with the bundle of [`Cut`]) and the joint steps
 /// (exactly), and solves the quadratic program for the step (d, ζ)
 /// minimising the model of length + μ·(largest violation), ζ the elastic
 /// violation, within a box trust region and the joint limits
@@ -827,13 +829,18 @@ fn implied_within(row: &crate::qp::Inequality, nv: usize, radius: f64) -> bool {
 }
 
 /// The linearisation of point `t`'s constraint (value `c`, set by `term`)
-/// by forward differences at its configuration: of the term alone when it
-/// is known (the clearance's smooth piece that is smallest there, measured
-/// by one distance kernel), otherwise of the whole certificate.
+/// at its configuration: the gradient of the term alone when it is known
+/// (the clearance's smooth piece that is smallest there), from its nearest
+/// points where they have a closed form
+/// ([`ArmSpace::term_slack_gradient`]) and otherwise by forward differences
+/// of that term (one distance kernel each); of the whole certificate by
+/// forward differences when no term is known.
 fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTerm>) -> Cut {
     let value = c + p.aim;
-    let grad = match term {
-        Some(term) => {
+    let exact = term.and_then(|term| space.term_slack_gradient(&p.q, &term));
+    let grad = match (exact, term) {
+        (Some(grad), _) => grad,
+        (None, Some(term)) => {
             let base = space.term_slack(&p.q, &term);
             std::array::from_fn(|j| {
                 let mut q = p.q;
@@ -841,7 +848,7 @@ fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTe
                 (space.term_slack(&q, &term) - base) / FD_CLEARANCE
             })
         }
-        None => std::array::from_fn(|j| {
+        (None, None) => std::array::from_fn(|j| {
             let mut q = p.q;
             q[j] += FD_CLEARANCE;
             // A step of FD_CLEARANCE moves no point of the arm by more than

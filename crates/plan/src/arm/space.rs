@@ -260,6 +260,37 @@ impl<'a> ArmSpace<'a> {
         })
     }
 
+    /// The gradient of [`Self::term_slack`] at `q`, by joint (m per rad),
+    /// from the term's nearest points
+    /// ([`kinoplan_ur5::CollisionModel::term_witnesses`]): a point p moving
+    /// with frame f moves at ∂p/∂θ_j = z_j × (p − o_j) for the joints j < f
+    /// that move that frame (z_j, o_j the axis and origin of DH frame j), and
+    /// the distance changes at the normal's component of that. `None` where
+    /// the nearest points have no closed form (the caller then differences).
+    pub fn term_slack_gradient(&self, q: &Joints, t: &SlackTerm) -> Option<[f64; 6]> {
+        let frames = self.robot.dh.frames(q);
+        let witnesses = with_geometry(self.robot, &frames, |g| {
+            self.robot
+                .collision
+                .term_witnesses(g, self.obstacles, t.term)
+        })?;
+        let scale = match t.term {
+            ClearanceTerm::Pair(..) => 0.5,
+            ClearanceTerm::Obstacle { .. } => 1.0,
+        };
+        let mut grad = [0.0; 6];
+        for (f, w) in witnesses {
+            for (j, g) in grad.iter_mut().enumerate().take(f) {
+                let frame = &frames[j];
+                let z = frame.rotation.matrix().column(2).into_owned();
+                *g += scale
+                    * w.normal
+                        .dot(&z.cross(&(w.point - frame.translation.vector)));
+            }
+        }
+        Some(grad)
+    }
+
     fn slack_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
         self.slack_term_of(g, cap).0
     }
