@@ -132,3 +132,29 @@ fn the_restoration_path_is_shortened_once_densified() {
         "densified {dense:.3} m, as is {as_is:.3} m, restored {restored:.3} m"
     );
 }
+
+/// The SQP keeps a bundle of linearisations per sample, some taken at
+/// other points; since the clearance is not convex, such a cut can claim
+/// more violation at the iterate than it has, and the model's promise is
+/// then negative there. The SQP used to stop on that as if converged (four
+/// steps into branch 9's first trial from seed 200, 87 mm short of the
+/// clearance, so the restoration's longer path was taken); it now drops the
+/// cuts taken elsewhere and goes on. Over seeds 1–8 of branches 3, 9 and 11
+/// the 24 paths total 17.8 m (19.3 m when it stopped; 16 against 14 of
+/// them from the smoothed path).
+#[test]
+fn the_sqp_does_not_stop_on_cuts_that_disagree_with_its_iterate() {
+    let mut w = World::new();
+    let mut total = 0.0;
+    let mut smoothed = 0;
+    for id in [3, 9, 11] {
+        let sqp = outcomes(&mut w, id, Solver::Sqp, 8);
+        assert!(sqp.iter().all(|m| m.success), "branch {id}: the SQP failed");
+        total += sqp.iter().map(|m| m.path_length_mm).sum::<f64>();
+        smoothed += from_smoothed(&sqp);
+    }
+    assert!(
+        total <= 18_500.0,
+        "24 paths total {total:.0} mm, {smoothed} of them from the smoothed path"
+    );
+}

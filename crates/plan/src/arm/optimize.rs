@@ -758,7 +758,22 @@ fn sqp_solve(
             mu = 2.0 * lagrange;
         }
         if predicted < problem.settings.tolerance {
-            break;
+            // A cut taken at another point may claim more violation here
+            // than x has (the clearance is not convex, so a linearisation
+            // is no bound elsewhere): the model is then wrong at its own
+            // centre, ζ above x's violation, and what it promises says
+            // nothing about x. Keep only the cuts taken at x and solve
+            // again; stop only when the model that agrees with x promises
+            // too little.
+            let stale = zeta > violation(&e) + 1e-9;
+            let before = cuts.len();
+            if stale {
+                cuts.retain(|c| c.at == m.points[c.point].q);
+            }
+            if cuts.len() == before {
+                break;
+            }
+            continue;
         }
         let trial: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + b).collect();
         let et = problem.evaluate(&trial);
