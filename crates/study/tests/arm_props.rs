@@ -374,6 +374,33 @@ fn timed_trajectory_is_within_limits_and_clear() {
     assert!(timed >= 22, "only {timed} of {cases} planned");
 }
 
+/// A clearance term's kind, for the tests that count them: a link against
+/// an obstacle (0), the cutter's box or jaws against one (1), the blades
+/// against the branch in the slot (2), a self-collision pair (3).
+fn term_kind(t: kinoplan_ur5::ClearanceTerm) -> usize {
+    use kinoplan_ur5::{Body, ClearanceTerm};
+    match t {
+        ClearanceTerm::Obstacle {
+            body: Body::Jaws,
+            slot: true,
+            ..
+        } => 2,
+        ClearanceTerm::Obstacle {
+            body: Body::Link(_),
+            ..
+        } => 0,
+        ClearanceTerm::Obstacle { .. } => 1,
+        ClearanceTerm::Pair(..) => 3,
+    }
+}
+
+/// Counts one more case of kind `i`.
+fn tally<const N: usize>(kinds: &Cell<[u32; N]>, i: usize) {
+    let mut k = kinds.get();
+    k[i] += 1;
+    kinds.set(k);
+}
+
 /// The term a certificate names reproduces its value: measured alone by
 /// [`ArmSpace::term_slack`], the part–obstacle distance or self-collision
 /// pair that sets the certificate gives the certificate's value (what the
@@ -384,7 +411,6 @@ fn timed_trajectory_is_within_limits_and_clear() {
 #[test]
 fn certificate_terms_reproduce_the_certificate() {
     use kinoplan_plan::arm::space::Contact;
-    use kinoplan_ur5::{Body, ClearanceTerm};
     let w = World::new();
     let ids = [2u32, 3, 6, 7, 8];
     // Per branch: a pre-cut pose and its cut pose.
@@ -395,7 +421,7 @@ fn certificate_terms_reproduce_the_certificate() {
             (a.pre_cut(), a.cut)
         })
         .collect();
-    let kinds = Cell::new([0u32; 3]);
+    let kinds = Cell::new([0u32; 4]);
     check_counting(
         file!(),
         512,
@@ -434,24 +460,14 @@ fn certificate_terms_reproduce_the_certificate() {
                 (alone - value).abs() <= 1e-9,
                 "{term:?}: alone {alone}, certificate {value}"
             );
-            let mut k = kinds.get();
-            k[match term.term {
-                ClearanceTerm::Obstacle {
-                    body: Body::Jaws,
-                    slot: true,
-                    ..
-                } => 1,
-                ClearanceTerm::Obstacle { .. } => 0,
-                ClearanceTerm::Pair(..) => 2,
-            }] += 1;
-            kinds.set(k);
+            tally(&kinds, term_kind(term.term));
             Ok(true)
         },
     );
     let k = kinds.get();
     assert!(
-        k.iter().all(|&n| n >= 5),
-        "obstacle, blade and pair terms {k:?}: some kind hardly occurred"
+        k[0] + k[1] >= 5 && k[2] >= 5 && k[3] >= 5,
+        "link and box, blade and pair terms {k:?}: some kind hardly occurred"
     );
 }
 
@@ -463,15 +479,14 @@ fn certificate_terms_reproduce_the_certificate() {
 /// exists (`None`) the optimiser falls back to differences.
 #[test]
 fn term_gradients_match_central_differences() {
-    use kinoplan_ur5::{Body, ClearanceTerm};
     let w = World::new();
     let ids = [2u32, 3, 6, 7, 8];
     let pre_cuts: Vec<Joints> = ids
         .iter()
         .map(|&id| w.pose(id).approaches[0].pre_cut())
         .collect();
-    // Link, box and pair terms with a closed form; terms without one.
-    let kinds = Cell::new([0u32; 4]);
+    // Terms with a closed form by `term_kind`; terms without one.
+    let kinds = Cell::new([0u32; 5]);
     check_counting(
         file!(),
         512,
@@ -491,10 +506,8 @@ fn term_gradients_match_central_differences() {
             let (_, Some(term)) = space.certificate_term(&q, 0.05) else {
                 return Ok(false);
             };
-            let mut k = kinds.get();
             let Some(grad) = space.term_slack_gradient(&q, &term) else {
-                k[3] += 1;
-                kinds.set(k);
+                tally(&kinds, 4);
                 return Ok(false);
             };
             let h = 1e-6;
@@ -510,21 +523,13 @@ fn term_gradients_match_central_differences() {
                     grad[j]
                 );
             }
-            k[match term.term {
-                ClearanceTerm::Obstacle {
-                    body: Body::Link(_),
-                    ..
-                } => 0,
-                ClearanceTerm::Obstacle { .. } => 1,
-                ClearanceTerm::Pair(..) => 2,
-            }] += 1;
-            kinds.set(k);
+            tally(&kinds, term_kind(term.term));
             Ok(true)
         },
     );
     let k = kinds.get();
     assert!(
-        k[..3].iter().all(|&n| n >= 5),
-        "link, box and pair terms, and terms without a closed form {k:?}: some kind hardly occurred"
+        k[0] >= 5 && k[1] >= 5 && k[3] >= 5,
+        "link, box, blade and pair terms, and terms without a closed form {k:?}: some kind hardly occurred"
     );
 }
