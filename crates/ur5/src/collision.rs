@@ -357,29 +357,25 @@ impl CollisionModel {
             Body::Jaws => g.jaws,
             Body::Link(_) => None,
         };
-        let still = |w: Witness| (0, w);
+        // The other body's witness: its own point, the opposite normal.
+        let facing = |w: &Witness, point: Vec3| Witness {
+            point,
+            normal: -w.normal,
+        };
         match term {
             ClearanceTerm::Pair(a, b) => {
                 let (wa, wb) = match (a, b) {
                     (Body::Link(i), Body::Link(j)) => {
                         let (p, q) = (&g.capsules[i], &g.capsules[j]);
                         let pair = kinoplan_geom::kernels::segment_segment(&p.a, &p.b, &q.a, &q.b);
-                        let on_a = p.a + (p.b - p.a) * pair.s;
                         let on_b = q.a + (q.b - q.a) * pair.t;
-                        (Witness::between(on_a, on_b)?, Witness::between(on_b, on_a)?)
+                        let wa = Witness::between(p.a + (p.b - p.a) * pair.s, on_b)?;
+                        (wa, facing(&wa, on_b))
                     }
                     (Body::Link(i), other) | (other, Body::Link(i)) => {
                         let (c, o) = (&g.capsules[i], obb(other)?);
-                        let (_, t) = o.segment_distance_at(&c.a, &c.b);
-                        if t.is_nan() {
-                            return None;
-                        }
-                        let on_link = c.a + (c.b - c.a) * t;
-                        let on_box = o.closest_point(&on_link);
-                        let (wl, wo) = (
-                            Witness::between(on_link, on_box)?,
-                            Witness::between(on_box, on_link)?,
-                        );
+                        let wl = Witness::segment_box(&c.a, &c.b, &o)?;
+                        let wo = facing(&wl, o.closest_point(&wl.point));
                         // In the order of the pair.
                         if matches!(a, Body::Link(_)) {
                             (wl, wo)
@@ -406,7 +402,7 @@ impl CollisionModel {
                     Body::Tool | Body::Jaws => shape.obb_witness(&obb(body)?)?,
                 };
                 // The obstacle's entry: frame 0 moves with no joint.
-                Some([(self.body_frame(body), w), still(w)])
+                Some([(self.body_frame(body), w), (0, w)])
             }
         }
     }

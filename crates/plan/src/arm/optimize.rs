@@ -20,8 +20,9 @@
 //! The SQP (`sqp_solve`) models the length to second order (its
 //! Gauss–Newton Hessian through the analytic TCP Jacobians), linearises the
 //! constraints (the clearance by the gradient of the one distance that
-//! sets it, from its nearest points or by forward differences, kept as a bundle of linearisations per sample since the
-//! clearance is a minimum of many distances), and takes steps of the
+//! sets it, from its nearest points or by forward differences, kept as a
+//! bundle of linearisations per sample since the clearance is a minimum of
+//! many distances), and takes steps of the
 //! quadratic program solved by [`crate::qp`] within a trust region, judged
 //! by an exact ℓ∞ penalty, until the model promises less than
 //! [`OptimizeSettings::tolerance`].
