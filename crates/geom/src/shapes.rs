@@ -454,7 +454,18 @@ pub fn segment_box_gap_at(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<(f64, f64)> {
     }
     ts[n] = 1.0;
     n += 1;
-    ts[..n].sort_unstable_by(f64::total_cmp);
+    // Insertion sort of the few interior breakpoints (each in (0, 1): finite,
+    // no −0, so `<` orders them as `total_cmp` would; ts[0] = 0 and the
+    // last 1 stay in place).
+    for i in 2..n - 1 {
+        let v = ts[i];
+        let mut k = i;
+        while k > 1 && v < ts[k - 1] {
+            ts[k] = ts[k - 1];
+            k -= 1;
+        }
+        ts[k] = v;
+    }
     let mut best = f64::INFINITY;
     let mut best_t = 0.0;
     for w in ts[..n].windows(2) {
