@@ -625,7 +625,9 @@ impl<'a> ArmSpace<'a> {
     /// measured: each is measured below `best` + [`SKIP_WINDOW`], and when
     /// it is `v` there, the next samples, each at most `step` farther along
     /// the motion bound, keep more than `best` while `v − s·step` exceeds
-    /// `best` by 1 µm, so they are skipped. The skipped samples are all
+    /// `best` by 1 µm, so they are skipped; as far again as the joint axes'
+    /// speed bound at the sample ([`Robot::motion_bounds_at`] for the motion
+    /// back to the window's start) allows, when that is farther. The skipped samples are all
     /// separated (only while `best` > 0), where `f` is exact to 1e-9, so
     /// measuring them would not have lowered `best`: the minimum is the one
     /// over every sample. The samples are visited from the end of the path
@@ -644,13 +646,28 @@ impl<'a> ArmSpace<'a> {
             // Samples k = n, n − 1, …, 1 of this motion (k = n is its end).
             let mut k = n;
             while k >= 1 {
-                let v = f(&lerp(&w[0], &w[1], k as f64 / n as f64), best + SKIP_WINDOW);
+                let q = lerp(&w[0], &w[1], k as f64 / n as f64);
+                let v = f(&q, best + SKIP_WINDOW);
                 best = best.min(v);
                 let mut skip = 0;
                 if best > 0.0 && step > 0.0 {
                     let margin = v - best - 1e-6;
                     if margin > step {
                         skip = (margin / step).floor().min(n as f64) as usize;
+                    }
+                    // The joint axes' bound at this sample (usually ~2×
+                    // tighter): along the motion back to w[0] every point
+                    // moves at most `speed` per unit of its parameter, so
+                    // the samples within k·margin/speed of this one stay
+                    // above `best` too.
+                    if margin > 0.0 && k > 1 {
+                        let dq: [f64; 6] = std::array::from_fn(|j| w[0][j] - q[j]);
+                        let axes = self.robot.axes_at(&self.robot.dh.frames(&q));
+                        let speed = self.robot.motion_bounds_at(&axes, &dq)[0];
+                        if speed > 0.0 {
+                            let by_axes = (margin / speed * k as f64).floor().min(k as f64);
+                            skip = skip.max(by_axes as usize);
+                        }
                     }
                 }
                 k = k.saturating_sub(1 + skip);
