@@ -164,6 +164,54 @@ fn length_probe_is_a_lower_bound_of_the_measure() {
     );
 }
 
+/// The smallest `g` over the reports' samples of `path` (every 2 mm of arm
+/// motion by the motion bound, as `ArmSpace::min_clearance_along` places
+/// them), each measured in full.
+fn every_sample_min(space: &ArmSpace, path: &[Joints], g: impl Fn(&Joints) -> f64) -> f64 {
+    let mut m = g(&path[0]);
+    for e in path.windows(2) {
+        let n = ((space.robot.motion_bound(&e[0], &e[1]) / 0.002).ceil() as usize).clamp(1, 20_000);
+        for k in 1..=n {
+            m = m.min(g(&lerp(&e[0], &e[1], k as f64 / n as f64)));
+        }
+    }
+    m
+}
+
+/// The skip where it matters most: on paths out and back (from near a
+/// pre-cut pose, out by up to 1.2 rad, back near it), visited from the end
+/// back, the clearance rises towards the far waypoint (long skips) and
+/// falls again into the first dip, which a skip longer than the arm's
+/// motion allows can jump into (this fails with the joint axes' skip ten
+/// times too long; the test above only with the global one fifty times).
+#[test]
+fn sampled_minima_find_the_first_dip_of_an_out_and_back_path() {
+    let w = World::new();
+    check_counting(
+        file!(),
+        48,
+        (
+            prop::sample::select(vec![2u32, 3, 6, 8]),
+            prop::array::uniform6(-0.1..0.1f64),
+            prop::array::uniform6(-1.2..1.2f64),
+            prop::array::uniform6(-0.1..0.1f64),
+        ),
+        |(id, da, far, db)| {
+            let space = w.space(id);
+            let goal = w.goals(id)[0];
+            let path: Vec<Joints> = [da, far, db]
+                .iter()
+                .map(|d| std::array::from_fn(|j| goal[j] + d[j]))
+                .collect();
+            let every = every_sample_min(&space, &path, |q| {
+                space.obstacle_clearance(q, f64::INFINITY)
+            });
+            prop_assert_eq!(space.min_clearance_along(&path), every);
+            Ok(every > 0.0)
+        },
+    );
+}
+
 /// The reports' sampled minima skip samples that cannot go below the
 /// smallest value so far; they equal the minimum over every sample, each
 /// measured in full, on straight motions through configurations near the
@@ -187,17 +235,7 @@ fn sampled_minima_equal_the_minimum_over_every_sample() {
                 .iter()
                 .map(|d| std::array::from_fn(|j| goal[j] + d[j]))
                 .collect();
-            let every = |g: &dyn Fn(&Joints) -> f64| {
-                let mut m = g(&path[0]);
-                for e in path.windows(2) {
-                    let n = ((space.robot.motion_bound(&e[0], &e[1]) / 0.002).ceil() as usize)
-                        .clamp(1, 20_000);
-                    for k in 1..=n {
-                        m = m.min(g(&lerp(&e[0], &e[1], k as f64 / n as f64)));
-                    }
-                }
-                m
-            };
+            let every = |g: &dyn Fn(&Joints) -> f64| every_sample_min(&space, &path, g);
             let clearance = every(&|q| space.obstacle_clearance(q, f64::INFINITY));
             prop_assert_eq!(space.min_clearance_along(&path), clearance);
             let others = every(&|q| space.clearance_to_others(q, f64::INFINITY));
