@@ -42,7 +42,7 @@ use super::lerp;
 
 use kinoplan_geom::{ObstacleId, ObstacleSet, Vec3};
 use kinoplan_ur5::collision::ArmGeometry;
-use kinoplan_ur5::{Among, Axes, Body, ClearanceTerm, Joints, Robot};
+use kinoplan_ur5::{Among, Axes, Body, ClearanceTerm, Joints, Pose, Robot};
 
 /// How far above the smallest value so far the reports' sampled minima
 /// measure each sample, m: what lets them skip the samples after it that
@@ -95,11 +95,7 @@ thread_local! {
 
 /// Run `f` on the arm's world geometry at the DH `frames` (in the thread's
 /// scratch buffer). `f` must not start another geometry query.
-fn with_geometry<R>(
-    robot: &Robot,
-    frames: &[kinoplan_ur5::Pose; 7],
-    f: impl FnOnce(&ArmGeometry) -> R,
-) -> R {
+fn with_geometry<R>(robot: &Robot, frames: &[Pose; 7], f: impl FnOnce(&ArmGeometry) -> R) -> R {
     SCRATCH.with(|s| {
         let mut g = s.borrow_mut();
         robot.collision.geometry_into(frames, &mut g);
@@ -420,26 +416,40 @@ impl<'a> ArmSpace<'a> {
     /// Distance from the arm at `q` to the obstacles, the target met as
     /// [`Self::contact`] says, capped at `cap`, m: what the reports show.
     pub fn obstacle_clearance(&self, q: &Joints, cap: f64) -> f64 {
-        self.clearance_among(q, Among::All { slot: self.slot() }, cap)
+        self.clearance_among(q, self.everything(), cap)
     }
 
     /// Distance from the arm at `q` to the obstacles other than the target,
     /// capped at `cap`, m: the quantity the paper's 60 mm constraint is about.
     pub fn clearance_to_others(&self, q: &Joints, cap: f64) -> f64 {
-        let among = match self.target {
-            Some(t) => Among::AllBut(t),
-            None => Among::All { slot: None },
-        };
-        self.clearance_among(q, among, cap)
+        self.clearance_among(q, self.others(), cap)
     }
 
     fn clearance_among(&self, q: &Joints, among: Among, cap: f64) -> f64 {
-        with_geometry(self.robot, &self.robot.dh.frames(q), |g| {
+        self.clearance_among_at(&self.robot.dh.frames(q), among, cap)
+    }
+
+    /// [`Self::clearance_among`] at the DH frames of a configuration.
+    fn clearance_among_at(&self, frames: &[Pose; 7], among: Among, cap: f64) -> f64 {
+        with_geometry(self.robot, frames, |g| {
             self.robot
                 .collision
                 .clearance_among_below(g, self.obstacles, among, cap)
                 .distance
         })
+    }
+
+    /// What [`Self::obstacle_clearance`] measures against.
+    fn everything(&self) -> Among {
+        Among::All { slot: self.slot() }
+    }
+
+    /// What [`Self::clearance_to_others`] measures against.
+    fn others(&self) -> Among {
+        match self.target {
+            Some(t) => Among::AllBut(t),
+            None => Among::All { slot: None },
+        }
     }
 
     /// Within limits and valid (slack ≥ 0)?
@@ -599,25 +609,31 @@ impl<'a> ArmSpace<'a> {
     /// every motion sampled so that no point of the arm moves more than 2 mm
     /// between samples.
     pub fn min_clearance_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q, cap| self.obstacle_clearance(q, cap))
+        let among = self.everything();
+        self.min_along(path, |fr, cap| self.clearance_among_at(fr, among, cap))
     }
 
     /// As [`Self::min_clearance_along`], to the obstacles other than the
     /// target: the paper's 60 mm quantity.
     pub fn min_clearance_to_others_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q, cap| self.clearance_to_others(q, cap))
+        let among = self.others();
+        self.min_along(path, |fr, cap| self.clearance_among_at(fr, among, cap))
     }
 
     /// The smallest certificate (validity slack) along `path`, sampled as
     /// [`Self::min_clearance_along`] (for choosing among paths, not for
     /// validity).
     pub fn min_slack_along(&self, path: &[Joints]) -> f64 {
-        self.min_along(path, |q, cap| self.certificate_value(q, cap))
+        self.min_along(path, |fr, cap| {
+            with_geometry(self.robot, fr, |g| self.slack_of(g, cap))
+        })
     }
 
-    /// The smallest `f(q, cap)` over samples every 2 mm of arm motion, `f`
-    /// being exact below `cap` and at least `cap` otherwise (never above the
-    /// true value), and changing no faster than the arm moves (a distance
+    /// The smallest `f(frames, cap)` over samples q every 2 mm of arm
+    /// motion (`frames` q's DH frames, computed once per sample for `f` and
+    /// the skip), `f` being exact below `cap` and at least `cap` otherwise
+    /// (never above the true value), and changing no faster than the arm
+    /// moves (a distance
     /// or a slack: 1-Lipschitz in the largest displacement of any point of
     /// the arm).
     ///
@@ -627,16 +643,18 @@ impl<'a> ArmSpace<'a> {
     /// the motion bound, keep more than `best` while `v − s·step` exceeds
     /// `best` by 1 µm, so they are skipped; as far again as the joint axes'
     /// speed bound at the sample ([`Robot::motion_bounds_at`] for the motion
-    /// back to the window's start) allows, when that is farther. The skipped samples are all
-    /// separated (only while `best` > 0), where `f` is exact to 1e-9, so
+    /// back to the window's start) allows, when that is farther. The skipped
+    /// samples are all separated (only while `best` > 0), where `f` is exact
+    /// to 1e-9, so
     /// measuring them would not have lowered `best`: the minimum is the one
     /// over every sample. The samples are visited from the end of the path
     /// back (the planners' paths end next to the tree, where the minimum
     /// is, so `best` is small early and most of the way back is skipped);
     /// they are the same configurations in either order.
-    fn min_along(&self, path: &[Joints], f: impl Fn(&Joints, f64) -> f64) -> f64 {
+    fn min_along(&self, path: &[Joints], f: impl Fn(&[Pose; 7], f64) -> f64) -> f64 {
+        let at = |q: &Joints, cap: f64| f(&self.robot.dh.frames(q), cap);
         if path.len() < 2 {
-            return path.first().map_or(f64::INFINITY, |q| f(q, f64::INFINITY));
+            return path.first().map_or(f64::INFINITY, |q| at(q, f64::INFINITY));
         }
         let mut best = f64::INFINITY;
         for w in path.windows(2).rev() {
@@ -647,7 +665,8 @@ impl<'a> ArmSpace<'a> {
             let mut k = n;
             while k >= 1 {
                 let q = lerp(&w[0], &w[1], k as f64 / n as f64);
-                let v = f(&q, best + SKIP_WINDOW);
+                let frames = self.robot.dh.frames(&q);
+                let v = f(&frames, best + SKIP_WINDOW);
                 best = best.min(v);
                 let mut skip = 0;
                 if best > 0.0 && step > 0.0 {
@@ -662,7 +681,7 @@ impl<'a> ArmSpace<'a> {
                     // above `best` too.
                     if margin > 0.0 && k > 1 {
                         let dq: [f64; 6] = std::array::from_fn(|j| w[0][j] - q[j]);
-                        let axes = self.robot.axes_at(&self.robot.dh.frames(&q));
+                        let axes = self.robot.axes_at(&frames);
                         let speed = self.robot.motion_bounds_at(&axes, &dq)[0];
                         if speed > 0.0 {
                             let by_axes = (margin / speed * k as f64).floor().min(k as f64);
@@ -673,7 +692,7 @@ impl<'a> ArmSpace<'a> {
                 k = k.saturating_sub(1 + skip);
             }
         }
-        best.min(f(&path[0], best + SKIP_WINDOW))
+        best.min(at(&path[0], best + SKIP_WINDOW))
     }
 
     /// What blocks configuration `q` (`None` if it is valid): the first of
