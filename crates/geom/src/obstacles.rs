@@ -3,6 +3,8 @@
 use crate::Vec3;
 use crate::arc::Arc3;
 use crate::bvh::{Bvh, SegmentQuery};
+use crate::kernels::segment_hits_aabb;
+use crate::shapes::Aabb;
 use crate::shapes::{Capsule, First, Obb, Shape, SignedDistance, WorkspaceBox};
 
 /// Which obstacle a distance was measured to.
@@ -85,6 +87,118 @@ struct Deferred {
     len: usize,
 }
 
+/// At most this many shapes, a parts query measures every pair's box gap
+/// first (see [`ObstacleSet::parts_clearance_below`]).
+pub const PAIRWISE_SHAPES: usize = 16;
+
+/// At most this many parts, a parts query of a small set measures every
+/// pair first.
+pub const PAIRWISE_PARTS: usize = 16;
+
+/// The bounding boxes of a small set's shapes by axis, for measuring a
+/// query box's gap to every shape at once; padded to [`PAIRWISE_SHAPES`]
+/// with empty boxes, whose gap is +∞.
+#[derive(Debug, Clone)]
+struct PairBoxes {
+    min: [[f64; PAIRWISE_SHAPES]; 3],
+    max: [[f64; PAIRWISE_SHAPES]; 3],
+}
+
+impl PairBoxes {
+    fn of(boxes: &[Aabb]) -> Option<Box<Self>> {
+        (boxes.len() <= PAIRWISE_SHAPES).then(|| {
+            let mut b = Box::new(Self {
+                min: [[f64::INFINITY; PAIRWISE_SHAPES]; 3],
+                max: [[f64::NEG_INFINITY; PAIRWISE_SHAPES]; 3],
+            });
+            for (i, x) in boxes.iter().enumerate() {
+                for a in 0..3 {
+                    b.min[a][i] = x.min[a];
+                    b.max[a][i] = x.max[a];
+                }
+            }
+            b
+        })
+    }
+
+    /// The squared gap between `q` and every box (0 where they overlap):
+    /// the box gaps of the BVH's queries, in one pass over the boxes.
+    #[inline]
+    fn gaps(&self, q: &Aabb, out: &mut [f64; PAIRWISE_SHAPES]) {
+        let mut sum = [0.0; PAIRWISE_SHAPES];
+        for a in 0..3 {
+            let (lo, hi) = (q.min[a], q.max[a]);
+            for (j, s) in sum.iter_mut().enumerate() {
+                // Written as comparisons (not `f64::max`) so that they map
+                // to vector instructions; no value here is NaN.
+                let x = self.min[a][j] - hi;
+                let y = lo - self.max[a][j];
+                let g = if x > y { x } else { y };
+                let g = if g > 0.0 { g } else { 0.0 };
+                *s += g * g;
+            }
+        }
+        *out = sum;
+    }
+
+    /// Box `i` grown by `g` on every side (lower, upper corner).
+    fn grown(&self, i: usize, g: f64) -> (Vec3, Vec3) {
+        let c = |m: &[[f64; PAIRWISE_SHAPES]; 3], g: f64| {
+            Vec3::new(m[0][i] + g, m[1][i] + g, m[2][i] + g)
+        };
+        (c(&self.min, -g), c(&self.max, g))
+    }
+}
+
+/// The open pairs of a pairwise parts query sorted by their bounds; any
+/// more are visited in index order.
+const OPEN_PAIRS: usize = 32;
+
+/// The running state of a parts query.
+struct PartsSearch {
+    /// The nearest exact value so far.
+    best: PartsNearest,
+    /// The pairs with bounds only.
+    deferred: Deferred,
+    /// The smallest upper bound over the deferred pairs: the minimum is at
+    /// most this, so it prunes like an exact value (the pair that set it is
+    /// refined in the second pass, its lower bound being below).
+    prune: f64,
+}
+
+impl PartsSearch {
+    fn new(upper: f64) -> Self {
+        Self {
+            best: PartsNearest {
+                distance: upper,
+                part: 0,
+                obstacle: None,
+            },
+            deferred: Deferred {
+                items: [(0.0, 0, 0); 32],
+                len: 0,
+            },
+            prune: upper,
+        }
+    }
+
+    /// The bound below which a pair can still matter, m.
+    fn bound(&self) -> f64 {
+        self.best.distance.min(self.prune)
+    }
+
+    /// Keep `d` (part `k` against `id`) if it is the nearest so far.
+    fn keep(&mut self, d: f64, k: usize, id: ObstacleId) {
+        if d < self.best.distance {
+            self.best = PartsNearest {
+                distance: d,
+                part: k,
+                obstacle: Some(id),
+            };
+        }
+    }
+}
+
 /// A fixed set of obstacle shapes and, optionally, workspace walls.
 ///
 /// All queries are exact or certified lower bounds (see [`SignedDistance`]), and
@@ -95,6 +209,9 @@ pub struct ObstacleSet {
     shapes: Vec<Shape>,
     walls: Option<WorkspaceBox>,
     bvh: Bvh,
+    /// The shapes' bounding boxes by axis, for small sets (the pairwise
+    /// parts query).
+    pair_boxes: Option<Box<PairBoxes>>,
 }
 
 impl ObstacleSet {
@@ -102,7 +219,13 @@ impl ObstacleSet {
     pub fn new(shapes: Vec<Shape>, walls: Option<WorkspaceBox>) -> Self {
         let boxes: Vec<_> = shapes.iter().map(|s| s.aabb()).collect();
         let bvh = Bvh::build(&boxes);
-        Self { shapes, walls, bvh }
+        let pair_boxes = PairBoxes::of(&boxes);
+        Self {
+            shapes,
+            walls,
+            bvh,
+            pair_boxes,
+        }
     }
 
     /// The shapes, in the order given.
@@ -227,88 +350,55 @@ impl ObstacleSet {
     /// searches: every pair first gets its closed-form step (see
     /// [`First`]), the exact values lower the best distance, and only the
     /// pairs whose lower bounds are still below it are refined, nearest
-    /// bound first, while their bounds are below the best so far. Parts
-    /// are visited in index order (put those likely nearest first).
+    /// bound first, while their bounds are below the best so far.
+    ///
+    /// Small sets (at most [`PAIRWISE_SHAPES`] shapes, [`PAIRWISE_PARTS`]
+    /// parts) measure every pair's box gap first and visit the pairs
+    /// nearest first, so that the first exact values are near the minimum
+    /// and the box gaps alone settle most pairs; larger sets query the BVH
+    /// part by part, in index order (put the parts likely nearest first).
+    /// On an exact tie between pairs, the pair reported is the one visited
+    /// first.
     pub fn parts_clearance_below<'a>(
         &self,
         count: usize,
         part: impl Fn(usize) -> Option<(Part<'a>, Against)>,
         upper: f64,
     ) -> PartsNearest {
-        let mut best = PartsNearest {
-            distance: upper,
-            part: 0,
-            obstacle: None,
-        };
-        let keep = |best: &mut PartsNearest, d: f64, k: usize, id: ObstacleId| {
-            if d < best.distance {
-                *best = PartsNearest {
-                    distance: d,
-                    part: k,
-                    obstacle: Some(id),
-                };
-            }
-        };
-        let mut deferred = Deferred {
-            items: [(0.0, 0, 0); 32],
-            len: 0,
-        };
-        // The smallest upper bound over the deferred pairs: the minimum is
-        // at most this, so it prunes like an exact value (the pair that set
-        // it is refined in the second pass, its lower bound being below).
-        let mut prune = upper;
+        let mut s = PartsSearch::new(upper);
+        if let Some(boxes) = self.pair_boxes.as_deref()
+            && count <= PAIRWISE_PARTS
+        {
+            self.parts_pairwise(boxes, &mut s, count, &part);
+        } else {
+            self.parts_by_bvh(&mut s, count, &part);
+        }
+        self.refine_deferred(s, &part)
+    }
+
+    /// [`Self::parts_clearance_below`] over the BVH, part by part.
+    fn parts_by_bvh<'a>(
+        &self,
+        s: &mut PartsSearch,
+        count: usize,
+        part: &impl Fn(usize) -> Option<(Part<'a>, Against)>,
+    ) {
         for k in 0..count {
             let Some((p, against)) = part(k) else {
                 continue;
             };
             // A capsule's queries are its axis': its radius nearer.
             let grow = p.radius();
-            // The first step of shape i against the part: an exact value is
-            // kept, bounds deferred; returns the new pruning bound, in the
-            // units of the query.
-            let mut first = |i: usize, bound: f64, best: &mut PartsNearest| -> f64 {
-                let f = match p {
-                    Part::Capsule(c) => self.shapes[i].segment_distance_first(&c.a, &c.b, bound),
-                    Part::Obb(b) => self.shapes[i].obb_distance_first(b, bound),
-                };
-                match f {
-                    First::Exact(d) => {
-                        keep(best, d - grow, k, ObstacleId::Shape(i));
-                        d
-                    }
-                    First::Bounds { lower, .. } if lower >= bound => bound,
-                    First::Bounds { lower, upper } if deferred.len < deferred.items.len() => {
-                        deferred.items[deferred.len] = (lower - grow, k, i);
-                        deferred.len += 1;
-                        upper.min(bound)
-                    }
-                    First::Bounds { .. } => {
-                        let d = self.refine(i, p, bound - grow);
-                        keep(best, d, k, ObstacleId::Shape(i));
-                        (d + grow).min(bound)
-                    }
-                }
-            };
-            let bound = best.distance.min(prune);
+            let bound = s.bound();
             match against {
                 Against::AllBut(except) => {
-                    if let Some(w) = &self.walls {
-                        let d = match p {
-                            Part::Capsule(c) => w.segment_distance(&c.a, &c.b) - c.radius,
-                            Part::Obb(b) => b
-                                .corners()
-                                .iter()
-                                .map(|c| w.point_distance(c))
-                                .fold(f64::INFINITY, f64::min),
-                        };
-                        keep(&mut best, d, k, ObstacleId::Walls);
-                    }
-                    let start = bound.min(best.distance) + grow;
+                    self.walls_step(s, k, p);
+                    let start = bound.min(s.best.distance) + grow;
                     let scan = |i, bound| {
                         if Some(i) == except {
                             f64::INFINITY
                         } else {
-                            first(i, bound, &mut best)
+                            self.first_step(s, k, p, i, bound)
                         }
                     };
                     let (d, _) = match p {
@@ -317,25 +407,192 @@ impl ObstacleSet {
                         }
                         Part::Obb(b) => self.bvh.nearest(&b.aabb(), scan, start),
                     };
-                    prune = prune.min(d - grow);
+                    s.prune = s.prune.min(d - grow);
                 }
                 Against::Only(i) => {
-                    let d = first(i, bound + grow, &mut best);
-                    prune = prune.min(d - grow);
+                    let d = self.first_step(s, k, p, i, bound + grow);
+                    s.prune = s.prune.min(d - grow);
                 }
             }
         }
-        let items = &mut deferred.items[..deferred.len];
+    }
+
+    /// [`Self::parts_clearance_below`] for a small set: every pair's box
+    /// gap, then the pairs the gaps leave open in the order of their box
+    /// bounds.
+    fn parts_pairwise<'a>(
+        &self,
+        boxes: &PairBoxes,
+        s: &mut PartsSearch,
+        count: usize,
+        part: &impl Fn(usize) -> Option<(Part<'a>, Against)>,
+    ) {
+        // Squared gap between part k's query box (a capsule's axis, a box)
+        // and shape i's box at [k][i]; +∞ for the pairs not measured.
+        let mut gaps = [[f64::INFINITY; PAIRWISE_SHAPES]; PAIRWISE_PARTS];
+        // Each part's radius (how far its surface lies beyond its query
+        // box); NaN for a part skipped.
+        let mut radii = [f64::NAN; PAIRWISE_PARTS];
+        let (mut seed, mut seed_gap) = ((usize::MAX, 0), f64::INFINITY);
+        for k in 0..count {
+            let Some((p, against)) = part(k) else {
+                continue;
+            };
+            radii[k] = p.radius();
+            let query = match p {
+                Part::Capsule(c) => Aabb::new(c.a.inf(&c.b), c.a.sup(&c.b)),
+                Part::Obb(b) => b.aabb(),
+            };
+            let row = &mut gaps[k];
+            boxes.gaps(&query, row);
+            match against {
+                Against::AllBut(except) => {
+                    self.walls_step(s, k, p);
+                    if let Some(e) = except {
+                        row[e] = f64::INFINITY;
+                    }
+                }
+                Against::Only(i) => {
+                    let g = row[i];
+                    *row = [f64::INFINITY; PAIRWISE_SHAPES];
+                    row[i] = g;
+                }
+            }
+            // The row's least gap, then (rarely needed) where it is.
+            let least = row
+                .iter()
+                .fold(f64::INFINITY, |m, &g| if g < m { g } else { m });
+            if least < seed_gap {
+                let i = row.iter().position(|&g| g == least).unwrap_or(0);
+                (seed, seed_gap) = ((k, i), least);
+            }
+        }
+        if seed.0 == usize::MAX {
+            return;
+        }
+        let visit = |s: &mut PartsSearch, k: usize, i: usize| {
+            let Some((p, _)) = part(k) else { return };
+            let m = s.bound() + p.radius();
+            // A pair's distance is at least its box gap less the part's
+            // radius; boxes that overlap may hide any penetration, so a
+            // zero gap settles nothing.
+            let g = gaps[k][i];
+            if g == f64::INFINITY || g > 0.0 && (m <= 0.0 || g >= m * m) {
+                return;
+            }
+            // A segment within m of the box meets the box grown by m.
+            if let Part::Capsule(c) = p {
+                let grown = m.max(0.0) + 1e-9;
+                let (lo, hi) = boxes.grown(i, grown);
+                if grown.is_finite() && !segment_hits_aabb(&c.a, &c.b, &lo, &hi) {
+                    return;
+                }
+            }
+            let d = self.first_step(s, k, p, i, m);
+            s.prune = s.prune.min(d - p.radius());
+        };
+        // The pair nearest by its box first: its value prunes the others.
+        visit(s, seed.0, seed.1);
+        // The pairs still open, by their lower bound (the box gap less the
+        // radius); beyond the buffer, in index order.
+        let mut open = [(0.0, 0u8, 0u8); OPEN_PAIRS];
+        let mut len = 0;
+        for k in 0..count {
+            let r = radii[k];
+            if r.is_nan() {
+                continue;
+            }
+            let m = s.bound() + r;
+            let m2 = if m > 0.0 { m * m } else { 0.0 };
+            let row = &gaps[k];
+            let mut mask = 0u32;
+            for (i, &g) in row.iter().enumerate() {
+                mask |= u32::from(g == 0.0 || g < m2) << i;
+            }
+            if k == seed.0 {
+                mask &= !(1 << seed.1);
+            }
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if len < OPEN_PAIRS {
+                    open[len] = (row[i].sqrt() - r, k as u8, i as u8);
+                    len += 1;
+                } else {
+                    visit(s, k, i);
+                }
+            }
+        }
+        let open = &mut open[..len];
+        open.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        for &(_, k, i) in open.iter() {
+            visit(s, k as usize, i as usize);
+        }
+    }
+
+    /// The walls' distance to part `k`, kept if nearest.
+    fn walls_step(&self, s: &mut PartsSearch, k: usize, p: Part<'_>) {
+        if let Some(w) = &self.walls {
+            let d = match p {
+                Part::Capsule(c) => w.segment_distance(&c.a, &c.b) - c.radius,
+                Part::Obb(b) => b
+                    .corners()
+                    .iter()
+                    .map(|c| w.point_distance(c))
+                    .fold(f64::INFINITY, f64::min),
+            };
+            s.keep(d, k, ObstacleId::Walls);
+        }
+    }
+
+    /// The first step of shape `i` against part `k`, with `bound` in the
+    /// units of the query (a capsule's axis): an exact value is kept,
+    /// bounds deferred (or refined at once when the buffer is full).
+    /// Returns the new pruning bound, in the units of the query.
+    fn first_step(&self, s: &mut PartsSearch, k: usize, p: Part<'_>, i: usize, bound: f64) -> f64 {
+        let grow = p.radius();
+        let f = match p {
+            Part::Capsule(c) => self.shapes[i].segment_distance_first(&c.a, &c.b, bound),
+            Part::Obb(b) => self.shapes[i].obb_distance_first(b, bound),
+        };
+        match f {
+            First::Exact(d) => {
+                s.keep(d - grow, k, ObstacleId::Shape(i));
+                d
+            }
+            First::Bounds { lower, .. } if lower >= bound => bound,
+            First::Bounds { lower, upper } if s.deferred.len < s.deferred.items.len() => {
+                s.deferred.items[s.deferred.len] = (lower - grow, k, i);
+                s.deferred.len += 1;
+                upper.min(bound)
+            }
+            First::Bounds { .. } => {
+                let d = self.refine(i, p, bound - grow);
+                s.keep(d, k, ObstacleId::Shape(i));
+                (d + grow).min(bound)
+            }
+        }
+    }
+
+    /// The second pass of a parts query: the deferred pairs, lowest bound
+    /// first, while their bounds are below the best so far.
+    fn refine_deferred<'a>(
+        &self,
+        mut s: PartsSearch,
+        part: &impl Fn(usize) -> Option<(Part<'a>, Against)>,
+    ) -> PartsNearest {
+        let mut items = s.deferred.items;
+        let items = &mut items[..s.deferred.len];
         items.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
         for &(lower, k, i) in items.iter() {
-            if lower >= best.distance {
+            if lower >= s.best.distance {
                 break;
             }
             let Some((p, _)) = part(k) else { continue };
-            let d = self.refine(i, p, best.distance);
-            keep(&mut best, d, k, ObstacleId::Shape(i));
+            let d = self.refine(i, p, s.best.distance);
+            s.keep(d, k, ObstacleId::Shape(i));
         }
-        best
+        s.best
     }
 
     /// The exact distance of shape `i` to the part when below `bound`
