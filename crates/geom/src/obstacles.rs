@@ -80,10 +80,11 @@ pub struct PartsNearest {
 }
 
 /// The pairs whose first step gave only a lower bound, kept for the second
-/// pass: (lower bound, part, shape). A full buffer refines at once instead
-/// (the same value, only less pruning).
+/// pass: (lower bound, part, shape, the first step's lower bound in the
+/// query's units). A full buffer refines at once instead (the same value,
+/// only less pruning).
 struct Deferred {
-    items: [(f64, usize, usize); 32],
+    items: [(f64, usize, usize, f64); 32],
     len: usize,
 }
 
@@ -175,7 +176,7 @@ impl PartsSearch {
                 obstacle: None,
             },
             deferred: Deferred {
-                items: [(0.0, 0, 0); 32],
+                items: [(0.0, 0, 0, 0.0); 32],
                 len: 0,
             },
             prune: upper,
@@ -507,7 +508,7 @@ impl ObstacleSet {
             let row = &gaps[k];
             let mut mask = 0u32;
             for (i, &g) in row.iter().enumerate() {
-                mask |= u32::from(g == 0.0 || g < m2) << i;
+                mask |= u32::from((g == 0.0) | (g < m2)) << i;
             }
             if k == seed.0 {
                 mask &= !(1 << seed.1);
@@ -562,12 +563,12 @@ impl ObstacleSet {
             }
             First::Bounds { lower, .. } if lower >= bound => bound,
             First::Bounds { lower, upper } if s.deferred.len < s.deferred.items.len() => {
-                s.deferred.items[s.deferred.len] = (lower - grow, k, i);
+                s.deferred.items[s.deferred.len] = (lower - grow, k, i, lower);
                 s.deferred.len += 1;
                 upper.min(bound)
             }
-            First::Bounds { .. } => {
-                let d = self.refine(i, p, bound - grow);
+            First::Bounds { lower, .. } => {
+                let d = self.refine(i, p, bound - grow, lower);
                 s.keep(d, k, ObstacleId::Shape(i));
                 (d + grow).min(bound)
             }
@@ -584,25 +585,34 @@ impl ObstacleSet {
         let mut items = s.deferred.items;
         let items = &mut items[..s.deferred.len];
         items.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-        for &(lower, k, i) in items.iter() {
+        for &(lower, k, i, first) in items.iter() {
             if lower >= s.best.distance {
                 break;
             }
             let Some((p, _)) = part(k) else { continue };
-            let d = self.refine(i, p, s.best.distance);
+            let d = self.refine(i, p, s.best.distance, first);
             s.keep(d, k, ObstacleId::Shape(i));
         }
         s.best
     }
 
     /// The exact distance of shape `i` to the part when below `bound`
-    /// (otherwise some value ≥ `bound`), m.
-    fn refine(&self, i: usize, p: Part<'_>, bound: f64) -> f64 {
-        match p {
-            Part::Capsule(c) => {
-                self.shapes[i].segment_distance_below(&c.a, &c.b, bound + c.radius) - c.radius
+    /// (otherwise some value ≥ `bound`), m, after a first step that gave
+    /// only bounds, `lower` the lower one (in the query's units): the
+    /// search the first step leaves, without repeating the step. Only a
+    /// cylinder's first step gives bounds below the bound.
+    fn refine(&self, i: usize, p: Part<'_>, bound: f64, lower: f64) -> f64 {
+        match (&self.shapes[i], p) {
+            (Shape::Cylinder(cyl), Part::Capsule(c)) => {
+                cyl.segment_distance_beyond(&c.a, &c.b, bound + c.radius, lower) - c.radius
             }
-            Part::Obb(b) => self.shapes[i].obb_distance_below(b, bound),
+            (Shape::Cylinder(cyl), Part::Obb(b)) => {
+                Shape::obb_cylinder_distance_below(b, cyl, bound).max(lower)
+            }
+            (shape, Part::Capsule(c)) => {
+                shape.segment_distance_below(&c.a, &c.b, bound + c.radius) - c.radius
+            }
+            (shape, Part::Obb(b)) => shape.obb_distance_below(b, bound),
         }
     }
 

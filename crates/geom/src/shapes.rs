@@ -167,6 +167,25 @@ impl Cylinder {
         }
     }
 
+    /// The segment distance when [`Self::segment_distance_first`] gave
+    /// bounds with lower bound `capsule`: the certified search, when the
+    /// bound is below `bound` (otherwise `capsule` itself, which is then
+    /// ≥ `bound`).
+    pub fn segment_distance_beyond(&self, a: &Vec3, b: &Vec3, bound: f64, capsule: f64) -> f64 {
+        // The bounding capsule is a lower bound of the cylinder's distance.
+        if capsule >= bound {
+            return capsule;
+        }
+        let axis = CylinderAxis::of(self);
+        let (lower, _) = convex_segment_bounds(
+            |x| axis.point_distance_and_gradient(x),
+            a,
+            b,
+            |lo, _| lo >= bound,
+        );
+        lower.max(capsule)
+    }
+
     /// Signed distance from `p` and a subgradient of it (unit length outside).
     pub fn point_distance_and_gradient(&self, p: &Vec3) -> (f64, Vec3) {
         CylinderAxis::of(self).point_distance_and_gradient(p)
@@ -259,20 +278,10 @@ impl SignedDistance for Cylinder {
     }
 
     fn segment_distance_below(&self, a: &Vec3, b: &Vec3, bound: f64) -> f64 {
-        let capsule = match self.segment_distance_first(a, b, bound) {
-            First::Exact(d) => return d,
-            // The bounding capsule is a lower bound of the cylinder's distance.
-            First::Bounds { lower, .. } if lower >= bound => return lower,
-            First::Bounds { lower, .. } => lower,
-        };
-        let axis = CylinderAxis::of(self);
-        let (lower, _) = convex_segment_bounds(
-            |x| axis.point_distance_and_gradient(x),
-            a,
-            b,
-            |lo, _| lo >= bound,
-        );
-        lower.max(capsule)
+        match self.segment_distance_first(a, b, bound) {
+            First::Exact(d) => d,
+            First::Bounds { lower, .. } => self.segment_distance_beyond(a, b, bound, lower),
+        }
     }
 
     fn segment_within(&self, a: &Vec3, b: &Vec3, margin: f64) -> bool {
