@@ -471,14 +471,14 @@ impl ObstacleSet {
         if seed.0 == usize::MAX {
             return;
         }
+        // A pair's distance is at least its box gap less the part's radius
+        // (m: the bound plus that radius); boxes that overlap may hide any
+        // penetration, so a zero gap settles nothing.
+        let settled = |g: f64, m: f64| g == f64::INFINITY || g > 0.0 && (m <= 0.0 || g >= m * m);
         let visit = |s: &mut PartsSearch, k: usize, i: usize| {
             let Some((p, _)) = part(k) else { return };
             let m = s.bound() + p.radius();
-            // A pair's distance is at least its box gap less the part's
-            // radius; boxes that overlap may hide any penetration, so a
-            // zero gap settles nothing.
-            let g = gaps[k][i];
-            if g == f64::INFINITY || g > 0.0 && (m <= 0.0 || g >= m * m) {
+            if settled(gaps[k][i], m) {
                 return;
             }
             // A segment within m of the box meets the box grown by m.
@@ -524,8 +524,18 @@ impl ObstacleSet {
                 }
             }
         }
+        // Nearest bound first, ties in index order: an insertion sort, which
+        // keeps the index order of equal bounds (the bounds are finite).
         let open = &mut open[..len];
-        open.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        for j in 1..open.len() {
+            let x = open[j];
+            let mut k = j;
+            while k > 0 && x.0 < open[k - 1].0 {
+                open[k] = open[k - 1];
+                k -= 1;
+            }
+            open[k] = x;
+        }
         for &(_, k, i) in open.iter() {
             visit(s, k as usize, i as usize);
         }
