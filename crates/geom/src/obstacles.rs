@@ -142,6 +142,21 @@ impl PairBoxes {
         *out = sum;
     }
 
+    /// The squared gap between `q` and box `i` (0 where they overlap), as
+    /// [`Self::gaps`] measures it.
+    #[inline]
+    fn gap(&self, q: &Aabb, i: usize) -> f64 {
+        let mut sum = 0.0;
+        for a in 0..3 {
+            let x = self.min[a][i] - q.max[a];
+            let y = q.min[a] - self.max[a][i];
+            let g = if x > y { x } else { y };
+            let g = if g > 0.0 { g } else { 0.0 };
+            sum += g * g;
+        }
+        sum
+    }
+
     /// Box `i` grown by `g` on every side (lower, upper corner).
     fn grown(&self, i: usize, g: f64) -> (Vec3, Vec3) {
         let c = |m: &[[f64; PAIRWISE_SHAPES]; 3], g: f64| {
@@ -434,6 +449,8 @@ impl ObstacleSet {
         // Each part's radius (how far its surface lies beyond its query
         // box); NaN for a part skipped.
         let mut radii = [f64::NAN; PAIRWISE_PARTS];
+        // The one shape a part is measured against, if one (else u8::MAX).
+        let mut only = [u8::MAX; PAIRWISE_PARTS];
         let (mut seed, mut seed_gap) = ((usize::MAX, 0), f64::INFINITY);
         for k in 0..count {
             let Some((p, against)) = part(k) else {
@@ -445,26 +462,29 @@ impl ObstacleSet {
                 Part::Obb(b) => b.aabb(),
             };
             let row = &mut gaps[k];
-            boxes.gaps(&query, row);
-            match against {
+            let (i, least) = match against {
                 Against::AllBut(except) => {
                     self.walls_step(s, k, p);
+                    boxes.gaps(&query, row);
                     if let Some(e) = except {
                         row[e] = f64::INFINITY;
                     }
+                    // The row's least gap, then (rarely needed) where it is.
+                    let least = row
+                        .iter()
+                        .fold(f64::INFINITY, |m, &g| if g < m { g } else { m });
+                    if least >= seed_gap {
+                        continue;
+                    }
+                    (row.iter().position(|&g| g == least).unwrap_or(0), least)
                 }
                 Against::Only(i) => {
-                    let g = row[i];
-                    *row = [f64::INFINITY; PAIRWISE_SHAPES];
-                    row[i] = g;
+                    only[k] = i as u8;
+                    row[i] = boxes.gap(&query, i);
+                    (i, row[i])
                 }
-            }
-            // The row's least gap, then (rarely needed) where it is.
-            let least = row
-                .iter()
-                .fold(f64::INFINITY, |m, &g| if g < m { g } else { m });
+            };
             if least < seed_gap {
-                let i = row.iter().position(|&g| g == least).unwrap_or(0);
                 (seed, seed_gap) = ((k, i), least);
             }
         }
@@ -506,9 +526,15 @@ impl ObstacleSet {
             let m = s.bound() + r;
             let m2 = if m > 0.0 { m * m } else { 0.0 };
             let row = &gaps[k];
+            let open_lane = |g: f64| (g == 0.0) | (g < m2);
             let mut mask = 0u32;
-            for (i, &g) in row.iter().enumerate() {
-                mask |= u32::from((g == 0.0) | (g < m2)) << i;
+            if only[k] == u8::MAX {
+                for (i, &g) in row.iter().enumerate() {
+                    mask |= u32::from(open_lane(g)) << i;
+                }
+            } else {
+                let i = usize::from(only[k]);
+                mask = u32::from(open_lane(row[i])) << i;
             }
             if k == seed.0 {
                 mask &= !(1 << seed.1);
