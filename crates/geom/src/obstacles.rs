@@ -205,8 +205,15 @@ impl PartsSearch {
 
     /// Keep `d` (part `k` against `id`) if it is the nearest so far.
     fn keep(&mut self, d: f64, k: usize, id: ObstacleId) {
-        if d < self.best.distance {
-            self.best = PartsNearest {
+        self.best.keep(d, k, id);
+    }
+}
+
+impl PartsNearest {
+    /// Become `d` (part `k` against `id`) if that is nearer.
+    fn keep(&mut self, d: f64, k: usize, id: ObstacleId) {
+        if d < self.distance {
+            *self = PartsNearest {
                 distance: d,
                 part: k,
                 obstacle: Some(id),
@@ -462,29 +469,25 @@ impl ObstacleSet {
                 Part::Obb(b) => b.aabb(),
             };
             let row = &mut gaps[k];
-            let (i, least) = match against {
+            let least = match against {
                 Against::AllBut(except) => {
                     self.walls_step(s, k, p);
                     boxes.gaps(&query, row);
                     if let Some(e) = except {
                         row[e] = f64::INFINITY;
                     }
-                    // The row's least gap, then (rarely needed) where it is.
-                    let least = row
-                        .iter()
-                        .fold(f64::INFINITY, |m, &g| if g < m { g } else { m });
-                    if least >= seed_gap {
-                        continue;
-                    }
-                    (row.iter().position(|&g| g == least).unwrap_or(0), least)
+                    row.iter()
+                        .fold(f64::INFINITY, |m, &g| if g < m { g } else { m })
                 }
                 Against::Only(i) => {
                     only[k] = i as u8;
                     row[i] = boxes.gap(&query, i);
-                    (i, row[i])
+                    row[i]
                 }
             };
+            // The row's least gap, and (rarely needed) where it is.
             if least < seed_gap {
+                let i = row.iter().position(|&g| g == least).unwrap_or(0);
                 (seed, seed_gap) = ((k, i), least);
             }
         }
@@ -524,8 +527,10 @@ impl ObstacleSet {
                 continue;
             }
             let m = s.bound() + r;
-            let m2 = if m > 0.0 { m * m } else { 0.0 };
             let row = &gaps[k];
+            // Not settled, for a finite gap (the +∞ ones are never below m²),
+            // without branches.
+            let m2 = if m > 0.0 { m * m } else { 0.0 };
             let open_lane = |g: f64| (g == 0.0) | (g < m2);
             let mut mask = 0u32;
             if only[k] == u8::MAX {
@@ -618,16 +623,16 @@ impl ObstacleSet {
         mut s: PartsSearch,
         part: &impl Fn(usize) -> Option<(Part<'a>, Against)>,
     ) -> PartsNearest {
-        let mut items = s.deferred.items;
-        let items = &mut items[..s.deferred.len];
+        let PartsSearch { best, deferred, .. } = &mut s;
+        let items = &mut deferred.items[..deferred.len];
         items.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
         for &(lower, k, i, first) in items.iter() {
-            if lower >= s.best.distance {
+            if lower >= best.distance {
                 break;
             }
             let Some((p, _)) = part(k) else { continue };
-            let d = self.refine(i, p, s.best.distance, first);
-            s.keep(d, k, ObstacleId::Shape(i));
+            let d = self.refine(i, p, best.distance, first);
+            best.keep(d, k, ObstacleId::Shape(i));
         }
         s.best
     }

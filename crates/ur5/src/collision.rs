@@ -247,9 +247,11 @@ impl CollisionModel {
         among: Among,
         upper: f64,
     ) -> ArmClearance {
-        // Parts in the order the query visits them: the cutter first (jaws,
-        // tool, blades), then the links from the wrist back to the base, the
-        // parts nearest the tree first.
+        // Parts in index order: the cutter first (jaws, tool, blades), then
+        // the links from the wrist back to the base, the parts nearest the
+        // tree first (the order a large set's BVH path visits them; a small
+        // set's pairwise path visits the pairs by their box bounds, ties in
+        // this order).
         let n = g.capsules.len();
         let body = |k: usize| match k {
             0 | 2 | 3 => Body::Jaws,
