@@ -1,4 +1,6 @@
-//! Obstacle sets: shapes plus optional workspace walls, behind a BVH.
+//! Obstacle sets: shapes plus optional workspace walls, behind a BVH (and,
+//! for sets of at most [`PAIRWISE_SHAPES`] shapes, their boxes stored by
+//! axis for the pairwise parts query).
 
 use crate::Vec3;
 use crate::arc::Arc3;
@@ -226,7 +228,9 @@ impl PartsNearest {
 ///
 /// All queries are exact or certified lower bounds (see [`SignedDistance`]), and
 /// cost far less than one exact test per shape thanks to the BVH: a query only
-/// opens the boxes it could come within the best distance (or margin) of.
+/// opens the boxes it could come within the best distance (or margin) of. A
+/// parts query against a small set measures every pair's box gap instead
+/// (see [`ObstacleSet::parts_clearance_below`]).
 #[derive(Debug, Clone, Default)]
 pub struct ObstacleSet {
     shapes: Vec<Shape>,
