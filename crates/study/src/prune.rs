@@ -463,10 +463,11 @@ fn run_methods(
         let mut path = to_pre_cut.clone();
         path.extend(insertion.iter().skip(1));
         let timing = time_path(&sp.cut, &path, orchard.dwell);
-        let min_clearance = sp
-            .approach
-            .min_clearance_along(&to_pre_cut)
-            .min(sp.cut.min_clearance_along(&insertion));
+        // The clearances along the way to the pre-cut pose, to everything
+        // and to the others (the clearance space's, which differs from the
+        // approach's only in what it requires).
+        let (approach_clearance, to_others) = sp.approach.min_clearances_along(&to_pre_cut);
+        let min_clearance = approach_clearance.min(sp.cut.min_clearance_along(&insertion));
         MethodOutcome {
             method: m,
             success: true,
@@ -478,7 +479,7 @@ fn run_methods(
             compute_time_ms: ms,
             move_time_s: timing.total,
             min_clearance_mm: min_clearance * 1000.0,
-            clearance_to_others_mm: sp.clear.min_clearance_to_others_along(&to_pre_cut) * 1000.0,
+            clearance_to_others_mm: to_others * 1000.0,
             timing: Some(timing),
             path,
         }

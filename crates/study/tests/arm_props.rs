@@ -10,6 +10,7 @@ use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::optimize;
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
+use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
 use kinoplan_plan::arm::{ArmSpace, lerp};
 use kinoplan_testkit::check_counting;
@@ -178,6 +179,21 @@ fn every_sample_min(space: &ArmSpace, path: &[Joints], g: impl Fn(&Joints) -> f6
     m
 }
 
+/// `ArmSpace::min_clearances_along` gives the two sampled minima it walks
+/// together, to everything and to the others, exactly as their own walks
+/// do, with the target met either way (an obstacle for every part, or
+/// through the jaws' slot).
+fn both_minima_in_one_walk(w: &World, id: u32, path: &[Joints]) -> Result<(), TestCaseError> {
+    for space in [w.space(id), w.space(id).with_contact(Contact::Slot)] {
+        let alone = (
+            space.min_clearance_along(path),
+            space.min_clearance_to_others_along(path),
+        );
+        prop_assert_eq!(space.min_clearances_along(path), alone);
+    }
+    Ok(())
+}
+
 /// The skip where it matters most: on paths out and back (from near a
 /// pre-cut pose, out by up to 1.2 rad, back near it), visited from the end
 /// back, the clearance rises towards the far waypoint (long skips) and
@@ -207,6 +223,7 @@ fn sampled_minima_find_the_first_dip_of_an_out_and_back_path() {
                 space.obstacle_clearance(q, f64::INFINITY)
             });
             prop_assert_eq!(space.min_clearance_along(&path), every);
+            both_minima_in_one_walk(&w, id, &path)?;
             Ok(every > 0.0)
         },
     );
@@ -240,6 +257,7 @@ fn sampled_minima_equal_the_minimum_over_every_sample() {
             prop_assert_eq!(space.min_clearance_along(&path), clearance);
             let others = every(&|q| space.clearance_to_others(q, f64::INFINITY));
             prop_assert_eq!(space.min_clearance_to_others_along(&path), others);
+            both_minima_in_one_walk(&w, id, &path)?;
             Ok(clearance > 0.0)
         },
     );

@@ -93,6 +93,48 @@ thread_local! {
     static SCRATCH: RefCell<ArmGeometry> = RefCell::new(ArmGeometry::default());
 }
 
+/// One sampled minimum's walk back along a motion ([`ArmSpace::min_along`]):
+/// the smallest value so far and the sample it needs next (0: none on this
+/// motion).
+#[derive(Debug, Clone, Copy)]
+struct Walk {
+    best: f64,
+    next: usize,
+}
+
+impl Walk {
+    /// Take `v`, measured at sample k of n (each `step` of the motion bound
+    /// apart), and choose the next sample: those that stay above `best`
+    /// while `v − s·step` exceeds it by 1 µm are skipped, and as far again
+    /// as `speed_back()` (the joint axes' speed bound for the motion back to
+    /// its start, per unit of its parameter) allows, when that is farther.
+    fn take(
+        &mut self,
+        v: f64,
+        k: usize,
+        n: usize,
+        step: f64,
+        speed_back: &mut impl FnMut() -> f64,
+    ) {
+        self.best = self.best.min(v);
+        let mut skip = 0;
+        if self.best > 0.0 && step > 0.0 {
+            let margin = v - self.best - 1e-6;
+            if margin > step {
+                skip = (margin / step).floor().min(n as f64) as usize;
+            }
+            if margin > 0.0 && k > 1 {
+                let speed = speed_back();
+                if speed > 0.0 {
+                    let by_axes = (margin / speed * k as f64).floor().min(k as f64);
+                    skip = skip.max(by_axes as usize);
+                }
+            }
+        }
+        self.next = k.saturating_sub(1 + skip);
+    }
+}
+
 /// Run `f` on the arm's world geometry at the DH `frames` (in the thread's
 /// scratch buffer). `f` must not start another geometry query.
 fn with_geometry<R>(robot: &Robot, frames: &[Pose; 7], f: impl FnOnce(&ArmGeometry) -> R) -> R {
@@ -620,6 +662,46 @@ impl<'a> ArmSpace<'a> {
         self.min_along(path, |fr, cap| self.clearance_among_at(fr, among, cap))
     }
 
+    /// [`Self::min_clearance_along`] and [`Self::min_clearance_to_others_along`]
+    /// of one path in one walk: the same two minima (each measured at the
+    /// samples, and with the caps, it would have alone), each sample's frames
+    /// computed once for both. Everything is the nearer of the others and
+    /// the target (met as [`Self::contact`] says), so where both need a
+    /// sample the others are measured once, below the larger cap, and the
+    /// target alone beside them.
+    pub fn min_clearances_along(&self, path: &[Joints]) -> (f64, f64) {
+        let Some(t) = self.target else {
+            // Without a target, everything is the others.
+            let v = self.min_clearance_along(path);
+            return (v, v);
+        };
+        let only = Among::Only {
+            index: t,
+            slot: self.slot().is_some(),
+        };
+        let c = &self.robot.collision;
+        let [everything, others] = self.min_along_each(path, |frames, [all, rest]| {
+            with_geometry(self.robot, frames, |g| {
+                let cap = all
+                    .unwrap_or(f64::NEG_INFINITY)
+                    .max(rest.unwrap_or(f64::NEG_INFINITY));
+                let o = c
+                    .clearance_among_below(g, self.obstacles, Among::AllBut(t), cap)
+                    .distance;
+                // Each as its own query would give it: exact below its cap,
+                // the cap itself above.
+                let all = all.map_or(f64::NAN, |cap| {
+                    let target = c
+                        .clearance_among_below(g, self.obstacles, only, cap)
+                        .distance;
+                    o.min(target).min(cap)
+                });
+                [all, rest.map_or(f64::NAN, |cap| o.min(cap))]
+            })
+        });
+        (everything, others)
+    }
+
     /// The smallest certificate (validity slack) along `path`, sampled as
     /// [`Self::min_clearance_along`] (for choosing among paths, not for
     /// validity).
@@ -652,47 +734,63 @@ impl<'a> ArmSpace<'a> {
     /// is, so `best` is small early and most of the way back is skipped);
     /// they are the same configurations in either order.
     fn min_along(&self, path: &[Joints], f: impl Fn(&[Pose; 7], f64) -> f64) -> f64 {
-        let at = |q: &Joints, cap: f64| f(&self.robot.dh.frames(q), cap);
+        let [m] = self.min_along_each(path, |fr, [cap]| [cap.map_or(f64::NAN, |c| f(fr, c))]);
+        m
+    }
+
+    /// [`Self::min_along`] of several functions over the same samples at
+    /// once: `f(frames, caps)` measures function i below `caps[i]` where
+    /// that is given (its value is ignored elsewhere). Each minimum walks
+    /// the samples as [`Self::min_along`] would alone (the same samples,
+    /// the same skips, so the same minimum); a sample two of them need has
+    /// its frames, and its joint axes' speed bound, computed once.
+    fn min_along_each<const N: usize>(
+        &self,
+        path: &[Joints],
+        f: impl Fn(&[Pose; 7], [Option<f64>; N]) -> [f64; N],
+    ) -> [f64; N] {
+        let at = |q: &Joints, caps: [f64; N]| f(&self.robot.dh.frames(q), caps.map(Some));
         if path.len() < 2 {
-            return path.first().map_or(f64::INFINITY, |q| at(q, f64::INFINITY));
+            return path
+                .first()
+                .map_or([f64::INFINITY; N], |q| at(q, [f64::INFINITY; N]));
         }
-        let mut best = f64::INFINITY;
+        let mut walks = [Walk {
+            best: f64::INFINITY,
+            next: 0,
+        }; N];
         for w in path.windows(2).rev() {
             let bound = self.robot.motion_bound(&w[0], &w[1]);
             let n = ((bound / 0.002).ceil() as usize).clamp(1, 20_000);
             let step = bound / n as f64;
-            // Samples k = n, n − 1, …, 1 of this motion (k = n is its end).
-            let mut k = n;
-            while k >= 1 {
+            // Samples k = n, n − 1, …, 1 of this motion (k = n is its end),
+            // each where some walk needs it next.
+            walks.iter_mut().for_each(|walk| walk.next = n);
+            while let Some(k) = walks.iter().map(|walk| walk.next).max().filter(|&k| k >= 1) {
                 let q = lerp(&w[0], &w[1], k as f64 / n as f64);
                 let frames = self.robot.dh.frames(&q);
-                let v = f(&frames, best + SKIP_WINDOW);
-                best = best.min(v);
-                let mut skip = 0;
-                if best > 0.0 && step > 0.0 {
-                    let margin = v - best - 1e-6;
-                    if margin > step {
-                        skip = (margin / step).floor().min(n as f64) as usize;
-                    }
-                    // The joint axes' bound at this sample (usually ~2×
-                    // tighter): along the motion back to w[0] every point
-                    // moves at most `speed` per unit of its parameter, so
-                    // the samples within k·margin/speed of this one stay
-                    // above `best` too.
-                    if margin > 0.0 && k > 1 {
+                let caps = walks.map(|walk| (walk.next == k).then_some(walk.best + SKIP_WINDOW));
+                let values = f(&frames, caps);
+                // The joint axes' bound at this sample (usually ~2× tighter
+                // than `step`'s): along the motion back to w[0] every point
+                // moves at most this per unit of its parameter.
+                let mut speed = None;
+                let mut speed_back = || {
+                    *speed.get_or_insert_with(|| {
                         let dq: [f64; 6] = std::array::from_fn(|j| w[0][j] - q[j]);
                         let axes = self.robot.axes_at(&frames);
-                        let speed = self.robot.motion_bounds_at(&axes, &dq)[0];
-                        if speed > 0.0 {
-                            let by_axes = (margin / speed * k as f64).floor().min(k as f64);
-                            skip = skip.max(by_axes as usize);
-                        }
+                        self.robot.motion_bounds_at(&axes, &dq)[0]
+                    })
+                };
+                for (walk, (cap, v)) in walks.iter_mut().zip(caps.iter().zip(values)) {
+                    if cap.is_some() {
+                        walk.take(v, k, n, step, &mut speed_back);
                     }
                 }
-                k = k.saturating_sub(1 + skip);
             }
         }
-        best.min(at(&path[0], best + SKIP_WINDOW))
+        let last = at(&path[0], walks.map(|walk| walk.best + SKIP_WINDOW));
+        std::array::from_fn(|i| walks[i].best.min(last[i]))
     }
 
     /// What blocks configuration `q` (`None` if it is valid): the first of
