@@ -400,7 +400,7 @@ impl ObstacleSet {
         } else {
             self.parts_by_bvh(&mut s, count, &part);
         }
-        self.refine_deferred(s, &part)
+        self.refine_deferred(&mut s, &part)
     }
 
     /// [`Self::parts_clearance_below`] over the BVH, part by part.
@@ -624,10 +624,10 @@ impl ObstacleSet {
     /// first, while their bounds are below the best so far.
     fn refine_deferred<'a>(
         &self,
-        mut s: PartsSearch,
+        s: &mut PartsSearch,
         part: &impl Fn(usize) -> Option<(Part<'a>, Against)>,
     ) -> PartsNearest {
-        let PartsSearch { best, deferred, .. } = &mut s;
+        let PartsSearch { best, deferred, .. } = s;
         let items = &mut deferred.items[..deferred.len];
         items.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
         for &(lower, k, i, first) in items.iter() {
