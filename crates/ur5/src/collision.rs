@@ -445,7 +445,8 @@ impl CollisionModel {
     }
 
     /// Distance between two parts; values ≥ `bound` may be any value ≥ `bound`
-    /// (a bounding-sphere test skips far box pairs).
+    /// (bounding-sphere tests skip far pairs: the box's around a capsule's
+    /// axis, or two capsules' spheres).
     fn body_pair_distance_below(&self, g: &ArmGeometry, a: Body, b: Body, bound: f64) -> f64 {
         let obb = |x: Body| match x {
             Body::Tool => g.tool,
@@ -461,6 +462,15 @@ impl CollisionModel {
             let coarse = kinoplan_geom::kernels::point_segment_distance(&o.center, &c.a, &c.b)
                 - c.radius
                 - o.half_extents.norm();
+            if coarse >= bound {
+                return coarse;
+            }
+        } else if let (Body::Link(i), Body::Link(j)) = (a, b) {
+            // Two capsules: their bounding spheres (about the axes'
+            // midpoints, half an axis plus the radius) first.
+            let (p, q) = (&g.capsules[i], &g.capsules[j]);
+            let reach = |c: &Capsule| 0.5 * (c.b - c.a).norm() + c.radius;
+            let coarse = (0.5 * (p.a + p.b - q.a - q.b)).norm() - reach(p) - reach(q);
             if coarse >= bound {
                 return coarse;
             }

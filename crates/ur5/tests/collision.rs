@@ -296,6 +296,38 @@ proptest! {
         }
     }
 
+    /// The bounded self-clearance queries against every pair measured in
+    /// full: the nearest pair's distance below the bound (the bound itself
+    /// above it), overall and per lower frame, and the threshold test. The
+    /// bounding-sphere tests that skip far pairs never skip a nearer one.
+    #[test]
+    fn self_clearance_queries_match_brute_force(
+        q in prop::array::uniform6(-PI..PI),
+        upper in prop::option::of(0.0..0.4f64),
+        margin in 0.0..0.1f64,
+    ) {
+        let r = robot();
+        let c = &r.collision;
+        let g = r.geometry(&q);
+        let none = ObstacleSet::new(Vec::new(), None);
+        let pair = |a: Body, b: Body| c.term_distance(&g, &none, ClearanceTerm::Pair(a, b));
+        let upper = upper.unwrap_or(f64::INFINITY);
+        let mut want = f64::INFINITY;
+        let mut by_frame = [f64::INFINITY; 7];
+        for &(a, b) in &c.self_pairs {
+            let d = pair(a, b);
+            want = want.min(d);
+            let f = c.body_frame(a).min(c.body_frame(b));
+            by_frame[f] = by_frame[f].min(d);
+        }
+        prop_assert_eq!(c.self_clearance_below(&g, upper).distance, want.min(upper));
+        let got = c.self_clearance_by_frame_below(&g, upper);
+        for f in 0..7 {
+            prop_assert_eq!(got[f], by_frame[f].min(upper), "frame {}", f);
+        }
+        prop_assert_eq!(c.self_is_clear(&g, margin), want >= margin);
+    }
+
     /// Link capsules against spheres and capsules agree with parry (whose GJK
     /// stops within about 1e-5 m here; the geom crate's sampled checks are the
     /// precise ones).
