@@ -448,34 +448,39 @@ impl CollisionModel {
     /// (bounding-sphere tests skip far pairs: the box's around a capsule's
     /// axis, or two capsules' spheres).
     fn body_pair_distance_below(&self, g: &ArmGeometry, a: Body, b: Body, bound: f64) -> f64 {
+        let coarse = self.body_pair_coarse(g, a, b);
+        if coarse >= bound {
+            return coarse;
+        }
+        self.body_pair_distance(g, a, b)
+    }
+
+    /// A lower bound of the distance between two parts from bounding
+    /// spheres (the box's around a capsule's axis, or two capsules'); −∞
+    /// for two boxes.
+    fn body_pair_coarse(&self, g: &ArmGeometry, a: Body, b: Body) -> f64 {
         let obb = |x: Body| match x {
             Body::Tool => g.tool,
             Body::Jaws => g.jaws,
             Body::Link(_) => None,
         };
-        let link_box = match (a, b) {
-            (Body::Link(i), other) | (other, Body::Link(i)) => obb(other).map(|o| (i, o)),
-            _ => None,
-        };
-        if let Some((i, o)) = link_box {
-            let c = &g.capsules[i];
-            let coarse = kinoplan_geom::kernels::point_segment_distance(&o.center, &c.a, &c.b)
-                - c.radius
-                - o.half_extents.norm();
-            if coarse >= bound {
-                return coarse;
+        match (a, b) {
+            (Body::Link(i), Body::Link(j)) => {
+                // About the axes' midpoints, half an axis plus the radius.
+                let (p, q) = (&g.capsules[i], &g.capsules[j]);
+                let reach = |c: &Capsule| 0.5 * (c.b - c.a).norm() + c.radius;
+                (0.5 * (p.a + p.b - q.a - q.b)).norm() - reach(p) - reach(q)
             }
-        } else if let (Body::Link(i), Body::Link(j)) = (a, b) {
-            // Two capsules: their bounding spheres (about the axes'
-            // midpoints, half an axis plus the radius) first.
-            let (p, q) = (&g.capsules[i], &g.capsules[j]);
-            let reach = |c: &Capsule| 0.5 * (c.b - c.a).norm() + c.radius;
-            let coarse = (0.5 * (p.a + p.b - q.a - q.b)).norm() - reach(p) - reach(q);
-            if coarse >= bound {
-                return coarse;
+            (Body::Link(i), other) | (other, Body::Link(i)) => {
+                obb(other).map_or(f64::NEG_INFINITY, |o| {
+                    let c = &g.capsules[i];
+                    kinoplan_geom::kernels::point_segment_distance(&o.center, &c.a, &c.b)
+                        - c.radius
+                        - o.half_extents.norm()
+                })
             }
+            _ => f64::NEG_INFINITY,
         }
-        self.body_pair_distance(g, a, b)
     }
 
     fn body_pair_distance(&self, g: &ArmGeometry, a: Body, b: Body) -> f64 {
