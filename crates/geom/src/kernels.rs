@@ -235,6 +235,22 @@ pub fn segment_hits_aabb(a: &Vec3, b: &Vec3, min: &Vec3, max: &Vec3) -> bool {
     true
 }
 
+/// Sort `v` by `less` (a strict order) in place, stably: an insertion sort,
+/// for the few elements the distance queries order (a handful of segment
+/// breakpoints, a few dozen candidate pairs), where it beats a general sort.
+#[inline]
+pub fn insertion_sort_by<T: Copy>(v: &mut [T], less: impl Fn(&T, &T) -> bool) {
+    for j in 1..v.len() {
+        let x = v[j];
+        let mut k = j;
+        while k > 0 && less(&x, &v[k - 1]) {
+            v[k] = v[k - 1];
+            k -= 1;
+        }
+        v[k] = x;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@
 use crate::Vec3;
 use crate::arc::Arc3;
 use crate::bvh::{Bvh, SegmentQuery};
-use crate::kernels::segment_hits_aabb;
+use crate::kernels::{insertion_sort_by, segment_hits_aabb};
 use crate::shapes::Aabb;
 use crate::shapes::{Capsule, First, Obb, Shape, SignedDistance, WorkspaceBox};
 
@@ -559,18 +559,10 @@ impl ObstacleSet {
                 }
             }
         }
-        // Nearest bound first, ties in index order: an insertion sort, which
-        // keeps the index order of equal bounds (the bounds are finite).
+        // Nearest bound first, ties in index order (the sort is stable; the
+        // bounds are finite).
         let open = &mut open[..len];
-        for j in 1..open.len() {
-            let x = open[j];
-            let mut k = j;
-            while k > 0 && x.0 < open[k - 1].0 {
-                open[k] = open[k - 1];
-                k -= 1;
-            }
-            open[k] = x;
-        }
+        insertion_sort_by(open, |x, y| x.0 < y.0);
         for &(_, k, i) in open.iter() {
             visit(s, k as usize, i as usize);
         }

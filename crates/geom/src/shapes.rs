@@ -2,8 +2,8 @@
 
 use crate::gjk::{Support, distance_bounds};
 use crate::kernels::{
-    closest_param_on_segment, convex_segment_bounds, convex_segment_min, point_segment_distance,
-    segment_segment,
+    closest_param_on_segment, convex_segment_bounds, convex_segment_min, insertion_sort_by,
+    point_segment_distance, segment_segment,
 };
 use crate::{Mat3, Vec3};
 
@@ -463,18 +463,10 @@ pub fn segment_box_gap_at(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<(f64, f64)> {
     }
     ts[n] = 1.0;
     n += 1;
-    // Insertion sort of the few interior breakpoints (each in (0, 1): finite,
-    // no −0, so `<` orders them as `total_cmp` would; ts[0] = 0 and the
-    // last 1 stay in place).
-    for i in 2..n - 1 {
-        let v = ts[i];
-        let mut k = i;
-        while k > 1 && v < ts[k - 1] {
-            ts[k] = ts[k - 1];
-            k -= 1;
-        }
-        ts[k] = v;
-    }
+    // The few interior breakpoints in order (each in (0, 1): finite, no −0,
+    // so `<` orders them as `total_cmp` would; ts[0] = 0 and the last 1 stay
+    // in place).
+    insertion_sort_by(&mut ts[1..n - 1], |a, b| a < b);
     let mut best = f64::INFINITY;
     let mut best_t = 0.0;
     for w in ts[..n].windows(2) {
