@@ -150,12 +150,13 @@ impl Simplex {
         true
     }
 
-    fn keep(&mut self, idx: &[usize]) {
+    /// Keep the points `idx[..n]`, in that order.
+    fn keep(&mut self, idx: &[usize; 4], n: usize) {
         let q = self.p;
-        for (k, &i) in idx.iter().enumerate() {
-            self.p[k] = q[i];
+        for k in 0..n {
+            self.p[k] = q[idx[k]];
         }
-        self.n = idx.len();
+        self.n = n;
     }
 
     /// The point of the simplex nearest the origin, reducing the simplex to
@@ -178,7 +179,7 @@ impl Simplex {
                 let [a, b, c, d] = self.p;
                 // Faces whose outer side holds the origin.
                 let faces = [[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]];
-                let mut best: Option<(f64, Vec3, Vec<usize>)> = None;
+                let mut best: Option<(f64, Vec3, [usize; 4], usize)> = None;
                 let pts = [a, b, c, d];
                 let mut outside_any = false;
                 for f in faces {
@@ -193,29 +194,34 @@ impl Simplex {
                     outside_any = true;
                     let (c, used) = closest_on_triangle(&p0, &p1, &p2);
                     let d2 = c.norm_squared();
-                    if best.as_ref().is_none_or(|(bd, _, _)| d2 < *bd) {
-                        let idx: Vec<usize> = used
-                            .iter()
-                            .enumerate()
-                            .filter(|(_, u)| **u)
-                            .map(|(k, _)| f[k])
-                            .collect();
-                        best = Some((d2, c, idx));
+                    if best.as_ref().is_none_or(|(bd, ..)| d2 < *bd) {
+                        let mut idx = [0; 4];
+                        let mut n = 0;
+                        for (k, _) in used.iter().enumerate().filter(|(_, u)| **u) {
+                            idx[n] = f[k];
+                            n += 1;
+                        }
+                        best = Some((d2, c, idx, n));
                     }
                 }
                 if !outside_any {
                     return None;
                 }
-                let (_, c, idx) = best.expect("some face");
-                self.keep(&idx);
+                let (_, c, idx, n) = best.expect("some face");
+                self.keep(&idx, n);
                 Some(c)
             }
         }
     }
 
     fn reduce(&mut self, used: &[bool]) {
-        let idx: Vec<usize> = (0..self.n).filter(|&i| used[i]).collect();
-        self.keep(&idx);
+        let mut idx = [0; 4];
+        let mut n = 0;
+        for i in (0..self.n).filter(|&i| used[i]) {
+            idx[n] = i;
+            n += 1;
+        }
+        self.keep(&idx, n);
     }
 }
 

@@ -430,6 +430,60 @@ fn timed_trajectory_is_within_limits_and_clear() {
     assert!(timed >= 22, "only {timed} of {cases} planned");
 }
 
+/// The TCP's peak speed along a motion, as the trajectory timing bounds it,
+/// is never below the true peak (the analytic Jacobian's speed at 4 097
+/// points of the motion) and within 1 % above it: for the UR5e's TCP and
+/// for one far outside the cutter (0.3 m aside, 0.4 m ahead), on motions
+/// from near home of up to 2 rad per joint; the motion back has the same
+/// bound, to the bit (the way back of a trajectory is timed as the way
+/// out). Fails with the starting pieces never halved (far above the peak).
+#[test]
+fn peak_tcp_speed_is_bounded_and_tight() {
+    use kinoplan_plan::arm::trajectory::peak_tcp_speed;
+    let w = World::new();
+    let mut far = w.robot.clone();
+    far.tcp = kinoplan_ur5::Pose::from_parts(
+        nalgebra::Translation3::new(0.3, 0.0, 0.4),
+        far.tcp.rotation,
+    );
+    let home = w.home;
+    let strategy = (
+        prop::array::uniform6(-0.6..0.6f64),
+        prop::array::uniform6(-1.0..1.0f64),
+        prop::sample::select(vec![0.05, 0.5, 2.0]),
+        any::<bool>(),
+    );
+    let checked = check_counting(file!(), 64, strategy, |(off, dir, scale, use_far)| {
+        let robot = if use_far { &far } else { &w.robot };
+        let space = ArmSpace::new(robot, w.scene.obstacles(), None, 0.005);
+        let a: Joints = std::array::from_fn(|j| home[j] + off[j]);
+        let b: Joints = std::array::from_fn(|j| a[j] + dir[j] * scale);
+        let n = 4096;
+        let true_peak = (0..=n)
+            .map(|k| {
+                let (_, jac) = robot.tcp_jacobian(&lerp(&a, &b, k as f64 / n as f64));
+                (0..6)
+                    .fold(nalgebra::Vector3::zeros(), |v, j| {
+                        v + jac[j] * (b[j] - a[j])
+                    })
+                    .norm()
+            })
+            .fold(0.0, f64::max);
+        let peak = peak_tcp_speed(&space, &a, &b);
+        prop_assert_eq!(peak, peak_tcp_speed(&space, &b, &a), "the way back differs");
+        prop_assert!(
+            peak >= true_peak * (1.0 - 1e-12),
+            "{peak} below the peak {true_peak}"
+        );
+        prop_assert!(
+            peak <= true_peak * 1.01 + 1e-9,
+            "{peak} too far above the peak {true_peak}"
+        );
+        Ok(true)
+    });
+    assert!(checked >= 64, "only {checked} motions checked");
+}
+
 /// A clearance term's kind, for the tests that count them: a link against
 /// an obstacle (0), the cutter's box or jaws against one (1), the blades
 /// against the branch in the slot (2), a self-collision pair (3).

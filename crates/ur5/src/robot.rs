@@ -385,6 +385,81 @@ impl Robot {
         (p, columns)
     }
 
+    /// A bound A on how fast the TCP's velocity can change along the
+    /// straight joint-space motion by `dq` (any start), per unit of the
+    /// motion's parameter s ∈ [0, 1]: |dv/ds| ≤ A everywhere on it, with
+    /// v = dp/ds the TCP's velocity, m.
+    ///
+    /// With v = Σ_j dq_j z_j × (p − o_j) (axes z_j, origins o_j),
+    /// dv/ds = Σ_j dq_j (ż_j × (p − o_j) + z_j × (ṗ − ȯ_j)); |ż_j| ≤ S_j =
+    /// Σ_{k<j} |dq_k| (the earlier joints turn axis j), |p − o_j| ≤ L_j, and
+    /// ṗ − ȯ_j = Σ_{k<j} dq_k z_k × (p − o_j) + Σ_{k≥j} dq_k z_k × (p − o_k),
+    /// at most S_j·L_j + Σ_{k≥j} |dq_k|·L_k. So
+    /// A = Σ_j |dq_j|·(2·S_j·L_j + Σ_{k≥j} |dq_k|·L_k), with L_j the
+    /// TCP's largest distance from joint j's origin in any configuration:
+    /// the links after it, √(a_i² + d_i²) each (d_i along one axis, a_i
+    /// along a perpendicular one), plus the flange → TCP offset. It holds
+    /// for any TCP, inside the cutter box or not (the motion validator's
+    /// [`Robot::speed_change_bounds`] covers the parts only).
+    pub fn tcp_speed_change_bound(&self, dq: &Joints) -> f64 {
+        let reach = self.tcp_origin_reach();
+        Self::speed_change(dq, &reach, &reach)
+    }
+
+    /// [`Robot::tcp_speed_change_bound`] for the motion by `dq` from the
+    /// configuration whose DH frames are `frames` (never larger): the TCP's
+    /// distances from each joint's origin and axis there, plus how far they
+    /// can change along the motion, in place of their largest values. The
+    /// TCP's distances from joint j's origin and axis change only through
+    /// the joints after j (the earlier ones move the TCP and the axis
+    /// rigidly together, joint j turns the TCP about that axis), so by at
+    /// most Σ_{i>j} |dq_i|·L_i.
+    pub fn tcp_speed_change_bound_at(&self, frames: &[Pose; 7], dq: &Joints) -> f64 {
+        let global = self.tcp_origin_reach();
+        let p = (frames[6] * self.tcp).translation.vector;
+        let abs = dq.map(f64::abs);
+        let mut origin = [0.0; 6];
+        let mut axis = [0.0; 6];
+        // Σ_{i>j} |dq_i|·L_i while walking down.
+        let mut after = 0.0;
+        for j in (0..6).rev() {
+            let w = p - frames[j].translation.vector;
+            let z = frames[j].rotation.matrix().column(2).into_owned();
+            axis[j] = (z.cross(&w).norm() + after).min(global[j]);
+            origin[j] = (w.norm() + after).min(global[j]);
+            after += abs[j] * global[j];
+        }
+        Self::speed_change(dq, &origin, &axis)
+    }
+
+    /// The TCP's largest distance from each joint's origin, in any
+    /// configuration (L_j of [`Robot::tcp_speed_change_bound`]), m.
+    fn tcp_origin_reach(&self) -> [f64; 6] {
+        let mut reach = [0.0; 6];
+        let mut chain = self.tcp.translation.vector.norm();
+        for j in (0..6).rev() {
+            chain += self.dh.a[j].hypot(self.dh.d[j]);
+            reach[j] = chain;
+        }
+        reach
+    }
+
+    /// Σ_j |dq_j|·(2·S_j·origin_j + Σ_{k≥j} |dq_k|·axis_k), S_j = Σ_{k<j} |dq_k|.
+    fn speed_change(dq: &Joints, origin: &[f64; 6], axis: &[f64; 6]) -> f64 {
+        let abs = dq.map(f64::abs);
+        let mut tail = [0.0; 7];
+        for k in (0..6).rev() {
+            tail[k] = tail[k + 1] + abs[k] * axis[k];
+        }
+        let mut turn = 0.0;
+        let mut a = 0.0;
+        for j in 0..6 {
+            a += abs[j] * (2.0 * turn * origin[j] + tail[j]);
+            turn += abs[j];
+        }
+        a
+    }
+
     /// All IK branches for a flange pose (limits applied); θ6 at a wrist
     /// singularity takes `theta6_preference`.
     pub fn ik_flange(&self, flange: &Pose, theta6_preference: f64) -> IkSolutions {

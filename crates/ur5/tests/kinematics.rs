@@ -197,6 +197,49 @@ proptest! {
         }
     }
 
+    /// The TCP's velocity along a straight joint-space motion changes no
+    /// faster than [`Robot::tcp_speed_change_bound_at`] from its start (no
+    /// larger than the configuration-free [`Robot::tcp_speed_change_bound`]):
+    /// between 512 steps of the motion (velocities from the analytic
+    /// Jacobian) for the UR5e's TCP and for one far outside the cutter
+    /// (0.3 m aside, 0.4 m ahead). Fails with the TCP offset left out of the
+    /// link chain. (The bound is 1.9–70× the largest change seen, every
+    /// joint's term at its worst alignment, so a slightly low bound would
+    /// pass: what it is for, timing, checks its own result against the true
+    /// peak in `peak_tcp_speed_is_bounded_and_tight`.)
+    #[test]
+    fn tcp_velocity_changes_within_its_bound(
+        q in joints(),
+        dir in prop::array::uniform6(-1.0..1.0f64),
+        scale in prop::sample::select(vec![0.05, 0.3, 1.0, 3.0]),
+        far in any::<bool>(),
+    ) {
+        let mut r = robot("ur5e.toml");
+        if far {
+            r.tcp = Pose::from_parts(
+                nalgebra::Translation3::new(0.3, 0.0, 0.4),
+                r.tcp.rotation,
+            );
+        }
+        let dq: Joints = dir.map(|d| d * scale);
+        let global = r.tcp_speed_change_bound(&dq);
+        let bound = r.tcp_speed_change_bound_at(&r.dh.frames(&q), &dq);
+        prop_assert!(bound <= global, "{bound} above the global bound {global}");
+        let velocity = |s: f64| {
+            let qs: Joints = std::array::from_fn(|j| q[j] + s * dq[j]);
+            let (_, jac) = r.tcp_jacobian(&qs);
+            (0..6).fold(Vec3::zeros(), |v, j| v + jac[j] * dq[j])
+        };
+        let n = 512;
+        let mut prev = velocity(0.0);
+        for k in 1..=n {
+            let v = velocity(k as f64 / n as f64);
+            let change = (v - prev).norm() * n as f64;
+            prop_assert!(change <= bound * (1.0 + 1e-9) + 1e-12, "|dv/ds| ≥ {change} > {bound} at step {k}");
+            prev = v;
+        }
+    }
+
     /// TCP poses round-trip too.
     #[test]
     fn tcp_ik_round_trips(q in joints()) {

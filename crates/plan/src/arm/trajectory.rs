@@ -5,7 +5,11 @@
 //! s = 3τ² − 2τ³, τ = t/T, the path speed ds/dt peaks at 1.5/T (τ = ½). So
 //! joint j peaks at 1.5·|b_j − a_j|/T and the TCP at 1.5·max_s|dp/ds|/T;
 //! T is the smallest duration keeping both within their limits. max_s|dp/ds|
-//! is taken over 64 samples plus 2 % (the TCP curve is smooth). The study's
+//! is bounded, not sampled ([`peak_tcp_speed`]): over a piece of s of length
+//! h the TCP's mean velocity is its chord / h, and the velocity differs from
+//! that mean by at most A·h/2 anywhere on the piece (A bounds |dv/ds| along
+//! the motion), so the TCP never exceeds its limit; pieces are halved until
+//! the bound is within 1 % of the largest mean speed. The study's
 //! trajectory is home → target, a dwell for the cut, then the same path back.
 
 use kinoplan_ur5::Joints;
@@ -31,16 +35,79 @@ pub(crate) fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
     let joint = (0..6)
         .map(|j| 1.5 * (b[j] - a[j]).abs() / r.max_velocity[j])
         .fold(0.0, f64::max);
-    const N: usize = 64;
-    let mut dpds: f64 = 0.0;
-    let mut prev = space.tcp(a);
-    for k in 1..=N {
-        let p = space.tcp(&lerp(a, b, k as f64 / N as f64));
-        dpds = dpds.max((p - prev).norm() * N as f64);
+    let tool = 1.5 * peak_tcp_speed(space, a, b) / r.max_tcp_speed;
+    joint.max(tool)
+}
+
+/// Pieces of s the TCP's speed bound starts from.
+const SPEED_PIECES: usize = 8;
+
+/// A piece is split further while its bound exceeds the largest mean speed
+/// found by more than this fraction.
+const SPEED_TOLERANCE: f64 = 1e-2;
+
+/// Halvings of a starting piece at most.
+const SPEED_DEPTH: u32 = 13;
+
+/// An upper bound on max_s |dp/ds| along the motion `a → b` (p the TCP, s ∈
+/// [0, 1]), m per unit s: over a piece of length h whose chord is c, the
+/// speed is at most |c|/h + A·h/2 ([`Robot::tcp_speed_change_bound_at`] A; the
+/// mean velocity over the piece is c/h, and v(s) differs from it by at
+/// most A times the mean distance of s from the piece's points). The
+/// [`SPEED_PIECES`] pieces are halved (to [`SPEED_DEPTH`] levels) while a
+/// piece's bound exceeds the largest mean speed |c|/h found, a lower bound
+/// on the peak, by more than [`SPEED_TOLERANCE`]; the result is the largest
+/// bound of the final pieces, so within that tolerance of the true peak
+/// unless the depth runs out. The bound of `b → a` is the bound of `a → b`.
+///
+/// [`Robot::tcp_speed_change_bound_at`]: kinoplan_ur5::Robot::tcp_speed_change_bound_at
+pub fn peak_tcp_speed(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
+    // The same pieces both ways, so that a motion and its reverse (the way
+    // back) have the same bound, to the bit.
+    let reversed = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.total_cmp(y))
+        .find(|o| o.is_ne())
+        .is_some_and(|o| o.is_gt());
+    let (a, b) = if reversed { (b, a) } else { (a, b) };
+    let dq: Joints = std::array::from_fn(|j| b[j] - a[j]);
+    // The bound from either end's geometry (A depends on |dq| only, so the
+    // motion back has the same).
+    let r = space.robot;
+    let change = r
+        .tcp_speed_change_bound_at(&r.dh.frames(a), &dq)
+        .min(r.tcp_speed_change_bound_at(&r.dh.frames(b), &dq));
+    let at = |s: f64| space.tcp(&lerp(a, b, s));
+    let h0 = 1.0 / SPEED_PIECES as f64;
+    // Pieces to decide: (start, end, TCP at both, depth).
+    let mut open = Vec::with_capacity(SPEED_PIECES);
+    let mut mean_peak: f64 = 0.0;
+    let mut prev = at(0.0);
+    for k in 1..=SPEED_PIECES {
+        let p = at(k as f64 * h0);
+        let (s0, s1) = ((k - 1) as f64 * h0, k as f64 * h0);
+        mean_peak = mean_peak.max((p - prev).norm() / (s1 - s0));
+        open.push((s0, s1, prev, p, 0));
         prev = p;
     }
-    let tool = 1.5 * dpds * 1.02 / r.max_tcp_speed;
-    joint.max(tool)
+    let mut peak: f64 = 0.0;
+    while let Some((s0, s1, p0, p1, depth)) = open.pop() {
+        let h = s1 - s0;
+        let bound = (p1 - p0).norm() / h + change * h / 2.0;
+        if bound <= mean_peak * (1.0 + SPEED_TOLERANCE) || depth >= SPEED_DEPTH {
+            peak = peak.max(bound);
+            continue;
+        }
+        let sm = 0.5 * (s0 + s1);
+        let pm = at(sm);
+        mean_peak = mean_peak
+            .max((pm - p0).norm() / (sm - s0))
+            .max((p1 - pm).norm() / (s1 - sm));
+        open.push((s0, sm, p0, pm, depth + 1));
+        open.push((sm, s1, pm, p1, depth + 1));
+    }
+    peak
 }
 
 /// Time `path` (home → target) with a `dwell` at the end and the way back.
