@@ -374,7 +374,17 @@ fn thinned_plan_and_its_flyable_curve() {
         .iter()
         .map(|k| vec3(&v["waypoints"][k["index"].as_u64().unwrap() as usize]))
         .collect();
-    assert!(kept.len() <= 3, "{} corners kept", kept.len());
+    // Scenario 1's thinned path grazes a safety sphere at one corner: its
+    // waypoint was moved so that the fillet clears, and no corner is kept.
+    assert!(kept.is_empty(), "{} corners kept", kept.len());
+    let moved = c["moved_corners"].as_array().unwrap();
+    assert!(!moved.is_empty(), "{c}");
+    for m in moved {
+        let d = m["distance_m"].as_f64().unwrap();
+        assert!(d > 0.0 && d < 0.5, "{m}");
+        assert!(m["clearance_before_m"].as_f64().unwrap() < 10.0, "{m}");
+    }
+    assert!(summary.contains(" moved "), "{summary}");
     let mut dir_in: Option<Vec3> = None;
     let mut arcs = 0;
     let mut smallest = f64::INFINITY;

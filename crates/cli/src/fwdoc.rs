@@ -90,6 +90,19 @@ pub struct KeptCornerDoc {
     pub reason: String,
 }
 
+/// A waypoint moved so that its fillet clears (`kinoplan_plan::fw::fit`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct MovedCornerDoc {
+    /// Waypoint index.
+    pub index: usize,
+    /// How far it was moved, away from the inside of its turn, m.
+    pub distance_m: f64,
+    /// The certified clearance its fillet would have had before, m.
+    pub clearance_before_m: f64,
+    /// Why it was moved, in words.
+    pub reason: String,
+}
+
 /// The flyable curve (present when `--curve` was given): circular fillets
 /// at the polyline's corners (`kinoplan_fixedwing::curve`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -126,6 +139,10 @@ pub struct CurveDoc {
     pub start_joins_waypoint: usize,
     /// The corners left as polyline corners.
     pub kept_corners: Vec<KeptCornerDoc>,
+    /// The waypoints `planfw plan --curve` moved so that their fillets clear
+    /// (the document's waypoints are the moved ones; empty when none was).
+    #[serde(default)]
+    pub moved_corners: Vec<MovedCornerDoc>,
     /// Lines and arcs from the start to the destination.
     pub pieces: Vec<PieceDoc>,
 }
@@ -193,15 +210,20 @@ pub struct FwPlanDoc {
     pub curve: Option<CurveDoc>,
 }
 
+/// An obstacle as the curve's reasons name it.
+pub fn obstacle_name(o: Option<ObstacleId>) -> String {
+    match o {
+        Some(ObstacleId::Shape(i)) => format!("obstacle {i}"),
+        Some(ObstacleId::Walls) => "the workspace walls".to_string(),
+        None => "nothing".to_string(),
+    }
+}
+
 impl CurveDoc {
     /// The document form of `c`, a curve of `scenario`.
     pub fn new(c: &Curve, scenario: &Scenario, n_waypoints: usize) -> Self {
         let v3 = |p: &Vec3| [p.x, p.y, p.z];
-        let name = |o: Option<ObstacleId>| match o {
-            Some(ObstacleId::Shape(i)) => format!("obstacle {i}"),
-            Some(ObstacleId::Walls) => "the workspace walls".to_string(),
-            None => "nothing".to_string(),
-        };
+        let name = obstacle_name;
         let kept_corners = c
             .kept()
             .map(|k| KeptCornerDoc {
@@ -280,6 +302,7 @@ impl CurveDoc {
                 .unwrap_or(1)
                 .min(n_waypoints.saturating_sub(1)),
             kept_corners,
+            moved_corners: Vec::new(),
             pieces,
         }
     }

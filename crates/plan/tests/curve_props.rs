@@ -4,11 +4,14 @@
 mod common;
 
 use common::random_scenario;
-use kinoplan_fixedwing::curve::{CurveSettings, Piece, fillet, turn_rate_ratio};
+use kinoplan_fixedwing::Scenario;
+use kinoplan_fixedwing::curve::{Curve, CurveSettings, Kept, Piece, fillet, turn_rate_ratio};
 use kinoplan_fixedwing::{Vec3, validate, wrap_angle, yaw_pitch};
 use kinoplan_geom::SignedDistance;
 use kinoplan_plan::Termination;
+use kinoplan_plan::fw::fit::{FitSettings, fit_fillets};
 use kinoplan_plan::fw::fpp::{FppSettings, solve};
+use kinoplan_plan::fw::shortcut::{ShortcutSettings, shortcut};
 use kinoplan_plan::fw::space::FwSpace;
 use kinoplan_plan::fw::thin::{ThinSettings, thin};
 use kinoplan_testkit::check_counting;
@@ -143,4 +146,120 @@ fn thinned_paths_and_their_curves_are_safe() {
         },
     );
     assert!(exercised >= 48, "only {exercised} of {cases} exercised");
+}
+
+/// Fitting the fillets ([`fit_fillets`]) keeps the polyline flyable (by the
+/// validator) with its waypoints, never keeps a corner the plain curve did
+/// not, moves each waypoint at most its settings' limit and only where a
+/// fillet came too close, and returns the curve its polyline gives.
+#[test]
+fn fitted_fillets_keep_the_path_flyable() {
+    let cases = 64;
+    let exercised = check_counting(
+        file!(),
+        cases,
+        (random_scenario(), 0u64..1000, 0.0..4.0f64),
+        |(rs, seed, tolerance)| {
+            let s = rs.build();
+            prop_assume!(s.is_some(), "start and goal coincide");
+            let s = s.unwrap();
+            let settings = FppSettings {
+                max_nodes: 20_000,
+                max_restarts: 5,
+                ..FppSettings::default()
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let Ok(r) = solve(&s, &settings, &mut rng, &Termination::none()) else {
+                return Ok(false);
+            };
+            let path = grazing_path(&s, &r.path, tolerance, &mut rng);
+            let plain = fillet(&s, &path, &CurveSettings::default());
+            let fit = FitSettings::default();
+            let f = fit_fillets(&s, &path, &fit);
+            let rep = validate(&s, &f.path);
+            prop_assert!(rep.flyable(), "{:?}", rep.violations);
+            prop_assert_eq!(f.path.len(), path.len());
+            let was: Vec<usize> = plain.kept().map(|k| k.index).collect();
+            prop_assert!(
+                f.curve.kept().all(|k| was.contains(&k.index)),
+                "a new kept corner"
+            );
+            for m in &f.moved {
+                prop_assert!(m.distance > 0.0 && m.distance <= fit.max_shift);
+                prop_assert!(m.clearance_before < s.vehicle.safety_radius);
+            }
+            prop_assert_eq!(&f.curve, &fillet(&s, &f.path, &CurveSettings::default()));
+            Ok(true)
+        },
+    );
+    assert!(exercised >= 48, "only {exercised} of {cases} exercised");
+}
+
+/// FPP's `path` shortcut, then thinned to `tolerance`: the segments that
+/// graze safety spheres, as `planfw plan --simplify --thin` makes them.
+fn grazing_path(s: &Scenario, path: &[Vec3], tolerance: f64, rng: &mut ChaCha8Rng) -> Vec<Vec3> {
+    let short = shortcut(
+        s,
+        path,
+        &ShortcutSettings::default(),
+        rng,
+        &Termination::none(),
+    );
+    thin(&FwSpace::new(s), &short, &ThinSettings { tolerance }).path
+}
+
+/// On the shipped scenarios (FPP, shortcutting and thinning to 2 m, seeds
+/// 1–40), every interior corner the plain curve keeps because its fillet
+/// would pass inside a safety radius is cleared by fitting, each by moving
+/// its waypoint less than 0.5 m, and the fitted polyline stays flyable.
+/// Fails with the fitting off. (These seven corners all clear along the
+/// outward bisector; the other directions are `fit`'s unit tests'.)
+#[test]
+fn fitting_clears_every_grazing_corner_of_the_shipped_scenarios() {
+    let mut grazing = 0;
+    for name in ["scenario1.toml", "scenario2.toml"] {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../configs")
+            .join(name);
+        // The scenario without its planner tables (the study's, not the
+        // scenario's).
+        let text = std::fs::read_to_string(&file).unwrap();
+        let mut keep = true;
+        let scenario_only: String = text
+            .lines()
+            .filter(|l| {
+                if l.starts_with('[') {
+                    keep = !(l.starts_with("[fpp]") || l.starts_with("[rrtstar]"));
+                }
+                keep
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let s = Scenario::from_toml_str(name, &scenario_only).unwrap();
+        for seed in 1..=40u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let r = solve(&s, &FppSettings::default(), &mut rng, &Termination::none()).unwrap();
+            let path = grazing_path(&s, &r.path, 2.0, &mut rng);
+            let interior_clearance = |c: &Curve| {
+                c.kept()
+                    .filter(|k| k.index > 0 && matches!(k.kept, Some(Kept::Clearance { .. })))
+                    .count()
+            };
+            grazing += interior_clearance(&fillet(&s, &path, &CurveSettings::default()));
+            let f = fit_fillets(&s, &path, &FitSettings::default());
+            assert!(validate(&s, &f.path).flyable(), "{name} seed {seed}");
+            assert_eq!(
+                interior_clearance(&f.curve),
+                0,
+                "{name} seed {seed}: {:?}",
+                f.curve.corners
+            );
+            assert!(
+                f.moved.iter().all(|m| m.distance < 0.5),
+                "{name} seed {seed}: {:?}",
+                f.moved
+            );
+        }
+    }
+    assert!(grazing >= 4, "only {grazing} grazing corners");
 }

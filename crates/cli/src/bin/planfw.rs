@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
-use kinoplan_cli::fwdoc::{CurveDoc, FwPlanDoc, SCHEMA, SimplifyDoc, ThinDoc};
+use kinoplan_cli::fwdoc::{CurveDoc, FwPlanDoc, MovedCornerDoc, SCHEMA, SimplifyDoc, ThinDoc};
 use kinoplan_cli::io::{check_outputs, emit_outputs};
 use kinoplan_cli::outln;
 use kinoplan_cli::svg_fw::render_figure;
@@ -94,7 +94,9 @@ struct PlanArgs {
     thin: Option<f64>,
     /// Add the flyable curve to the document: circular fillets of R_min at
     /// the corners, their clearance certified, and the autopilot acceptance
-    /// radius of every waypoint.
+    /// radius of every waypoint. A corner whose fillet would pass inside a
+    /// safety radius is first moved outward (centimetres, re-validated) so
+    /// that it fits.
     #[arg(long)]
     curve: bool,
 }
@@ -250,12 +252,46 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                     (t.path, thinned)
                 }
             };
-            let curve = a
-                .curve
-                .then(|| kinoplan_fixedwing::curve::fillet(s, &path, &CurveSettings::default()));
-            if let Some(c) = &curve {
-                doc.curve = Some(CurveDoc::new(c, s, path.len()));
-            }
+            // The curve, after moving the corners whose fillets would not
+            // clear (the moved path validated again).
+            let (path, report, curve) = if a.curve {
+                let settings = kinoplan_plan::fw::fit::FitSettings {
+                    curve: CurveSettings::default(),
+                    ..Default::default()
+                };
+                let fitted = kinoplan_plan::fw::fit::fit_fillets(s, &path, &settings);
+                let report = if fitted.moved.is_empty() {
+                    report
+                } else {
+                    let again = validate(s, &fitted.path);
+                    if let Some(v) = again.violations.first() {
+                        bail!(
+                            "internal error: fitting the fillets produced a path the validator rejects: {v}"
+                        );
+                    }
+                    again
+                };
+                let mut cd = CurveDoc::new(&fitted.curve, s, fitted.path.len());
+                cd.moved_corners = fitted
+                    .moved
+                    .iter()
+                    .map(|m| MovedCornerDoc {
+                        index: m.index,
+                        distance_m: m.distance,
+                        clearance_before_m: m.clearance_before,
+                        reason: format!(
+                            "its fillet would have passed {:.4} m from {} (< {} m)",
+                            m.clearance_before,
+                            kinoplan_cli::fwdoc::obstacle_name(m.obstacle),
+                            s.vehicle.safety_radius
+                        ),
+                    })
+                    .collect();
+                doc.curve = Some(cd);
+                (fitted.path, report, Some(fitted.curve))
+            } else {
+                (path, report, None)
+            };
             doc.success = true;
             doc.plan_time_ms = r.stats.elapsed.as_secs_f64() * 1e3;
             doc.iterations = r.stats.iterations;
@@ -340,6 +376,12 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 c.min_clearance_m,
                 c.acceptance_radius_m.iter().copied().fold(0.0, f64::max)
             );
+            for m in &c.moved_corners {
+                t += &format!(
+                    "  corner {} moved {:.4} m: {}\n",
+                    m.index, m.distance_m, m.reason
+                );
+            }
             for k in &c.kept_corners {
                 t += &format!(
                     "  corner {} ({:.2}°) kept: {}\n",

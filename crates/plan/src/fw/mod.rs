@@ -6,8 +6,10 @@
 //! * [`fpp`]: the paper's planner, Algorithms 1–3;
 //! * [`rrtstar`]: the paper's baseline, a turn-constrained 3D RRT*;
 //! * [`shortcut`]: turn-feasible shortcutting, usable on any planner's path;
-//! * [`thin`]: waypoint thinning (only the turning points kept).
+//! * [`thin`]: waypoint thinning (only the turning points kept);
+//! * [`fit`]: corners moved so that the flyable curve's fillets clear.
 
+pub mod fit;
 pub mod fpp;
 pub mod rrtstar;
 pub mod shortcut;
