@@ -40,14 +40,14 @@ pub(crate) fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
 }
 
 /// Pieces of s the TCP's speed bound starts from.
-const SPEED_PIECES: usize = 8;
+pub const SPEED_PIECES: usize = 8;
 
 /// A piece is split further while its bound exceeds the largest mean speed
 /// found by more than this fraction.
-const SPEED_TOLERANCE: f64 = 1e-2;
+pub const SPEED_TOLERANCE: f64 = 1e-2;
 
 /// Halvings of a starting piece at most.
-const SPEED_DEPTH: u32 = 13;
+pub const SPEED_DEPTH: u32 = 13;
 
 /// An upper bound on max_s |dp/ds| along the motion `a → b` (p the TCP, s ∈
 /// [0, 1]), m per unit s: over a piece of length h whose chord is c, the
