@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::random_scenario;
+use common::{RandomScenario, random_scenario};
 use kinoplan_fixedwing::Scenario;
 use kinoplan_fixedwing::curve::{Curve, CurveSettings, Kept, Piece, fillet, turn_rate_ratio};
 use kinoplan_fixedwing::{Vec3, validate, wrap_angle, yaw_pitch};
@@ -19,6 +19,27 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// FPP's path through the random scenario `rs` from `seed` (a bounded
+/// search: `None` when it finds none), with the scenario and the generator
+/// after it; a scenario whose start and goal coincide is rejected.
+fn planned(
+    rs: &RandomScenario,
+    seed: u64,
+) -> Result<Option<(Scenario, kinoplan_plan::PlanResult<Vec3>, ChaCha8Rng)>, TestCaseError> {
+    let s = rs.build();
+    prop_assume!(s.is_some(), "start and goal coincide");
+    let s = s.unwrap();
+    let settings = FppSettings {
+        max_nodes: 20_000,
+        max_restarts: 5,
+        ..FppSettings::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    Ok(solve(&s, &settings, &mut rng, &Termination::none())
+        .ok()
+        .map(|r| (s, r, rng)))
+}
+
 /// Thinning keeps a path flyable and within its tolerance, never adds
 /// waypoints; the curve through it is continuous in position and direction
 /// (G1), starts along the start's heading, ends at the destination, and its
@@ -32,16 +53,7 @@ fn thinned_paths_and_their_curves_are_safe() {
         cases,
         (random_scenario(), 0u64..1000, 0.0..4.0f64),
         |(rs, seed, tolerance)| {
-            let s = rs.build();
-            prop_assume!(s.is_some(), "start and goal coincide");
-            let s = s.unwrap();
-            let settings = FppSettings {
-                max_nodes: 20_000,
-                max_restarts: 5,
-                ..FppSettings::default()
-            };
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let Ok(r) = solve(&s, &settings, &mut rng, &Termination::none()) else {
+            let Some((s, r, _)) = planned(&rs, seed)? else {
                 return Ok(false);
             };
             let space = FwSpace::new(&s);
@@ -160,16 +172,7 @@ fn fitted_fillets_keep_the_path_flyable() {
         cases,
         (random_scenario(), 0u64..1000, 0.0..4.0f64),
         |(rs, seed, tolerance)| {
-            let s = rs.build();
-            prop_assume!(s.is_some(), "start and goal coincide");
-            let s = s.unwrap();
-            let settings = FppSettings {
-                max_nodes: 20_000,
-                max_restarts: 5,
-                ..FppSettings::default()
-            };
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let Ok(r) = solve(&s, &settings, &mut rng, &Termination::none()) else {
+            let Some((s, r, mut rng)) = planned(&rs, seed)? else {
                 return Ok(false);
             };
             let path = grazing_path(&s, &r.path, tolerance, &mut rng);
