@@ -46,6 +46,12 @@ pub const SPEED_PIECES: usize = 8;
 /// found by more than this fraction.
 pub const SPEED_TOLERANCE: f64 = 1e-2;
 
+/// A piece is also left when its bound exceeds the largest mean speed by
+/// at most this, m per unit of s (a nanometre over the whole motion): where
+/// the TCP hardly moves (a turn of the last joint about an axis through it)
+/// the relative test alone would split pieces down to rounding noise.
+pub const SPEED_ABSOLUTE: f64 = 1e-9;
+
 /// Halvings of a starting piece at most.
 pub const SPEED_DEPTH: u32 = 13;
 
@@ -56,12 +62,17 @@ pub const SPEED_DEPTH: u32 = 13;
 /// most A times the mean distance of s from the piece's points). The
 /// [`SPEED_PIECES`] pieces are halved (to [`SPEED_DEPTH`] levels) while a
 /// piece's bound exceeds the largest mean speed |c|/h found, a lower bound
-/// on the peak, by more than [`SPEED_TOLERANCE`]; the result is the largest
-/// bound of the final pieces, so within that tolerance of the true peak
-/// unless the depth runs out. The bound of `b → a` is the bound of `a → b`.
+/// on the peak, by more than [`SPEED_TOLERANCE`] of it and
+/// [`SPEED_ABSOLUTE`]; the result is the largest bound of the final pieces,
+/// so within those tolerances of the true peak unless the depth runs out. The bound of `b → a` is the bound of `a → b`.
 ///
 /// [`Robot::tcp_speed_change_bound_at`]: kinoplan_ur5::Robot::tcp_speed_change_bound_at
 pub fn peak_tcp_speed(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
+    peak_tcp_speed_counted(space, a, b).0
+}
+
+/// [`peak_tcp_speed`] and how many TCP positions it computed.
+fn peak_tcp_speed_counted(space: &ArmSpace, a: &Joints, b: &Joints) -> (f64, usize) {
     // The same pieces both ways, so that a motion and its reverse (the way
     // back) have the same bound, to the bit.
     let reversed = a
@@ -78,7 +89,11 @@ pub fn peak_tcp_speed(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
     let change = r
         .tcp_speed_change_bound_at(&r.dh.frames(a), &dq)
         .min(r.tcp_speed_change_bound_at(&r.dh.frames(b), &dq));
-    let at = |s: f64| space.tcp(&lerp(a, b, s));
+    let evaluations = std::cell::Cell::new(0);
+    let at = |s: f64| {
+        evaluations.set(evaluations.get() + 1);
+        space.tcp(&lerp(a, b, s))
+    };
     let h0 = 1.0 / SPEED_PIECES as f64;
     // Pieces to decide: (start, end, TCP at both, depth).
     let mut open = Vec::with_capacity(SPEED_PIECES);
@@ -95,7 +110,7 @@ pub fn peak_tcp_speed(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
     while let Some((s0, s1, p0, p1, depth)) = open.pop() {
         let h = s1 - s0;
         let bound = (p1 - p0).norm() / h + change * h / 2.0;
-        if bound <= mean_peak * (1.0 + SPEED_TOLERANCE) || depth >= SPEED_DEPTH {
+        if bound <= mean_peak * (1.0 + SPEED_TOLERANCE) + SPEED_ABSOLUTE || depth >= SPEED_DEPTH {
             peak = peak.max(bound);
             continue;
         }
@@ -107,7 +122,7 @@ pub fn peak_tcp_speed(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
         open.push((s0, sm, p0, pm, depth + 1));
         open.push((sm, s1, pm, p1, depth + 1));
     }
-    peak
+    (peak, evaluations.get())
 }
 
 /// Time `path` (home → target) with a `dwell` at the end and the way back.
@@ -228,4 +243,49 @@ pub fn time_with_stops(space: &ArmSpace, path: &[Joints], stops: &[(usize, f64)]
         }
     }
     TimedPath { points, times }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinoplan_geom::ObstacleSet;
+    use kinoplan_ur5::Robot;
+
+    fn robot() -> Robot {
+        Robot::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/ur5e.toml"),
+        )
+        .unwrap()
+    }
+
+    /// The last joint turning about its axis, which passes through the
+    /// UR5e's TCP: the TCP stands still (its speed is rounding noise) and
+    /// the bound is found from the starting pieces alone, not by splitting
+    /// them down to that noise (without [`SPEED_ABSOLUTE`], 8·2¹³ pieces).
+    /// A base turn of the same size is refined as usual, and bounded above
+    /// its peak.
+    #[test]
+    fn a_tcp_that_stands_still_is_not_refined_to_rounding_noise() {
+        let r = robot();
+        let obstacles = ObstacleSet::new(Vec::new(), None);
+        let space = ArmSpace::new(&r, &obstacles, None, 0.005);
+        let a = r.home;
+        let mut b = a;
+        b[5] += 1.0;
+        let (peak, evaluations) = peak_tcp_speed_counted(&space, &a, &b);
+        assert!(peak < 1e-9, "peak {peak}");
+        assert_eq!(evaluations, SPEED_PIECES + 1);
+        let mut b = a;
+        b[0] += 1.0;
+        let (peak, evaluations) = peak_tcp_speed_counted(&space, &a, &b);
+        let radius = r.tcp_pose(&a).translation.vector.xy().norm();
+        assert!(
+            peak >= radius * (1.0 - 1e-9),
+            "{peak} below the TCP's turning radius {radius}"
+        );
+        assert!(
+            evaluations > SPEED_PIECES + 1 && evaluations < 200,
+            "{evaluations}"
+        );
+    }
 }
