@@ -162,8 +162,9 @@ fn thinned_paths_and_their_curves_are_safe() {
 
 /// Fitting the fillets ([`fit_fillets`]) keeps the polyline flyable (by the
 /// validator) with its waypoints, never keeps a corner the plain curve did
-/// not, moves each waypoint at most its settings' limit and only where a
-/// fillet came too close, and returns the curve its polyline gives.
+/// not nor pushes an arc beyond the turn rates, moves each waypoint at most
+/// its settings' limit and only where a fillet came too close, and returns
+/// the curve its polyline gives.
 #[test]
 fn fitted_fillets_keep_the_path_flyable() {
     let cases = 64;
@@ -186,6 +187,10 @@ fn fitted_fillets_keep_the_path_flyable() {
             prop_assert!(
                 f.curve.kept().all(|k| was.contains(&k.index)),
                 "a new kept corner"
+            );
+            prop_assert!(
+                f.curve.max_turn_rate_ratio() <= plain.max_turn_rate_ratio().max(1.0) + 1e-12,
+                "an arc pushed beyond the turn rates"
             );
             for m in &f.moved {
                 prop_assert!(m.distance > 0.0 && m.distance <= fit.max_shift);

@@ -9,10 +9,12 @@
 //! cannot fly. [`fit_fillets`] moves such a waypoint away from the inside of
 //! its turn (along the outward bisector of its two legs), or else away from
 //! the obstacle (in 3D, then level), by as little as makes its fillet clear:
-//! the shortfall × 1.25, then doubling, up to [`FitSettings::max_shift`]. A move is kept only if the whole polyline is
-//! still flyable by `kinoplan_fixedwing::validate` (turns, climbs, lengths,
-//! exact clearance) and the curve through it keeps strictly fewer corners,
-//! none it did not keep before. Deterministic; no random choice.
+//! the shortfall × 1.25, then doubling, up to [`FitSettings::max_shift`]. A
+//! move is kept only if the whole polyline is still flyable by
+//! `kinoplan_fixedwing::validate` (turns, climbs, lengths, exact clearance)
+//! and the curve through it keeps strictly fewer corners, none it did not
+//! keep before, and takes no arc beyond the turn rates unless the curve
+//! already had one as far. Deterministic; no random choice.
 
 use kinoplan_fixedwing::curve::{Curve, CurveSettings, Kept, fillet};
 use kinoplan_fixedwing::{Scenario, Vec3, validate};
@@ -149,7 +151,15 @@ pub fn fit_fillets(scenario: &Scenario, path: &[Vec3], settings: &FitSettings) -
                     if validate(scenario, &candidate).flyable() {
                         let c = fillet(scenario, &candidate, &settings.curve);
                         let after: Vec<usize> = c.kept().map(|k| k.index).collect();
-                        if after.len() < before.len() && after.iter().all(|k| before.contains(k)) {
+                        // Fewer kept corners, none new, and no arc pushed
+                        // beyond the turn rates (a sharper corner's longer
+                        // tangents can squeeze its neighbours' radii).
+                        let rates =
+                            c.max_turn_rate_ratio() <= curve.max_turn_rate_ratio().max(1.0) + 1e-12;
+                        if after.len() < before.len()
+                            && after.iter().all(|k| before.contains(k))
+                            && rates
+                        {
                             moved.push(Moved {
                                 index: i,
                                 distance: shift,
