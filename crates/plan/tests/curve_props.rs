@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{RandomScenario, random_scenario};
+use common::random_scenario;
 use kinoplan_fixedwing::Scenario;
 use kinoplan_fixedwing::curve::{Curve, CurveSettings, Kept, Piece, fillet, turn_rate_ratio};
 use kinoplan_fixedwing::{Vec3, validate, wrap_angle, yaw_pitch};
@@ -19,25 +19,34 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// FPP's path through the random scenario `rs` from `seed` (a bounded
-/// search: `None` when it finds none), with the scenario and the generator
-/// after it; a scenario whose start and goal coincide is rejected.
-fn planned(
-    rs: &RandomScenario,
-    seed: u64,
-) -> Result<Option<(Scenario, kinoplan_plan::PlanResult<Vec3>, ChaCha8Rng)>, TestCaseError> {
-    let s = rs.build();
-    prop_assume!(s.is_some(), "start and goal coincide");
-    let s = s.unwrap();
-    let settings = FppSettings {
-        max_nodes: 20_000,
-        max_restarts: 5,
-        ..FppSettings::default()
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    Ok(solve(&s, &settings, &mut rng, &Termination::none())
-        .ok()
-        .map(|r| (s, r, rng)))
+/// Run `test` on FPP's paths through 64 random scenarios (a bounded search;
+/// a scenario FPP finds no path through is not exercised, one whose start
+/// and goal coincide is rejected), each with its scenario, the generator
+/// after the search and a thinning tolerance of 0–4 m; returns how many
+/// were exercised.
+fn for_fpp_paths(
+    test: impl Fn(Scenario, Vec<Vec3>, ChaCha8Rng, f64) -> Result<(), TestCaseError>,
+) -> u32 {
+    check_counting(
+        file!(),
+        64,
+        (random_scenario(), 0u64..1000, 0.0..4.0f64),
+        |(rs, seed, tolerance)| {
+            let s = rs.build();
+            prop_assume!(s.is_some(), "start and goal coincide");
+            let s = s.unwrap();
+            let settings = FppSettings {
+                max_nodes: 20_000,
+                max_restarts: 5,
+                ..FppSettings::default()
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let Ok(r) = solve(&s, &settings, &mut rng, &Termination::none()) else {
+                return Ok(false);
+            };
+            test(s, r.path, rng, tolerance).map(|()| true)
+        },
+    )
 }
 
 /// Thinning keeps a path flyable and within its tolerance, never adds
@@ -47,117 +56,107 @@ fn planned(
 /// and at least the safety radius on every piece it reports.
 #[test]
 fn thinned_paths_and_their_curves_are_safe() {
-    let cases = 64;
-    let exercised = check_counting(
-        file!(),
-        cases,
-        (random_scenario(), 0u64..1000, 0.0..4.0f64),
-        |(rs, seed, tolerance)| {
-            let Some((s, r, _)) = planned(&rs, seed)? else {
-                return Ok(false);
-            };
-            let space = FwSpace::new(&s);
-            let t = thin(&space, &r.path, &ThinSettings { tolerance });
-            let rep = validate(&s, &t.path);
-            prop_assert!(rep.flyable(), "{:?}", rep.violations);
-            prop_assert!(t.path.len() <= r.path.len());
-            prop_assert!(t.max_deviation <= tolerance + 1e-12);
+    let exercised = for_fpp_paths(|s, fpp_path, _, tolerance| {
+        let space = FwSpace::new(&s);
+        let t = thin(&space, &fpp_path, &ThinSettings { tolerance });
+        let rep = validate(&s, &t.path);
+        prop_assert!(rep.flyable(), "{:?}", rep.violations);
+        prop_assert!(t.path.len() <= fpp_path.len());
+        prop_assert!(t.max_deviation <= tolerance + 1e-12);
 
-            let c = fillet(&s, &t.path, &CurveSettings::default());
-            let safety = s.vehicle.safety_radius;
-            let mut at = s.start;
-            let mut dir: Option<Vec3> = None;
-            for p in &c.pieces {
-                let (a, b, d_in, d_out, clearance) = match *p {
-                    Piece::Line {
-                        from,
-                        to,
-                        clearance,
-                    } => {
-                        let d = (to - from).normalize();
-                        (from, to, d, d, clearance)
-                    }
-                    Piece::Arc { arc, clearance, .. } => {
-                        prop_assert!(arc.radius > 0.0);
-                        // The turn-rate ratio bounds the yaw and pitch rates
-                        // measured by finite differences along the arc.
-                        let ratio = turn_rate_ratio(&arc, &s.vehicle);
-                        let v = &s.vehicle;
-                        let (yaw_limit, pitch_limit) = (
-                            1.0 / v.min_turn_radius,
-                            1.0 / (v.vertical_turn_divisor * v.min_turn_radius),
-                        );
-                        let k = 400;
-                        let ds = arc.sweep / k as f64;
-                        for j in 0..k {
-                            let (a, b) =
-                                (arc.tangent(j as f64 * ds), arc.tangent((j + 1) as f64 * ds));
-                            let (ya, pa) = yaw_pitch(&a);
-                            let (yb, pb) = yaw_pitch(&b);
-                            let dl = arc.radius * ds;
-                            let yaw_rate = wrap_angle(yb - ya).abs() / dl;
-                            let pitch_rate = (pb - pa).abs() / dl;
-                            prop_assert!(
-                                yaw_rate <= ratio * yaw_limit * (1.0 + 1e-3) + 1e-9,
-                                "yaw rate {yaw_rate} vs ratio {ratio}"
-                            );
-                            prop_assert!(
-                                pitch_rate <= ratio * pitch_limit * (1.0 + 1e-3) + 1e-9,
-                                "pitch rate {pitch_rate} vs ratio {ratio}"
-                            );
-                        }
-                        (
-                            arc.start(),
-                            arc.end(),
-                            arc.tangent(0.0),
-                            arc.tangent(arc.sweep),
-                            clearance,
-                        )
-                    }
-                };
-                prop_assert!((a - at).norm() < 1e-6, "gap {}", (a - at).norm());
-                match dir {
-                    Some(d) if c.kept().count() == 0 => {
-                        prop_assert!((d - d_in).norm() < 1e-6, "kink {:?} {:?}", d, d_in)
-                    }
-                    None if c.corners[0].kept.is_none() => {
-                        prop_assert!((d_in - s.start_heading).norm() < 1e-6)
-                    }
-                    _ => {}
+        let c = fillet(&s, &t.path, &CurveSettings::default());
+        let safety = s.vehicle.safety_radius;
+        let mut at = s.start;
+        let mut dir: Option<Vec3> = None;
+        for p in &c.pieces {
+            let (a, b, d_in, d_out, clearance) = match *p {
+                Piece::Line {
+                    from,
+                    to,
+                    clearance,
+                } => {
+                    let d = (to - from).normalize();
+                    (from, to, d, d, clearance)
                 }
-                prop_assert!(clearance >= safety - 1e-9, "piece clearance {clearance}");
-                // Dense samples: the certified value never exceeds them.
-                let sampled = (0..=200)
-                    .map(|k| {
-                        let f = k as f64 / 200.0;
-                        let q = match *p {
-                            Piece::Line { from, to, .. } => from + (to - from) * f,
-                            Piece::Arc { arc, .. } => arc.point(arc.sweep * f),
-                        };
-                        let walls = s.workspace.point_distance(&q);
-                        s.obstacles()
-                            .shapes()
-                            .iter()
-                            .map(|sh| sh.point_distance(&q))
-                            .fold(walls, f64::min)
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                prop_assert!(clearance <= sampled + 1e-9, "{clearance} > {sampled}");
-                at = b;
-                dir = Some(d_out);
+                Piece::Arc { arc, clearance, .. } => {
+                    prop_assert!(arc.radius > 0.0);
+                    // The turn-rate ratio bounds the yaw and pitch rates
+                    // measured by finite differences along the arc.
+                    let ratio = turn_rate_ratio(&arc, &s.vehicle);
+                    let v = &s.vehicle;
+                    let (yaw_limit, pitch_limit) = (
+                        1.0 / v.min_turn_radius,
+                        1.0 / (v.vertical_turn_divisor * v.min_turn_radius),
+                    );
+                    let k = 400;
+                    let ds = arc.sweep / k as f64;
+                    for j in 0..k {
+                        let (a, b) = (arc.tangent(j as f64 * ds), arc.tangent((j + 1) as f64 * ds));
+                        let (ya, pa) = yaw_pitch(&a);
+                        let (yb, pb) = yaw_pitch(&b);
+                        let dl = arc.radius * ds;
+                        let yaw_rate = wrap_angle(yb - ya).abs() / dl;
+                        let pitch_rate = (pb - pa).abs() / dl;
+                        prop_assert!(
+                            yaw_rate <= ratio * yaw_limit * (1.0 + 1e-3) + 1e-9,
+                            "yaw rate {yaw_rate} vs ratio {ratio}"
+                        );
+                        prop_assert!(
+                            pitch_rate <= ratio * pitch_limit * (1.0 + 1e-3) + 1e-9,
+                            "pitch rate {pitch_rate} vs ratio {ratio}"
+                        );
+                    }
+                    (
+                        arc.start(),
+                        arc.end(),
+                        arc.tangent(0.0),
+                        arc.tangent(arc.sweep),
+                        clearance,
+                    )
+                }
+            };
+            prop_assert!((a - at).norm() < 1e-6, "gap {}", (a - at).norm());
+            match dir {
+                Some(d) if c.kept().count() == 0 => {
+                    prop_assert!((d - d_in).norm() < 1e-6, "kink {:?} {:?}", d, d_in)
+                }
+                None if c.corners[0].kept.is_none() => {
+                    prop_assert!((d_in - s.start_heading).norm() < 1e-6)
+                }
+                _ => {}
             }
-            prop_assert!((at - s.goal).norm() < 1e-6);
-            prop_assert!(c.min_clearance >= safety - 1e-9);
-            // Arcs are R_min wherever their tangents fit; never far below.
-            prop_assert!(
-                c.min_radius >= 0.5 * s.vehicle.min_turn_radius,
-                "{}",
-                c.min_radius
-            );
-            Ok(true)
-        },
-    );
-    assert!(exercised >= 48, "only {exercised} of {cases} exercised");
+            prop_assert!(clearance >= safety - 1e-9, "piece clearance {clearance}");
+            // Dense samples: the certified value never exceeds them.
+            let sampled = (0..=200)
+                .map(|k| {
+                    let f = k as f64 / 200.0;
+                    let q = match *p {
+                        Piece::Line { from, to, .. } => from + (to - from) * f,
+                        Piece::Arc { arc, .. } => arc.point(arc.sweep * f),
+                    };
+                    let walls = s.workspace.point_distance(&q);
+                    s.obstacles()
+                        .shapes()
+                        .iter()
+                        .map(|sh| sh.point_distance(&q))
+                        .fold(walls, f64::min)
+                })
+                .fold(f64::INFINITY, f64::min);
+            prop_assert!(clearance <= sampled + 1e-9, "{clearance} > {sampled}");
+            at = b;
+            dir = Some(d_out);
+        }
+        prop_assert!((at - s.goal).norm() < 1e-6);
+        prop_assert!(c.min_clearance >= safety - 1e-9);
+        // Arcs are R_min wherever their tangents fit; never far below.
+        prop_assert!(
+            c.min_radius >= 0.5 * s.vehicle.min_turn_radius,
+            "{}",
+            c.min_radius
+        );
+        Ok(())
+    });
+    assert!(exercised >= 48, "only {exercised} of 64 exercised");
 }
 
 /// Fitting the fillets ([`fit_fillets`]) keeps the polyline flyable (by the
@@ -167,40 +166,31 @@ fn thinned_paths_and_their_curves_are_safe() {
 /// the curve its polyline gives.
 #[test]
 fn fitted_fillets_keep_the_path_flyable() {
-    let cases = 64;
-    let exercised = check_counting(
-        file!(),
-        cases,
-        (random_scenario(), 0u64..1000, 0.0..4.0f64),
-        |(rs, seed, tolerance)| {
-            let Some((s, r, mut rng)) = planned(&rs, seed)? else {
-                return Ok(false);
-            };
-            let path = grazing_path(&s, &r.path, tolerance, &mut rng);
-            let plain = fillet(&s, &path, &CurveSettings::default());
-            let fit = FitSettings::default();
-            let f = fit_fillets(&s, &path, &fit);
-            let rep = validate(&s, &f.path);
-            prop_assert!(rep.flyable(), "{:?}", rep.violations);
-            prop_assert_eq!(f.path.len(), path.len());
-            let was: Vec<usize> = plain.kept().map(|k| k.index).collect();
-            prop_assert!(
-                f.curve.kept().all(|k| was.contains(&k.index)),
-                "a new kept corner"
-            );
-            prop_assert!(
-                f.curve.max_turn_rate_ratio() <= plain.max_turn_rate_ratio().max(1.0) + 1e-12,
-                "an arc pushed beyond the turn rates"
-            );
-            for m in &f.moved {
-                prop_assert!(m.distance > 0.0 && m.distance <= fit.max_shift);
-                prop_assert!(m.clearance_before < s.vehicle.safety_radius);
-            }
-            prop_assert_eq!(&f.curve, &fillet(&s, &f.path, &CurveSettings::default()));
-            Ok(true)
-        },
-    );
-    assert!(exercised >= 48, "only {exercised} of {cases} exercised");
+    let exercised = for_fpp_paths(|s, fpp_path, mut rng, tolerance| {
+        let path = grazing_path(&s, &fpp_path, tolerance, &mut rng);
+        let plain = fillet(&s, &path, &CurveSettings::default());
+        let fit = FitSettings::default();
+        let f = fit_fillets(&s, &path, &fit);
+        let rep = validate(&s, &f.path);
+        prop_assert!(rep.flyable(), "{:?}", rep.violations);
+        prop_assert_eq!(f.path.len(), path.len());
+        let was: Vec<usize> = plain.kept().map(|k| k.index).collect();
+        prop_assert!(
+            f.curve.kept().all(|k| was.contains(&k.index)),
+            "a new kept corner"
+        );
+        prop_assert!(
+            f.curve.max_turn_rate_ratio() <= plain.max_turn_rate_ratio().max(1.0) + 1e-12,
+            "an arc pushed beyond the turn rates"
+        );
+        for m in &f.moved {
+            prop_assert!(m.distance > 0.0 && m.distance <= fit.max_shift);
+            prop_assert!(m.clearance_before < s.vehicle.safety_radius);
+        }
+        prop_assert_eq!(&f.curve, &fillet(&s, &f.path, &CurveSettings::default()));
+        Ok(())
+    });
+    assert!(exercised >= 48, "only {exercised} of 64 exercised");
 }
 
 /// FPP's `path` shortcut, then thinned to `tolerance`: the segments that
