@@ -224,13 +224,24 @@ impl TimedPath {
 
 /// Time `path` for execution with a stop of `dwell` s after each index of
 /// `stops` (the configuration is repeated, so the stop shows as two points).
+///
+/// A motion and its reverse take the same time to the bit (the joint steps'
+/// magnitudes are equal and [`peak_tcp_speed`] is symmetric), so a motion
+/// the path makes again, either way (a round trip's way back, a tour's
+/// retreat after its insertion), is timed once.
 pub fn time_with_stops(space: &ArmSpace, path: &[Joints], stops: &[(usize, f64)]) -> TimedPath {
     let mut points = Vec::with_capacity(path.len() + stops.len());
     let mut times = Vec::with_capacity(path.len() + stops.len());
+    let mut timed: std::collections::HashMap<[u64; 12], f64> = std::collections::HashMap::new();
     let mut t = 0.0;
     for (i, q) in path.iter().enumerate() {
         if i > 0 {
-            t += segment_time(space, &path[i - 1], q);
+            let (a, b) = (path[i - 1].map(f64::to_bits), q.map(f64::to_bits));
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            let key: [u64; 12] = std::array::from_fn(|k| if k < 6 { lo[k] } else { hi[k - 6] });
+            t += *timed
+                .entry(key)
+                .or_insert_with(|| segment_time(space, &path[i - 1], q));
         }
         points.push(*q);
         times.push(t);
