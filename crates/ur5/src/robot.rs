@@ -403,7 +403,7 @@ impl Robot {
     /// [`Robot::speed_change_bounds`] covers the parts only).
     pub fn tcp_speed_change_bound(&self, dq: &Joints) -> f64 {
         let reach = self.tcp_origin_reach();
-        Self::speed_change(dq, &reach, &reach)
+        Self::speed_change(dq, &reach, &reach, 0)
     }
 
     /// [`Robot::tcp_speed_change_bound`] for the motion by `dq` from the
@@ -429,7 +429,7 @@ impl Robot {
             origin[j] = (w.norm() + after).min(global[j]);
             after += abs[j] * global[j];
         }
-        Self::speed_change(dq, &origin, &axis)
+        Self::speed_change(dq, &origin, &axis, 0)
     }
 
     /// The TCP's largest distance from each joint's origin, in any
@@ -444,8 +444,14 @@ impl Robot {
         reach
     }
 
-    /// Σ_j |dq_j|·(2·S_j·origin_j + Σ_{k≥j} |dq_k|·axis_k), S_j = Σ_{k<j} |dq_k|.
-    fn speed_change(dq: &Joints, origin: &[f64; 6], axis: &[f64; 6]) -> f64 {
+    /// The second-order sum of [`Robot::speed_change_bounds`] for the
+    /// points moving with frame `from` and later ones, given each joint's
+    /// distance from the points to its origin (`origin`) and its axis
+    /// (`axis`): Σ_{j≥from} |dq_j|·(2·S_j·origin_j + Σ_{k≥j} |dq_k|·axis_k),
+    /// S_j = Σ_{from≤k<j} |dq_k|. The motion validator's bound (the parts'
+    /// reach) and the TCP's ([`Robot::tcp_speed_change_bound_at`]) are both
+    /// this sum.
+    fn speed_change(dq: &Joints, origin: &[f64; 6], axis: &[f64; 6], from: usize) -> f64 {
         let abs = dq.map(f64::abs);
         let mut tail = [0.0; 7];
         for k in (0..6).rev() {
@@ -453,7 +459,7 @@ impl Robot {
         }
         let mut turn = 0.0;
         let mut a = 0.0;
-        for j in 0..6 {
+        for j in from..6 {
             a += abs[j] * (2.0 * turn * origin[j] + tail[j]);
             turn += abs[j];
         }
@@ -643,22 +649,13 @@ impl Robot {
     /// motion; where it alone reaches another bound, the axes' bound cannot
     /// be the smaller.
     pub fn speed_change_bounds(&self, dq: &[f64; 6]) -> [f64; 7] {
-        let abs: [f64; 6] = dq.map(f64::abs);
-        let mut tail = [0.0; 7];
-        for k in (0..6).rev() {
-            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
-        }
-        let mut out = [0.0; 7];
-        for (f, change) in out.iter_mut().enumerate().take(6) {
-            let mut turn = 0.0;
-            let mut a = 0.0;
-            for j in f..6 {
-                a += abs[j] * (2.0 * turn * self.origin_reach[j] + tail[j]);
-                turn += abs[j];
+        std::array::from_fn(|f| {
+            if f < 6 {
+                Self::speed_change(dq, &self.origin_reach, &self.reach, f)
+            } else {
+                0.0
             }
-            *change = a;
-        }
-        out
+        })
     }
 
     /// [`Robot::motion_bounds_at`] with its second-order part `change`
