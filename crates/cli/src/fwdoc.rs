@@ -3,6 +3,7 @@
 use kinoplan_fixedwing::curve::{Curve, Kept, Piece};
 use kinoplan_fixedwing::{PathReport, Scenario, Vec3};
 use kinoplan_geom::ObstacleId;
+use kinoplan_plan::fw::fit::Moved;
 use serde::{Deserialize, Serialize};
 
 /// Schema tag of [`FwPlanDoc`].
@@ -211,7 +212,7 @@ pub struct FwPlanDoc {
 }
 
 /// An obstacle as the curve's reasons name it.
-pub fn obstacle_name(o: Option<ObstacleId>) -> String {
+fn obstacle_name(o: Option<ObstacleId>) -> String {
     match o {
         Some(ObstacleId::Shape(i)) => format!("obstacle {i}"),
         Some(ObstacleId::Walls) => "the workspace walls".to_string(),
@@ -219,11 +220,37 @@ pub fn obstacle_name(o: Option<ObstacleId>) -> String {
     }
 }
 
+/// "`what` {clearance} m from {obstacle} (< {safety radius} m)": why a
+/// fillet was kept or its corner moved.
+fn too_close(what: &str, clearance: f64, obstacle: Option<ObstacleId>, s: &Scenario) -> String {
+    format!(
+        "{what} {clearance:.4} m from {} (< {} m)",
+        obstacle_name(obstacle),
+        s.vehicle.safety_radius
+    )
+}
+
+impl MovedCornerDoc {
+    /// The document form of a move of [`kinoplan_plan::fw::fit`] in `scenario`.
+    pub fn of(m: &Moved, scenario: &Scenario) -> Self {
+        Self {
+            index: m.index,
+            distance_m: m.distance,
+            clearance_before_m: m.clearance_before,
+            reason: too_close(
+                "its fillet would have passed",
+                m.clearance_before,
+                m.obstacle,
+                scenario,
+            ),
+        }
+    }
+}
+
 impl CurveDoc {
     /// The document form of `c`, a curve of `scenario`.
     pub fn new(c: &Curve, scenario: &Scenario, n_waypoints: usize) -> Self {
         let v3 = |p: &Vec3| [p.x, p.y, p.z];
-        let name = obstacle_name;
         let kept_corners = c
             .kept()
             .map(|k| KeptCornerDoc {
@@ -233,11 +260,7 @@ impl CurveDoc {
                     Kept::Clearance {
                         clearance,
                         obstacle,
-                    } => format!(
-                        "the fillet would pass {clearance:.4} m from {} (< {} m)",
-                        name(obstacle),
-                        scenario.vehicle.safety_radius
-                    ),
+                    } => too_close("the fillet would pass", clearance, obstacle, scenario),
                     Kept::Climb { pitch } => format!(
                         "the fillet would pitch {:.3}° (beyond the climb bound)",
                         pitch.to_degrees()

@@ -275,17 +275,7 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 cd.moved_corners = fitted
                     .moved
                     .iter()
-                    .map(|m| MovedCornerDoc {
-                        index: m.index,
-                        distance_m: m.distance,
-                        clearance_before_m: m.clearance_before,
-                        reason: format!(
-                            "its fillet would have passed {:.4} m from {} (< {} m)",
-                            m.clearance_before,
-                            kinoplan_cli::fwdoc::obstacle_name(m.obstacle),
-                            s.vehicle.safety_radius
-                        ),
-                    })
+                    .map(|m| MovedCornerDoc::of(m, s))
                     .collect();
                 doc.curve = Some(cd);
                 (fitted.path, report, Some(fitted.curve))
