@@ -166,19 +166,16 @@ pub fn render(
     // samples of `--curve-spacing`.
     let curve =
         (mission || curve_spacing.is_some()).then(|| fillet(s, path, &CurveSettings::default()));
-    // A corner the curve keeps is a kink the aircraft cannot fly: say so
-    // (a path planned with `--curve` has its grazing corners moved).
+    // A corner the curve keeps (the start's turn included) is a kink the
+    // aircraft cannot fly: say so (a path planned with `--curve` has its
+    // grazing interior corners moved).
     if let Some(c) = &curve {
-        let kept: Vec<String> = c
-            .kept()
-            .filter(|k| k.index > 0)
-            .map(|k| k.index.to_string())
-            .collect();
+        let kept: Vec<String> = c.kept().map(|k| k.index.to_string()).collect();
         if !kept.is_empty() {
             crate::log::warn(
                 "planfw",
                 &format!(
-                    "warning: the curve keeps corner(s) {} as polyline corners (no fillet clears there); `planfw plan --curve` moves such corners so that their fillets fit",
+                    "warning: the curve keeps corner(s) {} as polyline corners (no fillet clears there), kinks the aircraft cannot fly; `planfw plan --curve` moves interior corners whose fillets come too close",
                     kept.join(", ")
                 ),
             );
