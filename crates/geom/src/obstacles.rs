@@ -7,7 +7,7 @@ use crate::arc::Arc3;
 use crate::bvh::{Bvh, SegmentQuery};
 use crate::kernels::{insertion_sort_by, segment_hits_aabb};
 use crate::shapes::Aabb;
-use crate::shapes::{Capsule, First, Obb, Shape, SignedDistance, WorkspaceBox};
+use crate::shapes::{Capsule, First, Obb, Shape, SignedDistance, Sphere, WorkspaceBox};
 
 /// Which obstacle a distance was measured to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -239,7 +239,30 @@ pub struct ObstacleSet {
     /// The shapes' bounding boxes by axis, for small sets (the pairwise
     /// parts query).
     pair_boxes: Option<Box<PairBoxes>>,
+    /// The shapes again, when every one is a sphere and there are at most
+    /// [`FLAT_SPHERES`]: segment tests then run the exact test on each in
+    /// turn, which costs less than the box tests that would prune it.
+    spheres: Option<Box<[Sphere]>>,
 }
+
+/// The shapes as spheres, if every one is a sphere and there are at most
+/// [`FLAT_SPHERES`].
+fn flat_spheres(shapes: &[Shape]) -> Option<Box<[Sphere]>> {
+    if shapes.len() > FLAT_SPHERES {
+        return None;
+    }
+    shapes
+        .iter()
+        .map(|s| match s {
+            Shape::Sphere(b) => Some(*b),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Up to this many shapes, a set of spheres only is tested against a
+/// segment sphere by sphere instead of through its boxes.
+pub const FLAT_SPHERES: usize = 32;
 
 impl ObstacleSet {
     /// A set of `shapes`, with the inside of `walls` (if any) free.
@@ -247,11 +270,13 @@ impl ObstacleSet {
         let boxes: Vec<_> = shapes.iter().map(|s| s.aabb()).collect();
         let bvh = Bvh::build(&boxes);
         let pair_boxes = PairBoxes::of(&boxes);
+        let spheres = flat_spheres(&shapes);
         Self {
             shapes,
             walls,
             bvh,
             pair_boxes,
+            spheres,
         }
     }
 
@@ -359,6 +384,14 @@ impl ObstacleSet {
             && w.segment_distance(a, b) < margin
         {
             return false;
+        }
+        if let Some(spheres) = &self.spheres {
+            // The same exact test as through the BVH (whose boxes only ever
+            // skip spheres this test finds clear).
+            return !spheres
+                .iter()
+                .enumerate()
+                .any(|(i, s)| Some(i) != except && s.segment_within(a, b, margin));
         }
         let q = SegmentQuery::new(*a, *b);
         !self.bvh.any_within(

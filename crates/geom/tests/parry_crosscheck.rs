@@ -397,14 +397,25 @@ proptest! {
     #[test]
     fn obstacle_set_matches_brute_force(
         spheres in prop::collection::vec((v3(50.0), 0.5..8.0f64), 1..200),
-        a in v3(60.0), d in v3(20.0), margin in -2.0..10.0f64,
+        a in v3(60.0), d in v3(20.0), margin in -2.0..10.0f64, skip in 0..200usize,
     ) {
+        // Sets of at most FLAT_SPHERES spheres are tested sphere by sphere,
+        // larger ones through the BVH: both give the brute-force answer.
         let shapes: Vec<Shape> = spheres.iter().map(|(c, r)| Shape::Sphere(Sphere { center: *c, radius: *r })).collect();
         let set = ObstacleSet::new(shapes.clone(), None);
         let b = a + d;
         let brute = shapes.iter().map(|s| s.segment_distance(&a, &b)).fold(f64::INFINITY, f64::min);
         prop_assert_eq!(set.segment_clearance(&a, &b).distance, brute);
         prop_assert_eq!(set.segment_is_clear(&a, &b, margin), brute >= margin);
+        // Skipping the nearest sphere, or any other.
+        let nearest = (0..shapes.len())
+            .min_by(|&i, &j| shapes[i].segment_distance(&a, &b).total_cmp(&shapes[j].segment_distance(&a, &b)))
+            .unwrap();
+        for skip in [nearest, skip % shapes.len()] {
+            let others = shapes.iter().enumerate().filter(|&(i, _)| i != skip)
+                .map(|(_, s)| s.segment_distance(&a, &b)).fold(f64::INFINITY, f64::min);
+            prop_assert_eq!(set.segment_is_clear_except(&a, &b, margin, Some(skip)), others >= margin);
+        }
     }
 }
 

@@ -198,13 +198,39 @@ impl Hasher for CellHasher {
 
 type FastBuild = BuildHasherDefault<CellHasher>;
 
+/// A grid cell or a position's bits as a hash key, hashed as one word (the
+/// derived hash of a `[i64; 3]` goes through the byte-slice path).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Key([u64; 3]);
+
+impl std::hash::Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        let [x, y, z] = self.0;
+        state.write_u64(
+            x.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                ^ y.wrapping_mul(0xc2b2_ae3d_27d4_eb4f).rotate_left(21)
+                ^ z.wrapping_mul(0x1656_67b1_9e37_79f9).rotate_left(42),
+        );
+    }
+}
+
 /// Duplicate detection: exact positions (the paper) or a merge grid.
 enum Duplicates {
-    Exact(HashSet<[u64; 3], FastBuild>),
+    Exact(HashSet<Key, FastBuild>),
     Grid {
         merge: Merge,
         cos_heading: f64,
-        cells: HashMap<[i64; 3], Vec<u32>, FastBuild>,
+        /// The grid's cell size, m: twice the merge distance, so that the
+        /// ball of that radius around a node meets 2×2×2 cells (3 per axis at
+        /// a boundary).
+        size: f64,
+        /// Per cell, the last entry of the nodes whose balls meet it: a node
+        /// is listed in every cell its ball meets, so a query looks in the
+        /// cell of its point only.
+        heads: HashMap<Key, u32, FastBuild>,
+        /// The cells' lists: (node, previous entry of the same cell or
+        /// `u32::MAX`).
+        entries: Vec<(u32, u32)>,
     },
 }
 
@@ -215,7 +241,9 @@ impl Duplicates {
             Some(m) => Duplicates::Grid {
                 merge: m,
                 cos_heading: m.heading.cos(),
-                cells: HashMap::default(),
+                size: 2.0 * m.distance,
+                heads: HashMap::default(),
+                entries: Vec::new(),
             },
         }
     }
@@ -225,22 +253,28 @@ impl Duplicates {
         match self {
             Duplicates::Exact(s) if merge.is_none() => s.clear(),
             Duplicates::Grid {
-                merge: m, cells, ..
-            } if Some(*m) == merge => cells.clear(),
+                merge: m,
+                heads,
+                entries,
+                ..
+            } if Some(*m) == merge => {
+                heads.clear();
+                entries.clear();
+            }
             _ => *self = Self::new(merge),
         }
     }
 
-    fn bits(p: &Vec3) -> [u64; 3] {
-        [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+    fn bits(p: &Vec3) -> Key {
+        Key([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
     }
 
     fn cell(p: &Vec3, size: f64) -> [i64; 3] {
-        [
-            (p.x / size).floor() as i64,
-            (p.y / size).floor() as i64,
-            (p.z / size).floor() as i64,
-        ]
+        [p.x, p.y, p.z].map(|v| floor_i64(v / size))
+    }
+
+    fn key(c: [i64; 3]) -> Key {
+        Key(c.map(|v| v as u64))
     }
 
     /// Is there already a node like (`p`, `heading`)?
@@ -250,47 +284,125 @@ impl Duplicates {
             Duplicates::Grid {
                 merge,
                 cos_heading,
-                cells,
+                size,
+                heads,
+                entries,
             } => {
-                // Cells are `distance` wide, so the ball of that radius around
-                // p meets at most the 2×2×2 cells spanned by p ± distance.
-                let lo = Self::cell(&p.add_scalar(-merge.distance), merge.distance);
-                let hi = Self::cell(&p.add_scalar(merge.distance), merge.distance);
-                for x in lo[0]..=hi[0] {
-                    for y in lo[1]..=hi[1] {
-                        for z in lo[2]..=hi[2] {
-                            let Some(list) = cells.get(&[x, y, z]) else {
-                                continue;
-                            };
-                            for &i in list {
-                                let n = &nodes[i as usize];
-                                if (n.pos - p).norm_squared() <= merge.distance * merge.distance
-                                    && n.incoming.dot(heading) >= *cos_heading
-                                {
-                                    return true;
-                                }
-                            }
-                        }
+                let Some(&head) = heads.get(&Self::key(Self::cell(p, *size))) else {
+                    return false;
+                };
+                let mut e = head;
+                while e != u32::MAX {
+                    let (i, before) = entries[e as usize];
+                    let n = &nodes[i as usize];
+                    if (n.pos - p).norm_squared() <= merge.distance * merge.distance
+                        && n.incoming.dot(heading) >= *cos_heading
+                    {
+                        return true;
                     }
+                    e = before;
                 }
                 false
             }
         }
     }
 
+    /// Record node `index` at `p`.
     fn insert(&mut self, p: &Vec3, index: u32) {
         match self {
             Duplicates::Exact(s) => {
                 s.insert(Self::bits(p));
             }
-            Duplicates::Grid { merge, cells, .. } => {
-                cells
-                    .entry(Self::cell(p, merge.distance))
-                    .or_default()
-                    .push(index);
+            Duplicates::Grid {
+                merge,
+                size,
+                heads,
+                entries,
+                ..
+            } => {
+                // Every cell the ball of radius `distance` around p meets is
+                // among those spanned by p ± distance (2×2×2, a third per
+                // axis only at a boundary), and a point within `distance` of
+                // p lies in one of them; the reach is padded by 1e-9 of
+                // itself so that rounding cannot put such a point outside.
+                let reach = merge.distance * (1.0 + 1e-9);
+                let lo = Self::cell(&p.add_scalar(-reach), *size);
+                let hi = Self::cell(&p.add_scalar(reach), *size);
+                for x in lo[0]..=hi[0] {
+                    for y in lo[1]..=hi[1] {
+                        for z in lo[2]..=hi[2] {
+                            let head = heads.entry(Self::key([x, y, z])).or_insert(u32::MAX);
+                            entries.push((index, *head));
+                            *head = (entries.len() - 1) as u32;
+                        }
+                    }
+                }
             }
         }
     }
+}
+
+/// ⌊v⌋ as an integer (saturating, as `as` casts do), without a libm call
+/// on targets without a rounding instruction.
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x`'s place in the order of [`f64::total_cmp`], as an unsigned integer.
+#[inline]
+fn total_order_key(x: f64) -> u64 {
+    let b = x.to_bits() as i64;
+    ((b ^ (((b >> 63) as u64) >> 1) as i64) as u64) ^ (1 << 63)
+}
+
+/// The points of `draws` sorted by their distances, farthest first, equal
+/// distances in draw order: the order of a stable sort by
+/// [`f64::total_cmp`], found by a stable sort of integer keys (`keys` is
+/// scratch).
+fn farthest_first(draws: &[(f64, Vec3)], keys: &mut Vec<(u64, u32)>) -> Vec<Vec3> {
+    keys.clear();
+    keys.extend(
+        draws
+            .iter()
+            .enumerate()
+            .map(|(k, (d, _))| (!total_order_key(*d), k as u32)),
+    );
+    keys.sort_by_key(|&(d, _)| d);
+    keys.iter().map(|&(_, k)| draws[k as usize].1).collect()
+}
+
+/// Algorithm 1's draws: the `q` candidates of a node at `pos` with incoming
+/// unit direction `incoming`, each with its distance to the destination, in
+/// draw order (appended to `out`).
+fn draw<R: Rng + ?Sized>(
+    space: &FwSpace,
+    pos: &Vec3,
+    incoming: &Vec3,
+    q: usize,
+    rng: &mut R,
+    out: &mut Vec<(f64, Vec3)>,
+) {
+    let s = space.scenario();
+    let v = &s.vehicle;
+    let (yaw, pitch) = yaw_pitch(incoming);
+    let cap = space.pitch_cap();
+    let (theta_max, phi_max, r_s) = (v.theta_max(), v.phi_max(), v.step());
+    let lo = (pitch - phi_max).max(-cap);
+    let hi = (pitch + phi_max).min(cap);
+    out.extend((0..q).map(|_| {
+        let u: f64 = rng.random();
+        let w: f64 = rng.random();
+        let yaw_j = yaw + (2.0 * u - 1.0) * theta_max;
+        let pitch_j = if hi > lo { lo + w * (hi - lo) } else { lo };
+        let p = pos + direction(yaw_j, pitch_j) * r_s;
+        ((p - s.goal).norm(), p)
+    }));
 }
 
 /// Algorithm 1: draw the `q` candidate motion points of a node at `pos` with
@@ -306,28 +418,12 @@ pub fn motion_points<R: Rng + ?Sized>(
     q: usize,
     rng: &mut R,
 ) -> Vec<Vec3> {
-    let s = space.scenario();
-    let v = &s.vehicle;
-    let (yaw, pitch) = yaw_pitch(incoming);
-    let cap = space.pitch_cap();
-    let (theta_max, phi_max, r_s) = (v.theta_max(), v.phi_max(), v.step());
-    let lo = (pitch - phi_max).max(-cap);
-    let hi = (pitch + phi_max).min(cap);
-    let mut out: Vec<(f64, Vec3)> = (0..q)
-        .map(|_| {
-            let u: f64 = rng.random();
-            let w: f64 = rng.random();
-            let yaw_j = yaw + (2.0 * u - 1.0) * theta_max;
-            let pitch_j = if hi > lo { lo + w * (hi - lo) } else { lo };
-            let p = pos + direction(yaw_j, pitch_j) * r_s;
-            ((p - s.goal).norm(), p)
-        })
-        .collect();
-    out.sort_by(|a, b| b.0.total_cmp(&a.0));
-    out.into_iter().map(|(_, p)| p).collect()
+    let mut out = Vec::with_capacity(q);
+    draw(space, pos, incoming, q, rng, &mut out);
+    farthest_first(&out, &mut Vec::new())
 }
 
-/// [`motion_points`], and from the first restart on (`extremes`) also the
+/// Algorithm 1's draws, and from the first restart on (`extremes`) also the
 /// six hardest turns: yaw ψ ± θ_max, each at pitch θ − φ_max, θ and
 /// θ + φ_max (clipped to the climb bound), the corners and side midpoints of
 /// the admissible turn box. Escaping a wall ahead needs a run of them, which
@@ -335,6 +431,10 @@ pub fn motion_points<R: Rng + ?Sized>(
 /// its sample lies behind): a start 34 m from a wall, heading into it,
 /// turns away in time only by turning and climbing at both limits at once
 /// (stress scenario 340).
+///
+/// Sorted as one list, farthest first, equal distances in draw order (the
+/// extremes after the draws): the order of sorting the draws and then
+/// sorting again with the extremes appended, as the paper's list is kept.
 fn candidates<R: Rng + ?Sized>(
     space: &FwSpace,
     pos: &Vec3,
@@ -342,8 +442,11 @@ fn candidates<R: Rng + ?Sized>(
     q: usize,
     extremes: bool,
     rng: &mut R,
+    scratch: &mut Scratch,
 ) -> Vec<Vec3> {
-    let mut c = motion_points(space, pos, incoming, q, rng);
+    let c = &mut scratch.draws;
+    c.clear();
+    draw(space, pos, incoming, q, rng, c);
     if extremes {
         let s = space.scenario();
         let (yaw, pitch) = yaw_pitch(incoming);
@@ -351,12 +454,19 @@ fn candidates<R: Rng + ?Sized>(
         let (theta, phi, r_s) = (s.vehicle.theta_max(), s.vehicle.phi_max(), s.vehicle.step());
         for side in [-1.0, 1.0] {
             for dp in [-phi, 0.0, phi] {
-                c.push(pos + direction(yaw + side * theta, (pitch + dp).clamp(-cap, cap)) * r_s);
+                let p = pos + direction(yaw + side * theta, (pitch + dp).clamp(-cap, cap)) * r_s;
+                c.push(((p - s.goal).norm(), p));
             }
         }
-        c.sort_by(|a, b| (b - s.goal).norm().total_cmp(&(a - s.goal).norm()));
     }
-    c
+    farthest_first(c, &mut scratch.keys)
+}
+
+/// Buffers [`candidates`] reuses from node to node.
+#[derive(Default)]
+struct Scratch {
+    draws: Vec<(f64, Vec3)>,
+    keys: Vec<(u64, u32)>,
 }
 
 /// The merge resolutions a refined search cycles through
@@ -408,6 +518,7 @@ pub fn solve<R: Rng + ?Sized>(
     let mut nodes: Vec<Node> = Vec::new();
     let mut open: BinaryHeap<OpenNode> = BinaryHeap::new();
     let mut dups = Duplicates::new(settings.merge);
+    let mut scratch = Scratch::default();
 
     let finish = |nodes: &[Node], last: u32, stats: PlanStats| {
         let mut path: Vec<Vec3> = to_root(last as usize, |k| nodes[k].parent.map(|p| p as usize))
@@ -448,7 +559,15 @@ pub fn solve<R: Rng + ?Sized>(
             pos: s.start,
             incoming: s.start_heading,
             parent: None,
-            candidates: candidates(&space, &s.start, &s.start_heading, q, later, rng),
+            candidates: candidates(
+                &space,
+                &s.start,
+                &s.start_heading,
+                q,
+                later,
+                rng,
+                &mut scratch,
+            ),
             resamples: 0,
         };
         dups.insert(&root.pos, 0);
@@ -511,7 +630,7 @@ pub fn solve<R: Rng + ?Sized>(
                     parent.resamples += 1;
                     let (pos, incoming) = (parent.pos, parent.incoming);
                     nodes[best as usize].candidates =
-                        candidates(&space, &pos, &incoming, q, later, rng);
+                        candidates(&space, &pos, &incoming, q, later, rng, &mut scratch);
                 } else {
                     open.pop();
                 }
@@ -522,7 +641,7 @@ pub fn solve<R: Rng + ?Sized>(
                 continue;
             }
             let idx = nodes.len() as u32;
-            let candidates = candidates(&space, &p, &incoming, q, later, rng);
+            let candidates = candidates(&space, &p, &incoming, q, later, rng, &mut scratch);
             nodes.push(Node {
                 pos: p,
                 incoming,
@@ -567,7 +686,8 @@ mod tests {
         let incoming = direction(yaw0, pitch0);
         let pos = Vec3::repeat(100.0);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let c = candidates(&space, &pos, &incoming, 4, true, &mut rng);
+        let mut scratch = Scratch::default();
+        let c = candidates(&space, &pos, &incoming, 4, true, &mut rng, &mut scratch);
         assert_eq!(c.len(), 4 + 6);
         for p in &c {
             assert!(space.motion_is_valid(&incoming, &pos, p, false), "{p:?}");
@@ -589,8 +709,42 @@ mod tests {
         // Farthest from the destination first: the pop is the nearest.
         let d: Vec<f64> = c.iter().map(|p| (p - s.goal).norm()).collect();
         assert!(d.windows(2).all(|w| w[0] >= w[1]));
-        let plain = candidates(&space, &pos, &incoming, 4, false, &mut rng);
+        let plain = candidates(&space, &pos, &incoming, 4, false, &mut rng, &mut scratch);
         assert_eq!(plain.len(), 4);
+    }
+
+    /// The integer sort gives the order of the paper's list, a stable sort
+    /// by `total_cmp`, farthest first, ties included (and signed zeros and
+    /// infinities ordered as `total_cmp` orders them): the solver's searches
+    /// are the same as with that sort.
+    #[test]
+    fn farthest_first_is_the_stable_sort_by_distance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            2.5,
+            2.5e300,
+            f64::INFINITY,
+            -3.0,
+            f64::MIN_POSITIVE,
+        ];
+        let mut keys = Vec::new();
+        for _ in 0..2000 {
+            let n = rng.random_range(0..24usize);
+            // Few distinct distances, so that ties are common.
+            let draws: Vec<(f64, Vec3)> = (0..n)
+                .map(|k| {
+                    let d = values[rng.random_range(0..values.len())];
+                    (d, Vec3::new(k as f64, 0.0, 0.0))
+                })
+                .collect();
+            let mut sorted = draws.clone();
+            sorted.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let expected: Vec<Vec3> = sorted.into_iter().map(|(_, p)| p).collect();
+            assert_eq!(farthest_first(&draws, &mut keys), expected);
+        }
     }
 
     #[test]
