@@ -262,7 +262,7 @@ fn flat_spheres(shapes: &[Shape]) -> Option<Box<[Sphere]>> {
 
 /// Up to this many shapes, a set of spheres only is tested against a
 /// segment sphere by sphere instead of through its boxes.
-pub const FLAT_SPHERES: usize = 32;
+pub const FLAT_SPHERES: usize = 16;
 
 impl ObstacleSet {
     /// A set of `shapes`, with the inside of `walls` (if any) free.
