@@ -252,9 +252,12 @@ fn prune_every_reachable_branch_by_rrtconnect() {
     check_document(&serde_json::from_slice(&o.stdout).unwrap());
 }
 
+/// The same document, apart from its measured times, on every run and for
+/// any number of worker threads (`--jobs`: the trials run out of order).
 #[test]
 fn prune_is_deterministic_apart_from_timing() {
     let strip = |o: Output| -> Value {
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let mut v: Value = serde_json::from_slice(&o.stdout).unwrap();
         for b in v["branches"].as_array_mut().unwrap() {
             b["pose"]["search_time_ms"] = Value::Null;
@@ -265,27 +268,25 @@ fn prune_is_deterministic_apart_from_timing() {
         }
         v
     };
-    let a = strip(run(planarm().args([
-        "prune",
-        "--branches",
-        "8",
-        "--json",
-        "--trials",
-        "1",
-        "--seed",
-        "3",
-    ])));
-    let b = strip(run(planarm().args([
-        "prune",
-        "--branches",
-        "8",
-        "--json",
-        "--trials",
-        "1",
-        "--seed",
-        "3",
-    ])));
-    assert_eq!(a, b);
+    let prune = |jobs: &str| {
+        strip(run(planarm().args([
+            "prune",
+            "--branches",
+            "8,2",
+            "--json",
+            "--trials",
+            "2",
+            "--seed",
+            "3",
+            "--jobs",
+            jobs,
+        ])))
+    };
+    let one = prune("1");
+    assert_eq!(one["branches"].as_array().unwrap().len(), 2);
+    assert_eq!(prune("1"), one);
+    assert_eq!(prune("2"), one);
+    assert_eq!(prune("0"), one);
 }
 
 /// The shipped scene with `from` replaced by `to`, written to a temporary
@@ -372,6 +373,7 @@ fn bad_prune_input_is_one_line_exit_2() {
         &["prune", "--branches", "8", "--method", "rrt,astar"],
         "--method",
     );
+    expect_bad(&["prune", "--branches", "8", "--jobs", "5000"], "--jobs");
     for (tag, from, to, key) in [
         (
             "zero",

@@ -36,6 +36,7 @@
 pub mod cut;
 pub mod fw;
 pub mod home;
+pub mod jobs;
 pub mod names;
 pub mod orchard;
 pub mod paper;

@@ -274,7 +274,9 @@ fn spaces<'a>(orchard: &'a Orchard, robot: &'a Robot, t: usize) -> CutSpaces<'a>
     }
 }
 
-/// Study branch `id` with `methods`, `trials` trials from `seed`.
+/// Study branch `id` with `methods`, `trials` trials from `seed`: the
+/// pose search, then the trials one by one ([`study_branches`] on one
+/// thread).
 pub fn study_branch(
     orchard: &Orchard,
     robot: &Robot,
@@ -284,19 +286,21 @@ pub fn study_branch(
     seed: u64,
     options: &StudyOptions,
 ) -> BranchStudy {
-    study_branch_observed(
+    let mut one = study_branches(
         orchard,
         robot,
-        id,
+        &[id],
         methods,
         trials,
         seed,
         options,
-        &mut |_| {},
-    )
+        1,
+        &|_, _| {},
+    );
+    one.pop().expect("one branch asked for")
 }
 
-/// A step of [`study_branch_observed`].
+/// A step of [`study_branches`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StudyStep {
     /// The cutting pose is chosen.
@@ -305,36 +309,50 @@ pub enum StudyStep {
     Trial(usize),
 }
 
-/// [`study_branch`], calling `observe` after the pose search and after each
-/// trial (for a progress display; the study is the same).
+/// Study each of the branches `ids` with `methods`, `trials` trials from
+/// `seed`, on up to `threads` threads: first the pose searches (a branch
+/// each), then every trial of every branch, each on the next free thread;
+/// `observe` is called with the branch after each step (for a progress
+/// display, from the thread that did it, so the trials' steps may come out
+/// of order). The studies do not depend on `threads`: every trial draws
+/// from its own seeded stream and the results are put back in branch and
+/// trial order; only the measured times differ (the threads share the
+/// machine).
 #[allow(clippy::too_many_arguments)]
-pub fn study_branch_observed(
+pub fn study_branches(
     orchard: &Orchard,
     robot: &Robot,
-    id: u32,
+    ids: &[u32],
     methods: &[Method],
     trials: usize,
     seed: u64,
     options: &StudyOptions,
-    observe: &mut dyn FnMut(StudyStep),
-) -> BranchStudy {
-    let prepared = prepare_branch(orchard, robot, id, options);
-    observe(StudyStep::Pose);
-    let mut study = run_trials(orchard, robot, &prepared, methods, 0, seed, options);
-    for k in 0..trials {
-        let one = run_trials(
-            orchard,
-            robot,
-            &prepared,
-            methods,
-            1,
-            seed + k as u64,
-            options,
-        );
-        study.trials.extend(one.trials);
-        observe(StudyStep::Trial(k));
-    }
-    study
+    threads: usize,
+    observe: &(dyn Fn(u32, StudyStep) + Sync),
+) -> Vec<BranchStudy> {
+    let prepared = crate::jobs::map_in_order(ids, threads, |&id| {
+        let p = prepare_branch(orchard, robot, id, options);
+        observe(id, StudyStep::Pose);
+        p
+    });
+    let jobs: Vec<(usize, usize)> = (0..prepared.len())
+        .flat_map(|b| (0..trials).map(move |k| (b, k)))
+        .collect();
+    let mut done = crate::jobs::map_in_order(&jobs, threads, |&(b, k)| {
+        let p = &prepared[b];
+        let one = run_trials(orchard, robot, p, methods, 1, seed + k as u64, options);
+        observe(p.id, StudyStep::Trial(k));
+        one.trials
+    })
+    .into_iter();
+    prepared
+        .iter()
+        .map(|p| {
+            let mut study = run_trials(orchard, robot, p, methods, 0, seed, options);
+            study.trials.extend(done.by_ref().take(trials).flatten());
+            study
+        })
+        .collect()
 }
 
 /// A branch with its cutting pose chosen: what every trial of the branch

@@ -15,7 +15,7 @@ use kinoplan_study::cut::PoseMode;
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::{
-    Method, StudyOptions, StudyStep, prepare_branch, run_trials, study_branch_observed,
+    Method, StudyOptions, StudyStep, prepare_branch, run_trials, study_branches,
 };
 use kinoplan_study::tour::plan_tour;
 use kinoplan_ur5::fk::{Pose, from_rotation_vector};
@@ -375,6 +375,9 @@ fn ik(
     })
 }
 
+/// The most worker threads `prune --jobs` starts.
+const MAX_JOBS: usize = 1024;
+
 #[derive(clap::Args)]
 struct PruneArgs {
     /// Branch numbers, comma-separated (the paper: 2,6,8).
@@ -395,6 +398,12 @@ struct PruneArgs {
     /// Seed of the first trial.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads for the pose searches and the trials (0: one per
+    /// core). The document is the same for any number but for its measured
+    /// times, which with more than one thread are taken while the threads
+    /// share the machine.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
     /// The cutting pose: `ideal` uses exactly the scene's (the paper's
     /// strict setting), `search` the nearest feasible one when it is not.
     #[arg(long, default_value = "search", value_parser = ["ideal", "search"])]
@@ -462,35 +471,35 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     if trials == 0 {
         bail!("--trials: must be at least 1");
     }
+    if a.jobs > MAX_JOBS {
+        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
+    }
     check_outputs(a.json, &a.output, &a.svg)?;
     // On a terminal, a bar over the branches' pose searches and trials.
     let bar = kinoplan_cli::log::progress_wanted()
         .then(|| kinoplan_cli::log::progress_bar((ids.len() * (trials + 1)) as u64));
-    let studies: Vec<_> = ids
-        .iter()
-        .map(|&id| {
+    if let Some(b) = &bar {
+        b.set_message("cutting poses");
+    }
+    let studies = study_branches(
+        &scene,
+        &robot,
+        &ids,
+        &methods,
+        trials,
+        a.seed,
+        &options,
+        kinoplan_study::jobs::threads(a.jobs),
+        &|id, step| {
             if let Some(b) = &bar {
-                b.set_message(format!("branch {id}: cutting pose"));
+                b.inc(1);
+                b.set_message(match step {
+                    StudyStep::Pose => format!("branch {id}: cutting pose chosen"),
+                    StudyStep::Trial(k) => format!("branch {id}: trial {} done", k + 1),
+                });
             }
-            study_branch_observed(
-                &scene,
-                &robot,
-                id,
-                &methods,
-                trials,
-                a.seed,
-                &options,
-                &mut |step| {
-                    if let Some(b) = &bar {
-                        b.inc(1);
-                        if let StudyStep::Trial(k) = step {
-                            b.set_message(format!("branch {id}: trial {} done", k + 1));
-                        }
-                    }
-                },
-            )
-        })
-        .collect();
+        },
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
