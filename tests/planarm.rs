@@ -514,22 +514,39 @@ fn tour_cuts_every_reachable_branch() {
     assert_eq!(doc["cuts"].as_array().unwrap().len(), 10);
 }
 
+/// The tour document of `branches` (seed 4) planned on `jobs` threads, its
+/// measured times blanked.
+fn tour_on(branches: &str, jobs: &str) -> Value {
+    let o = run(planarm().args([
+        "tour",
+        "--branches",
+        branches,
+        "--json",
+        "--seed",
+        "4",
+        "--jobs",
+        jobs,
+    ]));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    v["compute_time_ms"] = Value::Null;
+    for c in v["cuts"].as_array_mut().unwrap() {
+        c["pose"]["search_time_ms"] = Value::Null;
+    }
+    v
+}
+
 #[test]
 fn a_tours_transits_do_not_depend_on_the_other_branches() {
-    let tour = |branches: &str| -> Value {
-        let o = run(planarm().args(["tour", "--branches", branches, "--json", "--seed", "4"]));
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        let mut v: Value = serde_json::from_slice(&o.stdout).unwrap();
-        v["compute_time_ms"] = Value::Null;
-        for c in v["cuts"].as_array_mut().unwrap() {
-            c["pose"]["search_time_ms"] = Value::Null;
-        }
-        v
-    };
+    let tour = |branches: &str| tour_on(branches, "1");
     let (alone, pair, reversed) = (tour("2"), tour("2,6"), tour("6,2"));
     check_tour(&alone);
     check_tour(&pair);
     assert!(pair == reversed, "the order asked for changes nothing");
+    assert!(
+        tour_on("6,2", "2") == pair,
+        "the transits planned on two threads change nothing"
+    );
     // The motion between home and branch 2's pre-cut pose, as a list of
     // configurations from home (a tour of two cuts begins or ends with it).
     let home_and_2 = |doc: &Value| -> Vec<[f64; 6]> {

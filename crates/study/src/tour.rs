@@ -165,13 +165,16 @@ fn cost_of(legs: &[Vec<Option<Transit>>], a: usize, b: usize) -> f64 {
 
 /// Plan the tour of the branches `prepared` (their cutting poses chosen by
 /// [`prepare_branch`](crate::prune::prepare_branch); the unreachable ones
-/// are left out).
+/// are left out), the transits on up to `threads` threads (each draws from
+/// its own stream, so the tour does not depend on `threads`; only
+/// `compute_time_ms` does).
 pub fn plan_tour(
     orchard: &Orchard,
     robot: &Robot,
     prepared: &[PreparedBranch],
     seed: u64,
     options: &StudyOptions,
+    threads: usize,
 ) -> Result<Tour, TourFailure> {
     let t0 = std::time::Instant::now();
     let cfg = &orchard.planner;
@@ -218,17 +221,23 @@ pub fn plan_tour(
     // changes nothing.
     let mut prepared: Vec<&PreparedBranch> = prepared.iter().collect();
     prepared.sort_by_key(|p| p.id);
-    for p in prepared {
+    // From home to whichever approach's pre-cut pose RRT-Connect reaches
+    // (as the per-branch study's rrtconnect does), every reachable branch's
+    // at once.
+    let outs = crate::jobs::map_in_order(&prepared, threads, |p| {
+        p.pose.chosen.as_ref().map(|pose| {
+            let goals: Vec<Joints> = pose.approaches.iter().map(Approach::pre_cut).collect();
+            plan(&home, &goals, 0, p.id)
+        })
+    });
+    for (p, out) in prepared.into_iter().zip(outs) {
         let id = p.id;
-        let Some(pose) = p.pose.chosen.clone() else {
+        let (Some(pose), Some(out)) = (p.pose.chosen.clone(), out) else {
             unreachable.push(id);
             continue;
         };
-        // From home to whichever approach's pre-cut pose RRT-Connect reaches
-        // (as the per-branch study's rrtconnect does).
-        let goals: Vec<Joints> = pose.approaches.iter().map(Approach::pre_cut).collect();
         planned += 1;
-        let out = match plan(&home, &goals, 0, id) {
+        let out = match out {
             Ok(path) => path,
             Err(e) => {
                 no_transit.push((id, e));
@@ -267,12 +276,24 @@ pub fn plan_tour(
         legs[k + 1][0] = Some(transit(leg.to, None, back, false));
         legs[0][k + 1] = Some(leg);
     }
+    // Every pair's direct transit and its time, at once.
+    let pairs: Vec<(usize, usize)> = (1..=n)
+        .flat_map(|a| (a + 1..=n).map(move |b| (a, b)))
+        .collect();
+    let mut direct = crate::jobs::map_in_order(&pairs, threads, |&(a, b)| {
+        let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
+        let pb = cuts[b - 1].approach.pre_cut();
+        plan(&cuts[a - 1].approach.pre_cut(), &[pb], ia, ib).map(|path| {
+            let time = time_path(&transit_space, &path, 0.0).out;
+            (path, time)
+        })
+    })
+    .into_iter();
     let mut via_home = 0;
     for a in 1..=n {
         for b in a + 1..=n {
             let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
             planned += 1;
-            let pb = cuts[b - 1].approach.pre_cut();
             let through = || {
                 let mut path = legs[a][0].as_ref().expect("planned").path.clone();
                 path.extend(legs[0][b].as_ref().expect("planned").path.iter().skip(1));
@@ -282,8 +303,8 @@ pub fn plan_tour(
             // The direct motion when RRT-Connect finds one no slower than
             // going through home (so the tour is never slower than the
             // paper's one-by-one way).
-            let (path, through_home) = match plan(&cuts[a - 1].approach.pre_cut(), &[pb], ia, ib) {
-                Ok(path) if time_path(&transit_space, &path, 0.0).out <= home_time => (path, false),
+            let (path, through_home) = match direct.next().expect("every pair planned") {
+                Ok((path, time)) if time <= home_time => (path, false),
                 _ => {
                     via_home += 1;
                     (through(), true)

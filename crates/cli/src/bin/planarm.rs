@@ -375,7 +375,7 @@ fn ik(
     })
 }
 
-/// The most worker threads `prune --jobs` starts.
+/// The most worker threads `prune --jobs` and `tour --jobs` start.
 const MAX_JOBS: usize = 1024;
 
 #[derive(clap::Args)]
@@ -549,6 +549,10 @@ struct TourArgs {
     /// Seed of the transits (transit a–b draws from its own stream).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads for the pose searches and the transits (0: one per
+    /// core): the same tour for any number; only the compute time differs.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
     /// The cutting pose: `ideal` or `search` (see `prune`).
     #[arg(long, default_value = "search", value_parser = ["ideal", "search"])]
     pose: String,
@@ -570,25 +574,27 @@ struct TourArgs {
 fn tour(a: TourArgs) -> Result<ExitCode> {
     let (scene, robot, ids, options) =
         setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
+    if a.jobs > MAX_JOBS {
+        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
+    }
+    let threads = kinoplan_study::jobs::threads(a.jobs);
     check_outputs(a.json, &a.output, &a.svg)?;
     let t0 = std::time::Instant::now();
     // On a terminal: a bar over the pose searches, then a spinner while the
     // transits are planned.
     let bar = kinoplan_cli::log::progress_wanted()
         .then(|| kinoplan_cli::log::progress_bar(ids.len() as u64));
-    let prepared: Vec<_> = ids
-        .iter()
-        .map(|&id| {
-            if let Some(b) = &bar {
-                b.set_message(format!("branch {id}: cutting pose"));
-            }
-            let p = prepare_branch(&scene, &robot, id, &options);
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
-            p
-        })
-        .collect();
+    if let Some(b) = &bar {
+        b.set_message("cutting poses");
+    }
+    let prepared = kinoplan_study::jobs::map_in_order(&ids, threads, |&id| {
+        let p = prepare_branch(&scene, &robot, id, &options);
+        if let Some(b) = &bar {
+            b.inc(1);
+            b.set_message(format!("branch {id}: cutting pose chosen"));
+        }
+        p
+    });
     if let Some(b) = &bar {
         b.set_style(
             indicatif::ProgressStyle::with_template("planarm: [{elapsed_precise}] {spinner} {msg}")
@@ -597,7 +603,7 @@ fn tour(a: TourArgs) -> Result<ExitCode> {
         b.set_message("transits between the cuts and the order");
         b.enable_steady_tick(std::time::Duration::from_millis(120));
     }
-    let planned = plan_tour(&scene, &robot, &prepared, a.seed, &options);
+    let planned = plan_tour(&scene, &robot, &prepared, a.seed, &options, threads);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
