@@ -102,6 +102,55 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
+    // A few large spheres, as in the fixed-wing scenarios (10 and 14): up
+    // to FLAT_SPHERES the set tests a segment sphere by sphere, beyond it
+    // through the BVH (17 and 32 show the other side of the threshold).
+    // Steps near the spheres, where a box test rarely saves the exact one.
+    let mut f = c.benchmark_group("few_spheres");
+    for n in [8, 16, 17, 32] {
+        let few: Vec<Shape> = (0..n)
+            .map(|_| {
+                Shape::Sphere(Sphere {
+                    center: Vec3::new(
+                        rng.random_range(0.0..1800.0),
+                        rng.random_range(0.0..1800.0),
+                        rng.random_range(0.0..200.0),
+                    ),
+                    radius: rng.random_range(30.0..110.0),
+                })
+            })
+            .collect();
+        // 15 m steps starting 10–25 m from a sphere's surface, as FPP's
+        // greedy search takes them along the obstacles in its way.
+        let near: Vec<(Vec3, Vec3)> = (0..1024)
+            .map(|k| {
+                let Shape::Sphere(s) = few[k % n] else {
+                    unreachable!()
+                };
+                let unit = |rng: &mut ChaCha8Rng| {
+                    Vec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                    .normalize()
+                };
+                let a = s.center + unit(&mut rng) * (s.radius + rng.random_range(10.0..25.0));
+                (a, a + unit(&mut rng) * 15.0)
+            })
+            .collect();
+        let set = ObstacleSet::new(few, Some(walls));
+        f.throughput(Throughput::Elements(near.len() as u64));
+        f.bench_function(format!("segment_is_clear_{n}"), |b| {
+            b.iter(|| {
+                near.iter()
+                    .filter(|(a, e)| set.segment_is_clear(black_box(a), black_box(e), 10.0))
+                    .count()
+            })
+        });
+    }
+    f.finish();
+
     let mut k = c.benchmark_group("kernels");
     let (p1, q1) = segs[0];
     let (p2, q2) = segs[1];
