@@ -12,7 +12,9 @@ use kinoplan_geom::{Cylinder, ObstacleSet, Shape, SignedDistance, Sphere, Vec3, 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn field(n: usize, rng: &mut ChaCha8Rng) -> Vec<Shape> {
+/// `n` spheres with radii in `radii` (m) placed uniformly in the fixed-wing
+/// workspace.
+fn field(n: usize, radii: std::ops::Range<f64>, rng: &mut ChaCha8Rng) -> Vec<Shape> {
     (0..n)
         .map(|_| {
             Shape::Sphere(Sphere {
@@ -21,7 +23,7 @@ fn field(n: usize, rng: &mut ChaCha8Rng) -> Vec<Shape> {
                     rng.random_range(0.0..1800.0),
                     rng.random_range(0.0..200.0),
                 ),
-                radius: rng.random_range(5.0..30.0),
+                radius: rng.random_range(radii.clone()),
             })
         })
         .collect()
@@ -49,7 +51,7 @@ fn segments(n: usize, rng: &mut ChaCha8Rng) -> Vec<(Vec3, Vec3)> {
 
 fn bench(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
-    let shapes = field(1000, &mut rng);
+    let shapes = field(1000, 5.0..30.0, &mut rng);
     let walls = WorkspaceBox {
         min: Vec3::zeros(),
         max: Vec3::new(1800.0, 1800.0, 200.0),
@@ -108,18 +110,7 @@ fn bench(c: &mut Criterion) {
     // Steps near the spheres, where a box test rarely saves the exact one.
     let mut f = c.benchmark_group("few_spheres");
     for n in [8, 16, 17, 32] {
-        let few: Vec<Shape> = (0..n)
-            .map(|_| {
-                Shape::Sphere(Sphere {
-                    center: Vec3::new(
-                        rng.random_range(0.0..1800.0),
-                        rng.random_range(0.0..1800.0),
-                        rng.random_range(0.0..200.0),
-                    ),
-                    radius: rng.random_range(30.0..110.0),
-                })
-            })
-            .collect();
+        let few = field(n, 30.0..110.0, &mut rng);
         // 15 m steps starting 10–25 m from a sphere's surface, as FPP's
         // greedy search takes them along the obstacles in its way.
         let near: Vec<(Vec3, Vec3)> = (0..1024)
