@@ -373,7 +373,9 @@ fn bad_prune_input_is_one_line_exit_2() {
         &["prune", "--branches", "8", "--method", "rrt,astar"],
         "--method",
     );
-    expect_bad(&["prune", "--branches", "8", "--jobs", "5000"], "--jobs");
+    for cmd in ["prune", "tour"] {
+        expect_bad(&[cmd, "--branches", "8", "--jobs", "5000"], "--jobs");
+    }
     for (tag, from, to, key) in [
         (
             "zero",

@@ -378,6 +378,14 @@ fn ik(
 /// The most worker threads `prune --jobs` and `tour --jobs` start.
 const MAX_JOBS: usize = 1024;
 
+/// The threads `--jobs` asks for (0: one per core), at most [`MAX_JOBS`].
+fn worker_threads(jobs: usize) -> Result<usize> {
+    if jobs > MAX_JOBS {
+        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
+    }
+    Ok(kinoplan_study::jobs::threads(jobs))
+}
+
 #[derive(clap::Args)]
 struct PruneArgs {
     /// Branch numbers, comma-separated (the paper: 2,6,8).
@@ -471,9 +479,7 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     if trials == 0 {
         bail!("--trials: must be at least 1");
     }
-    if a.jobs > MAX_JOBS {
-        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
-    }
+    let threads = worker_threads(a.jobs)?;
     check_outputs(a.json, &a.output, &a.svg)?;
     // On a terminal, a bar over the branches' pose searches and trials.
     let bar = kinoplan_cli::log::progress_wanted()
@@ -489,7 +495,7 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
         trials,
         a.seed,
         &options,
-        kinoplan_study::jobs::threads(a.jobs),
+        threads,
         &|id, step| {
             if let Some(b) = &bar {
                 b.inc(1);
@@ -574,10 +580,7 @@ struct TourArgs {
 fn tour(a: TourArgs) -> Result<ExitCode> {
     let (scene, robot, ids, options) =
         setup(a.scene, a.robot, &a.branches, &a.pose, a.home.as_deref())?;
-    if a.jobs > MAX_JOBS {
-        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
-    }
-    let threads = kinoplan_study::jobs::threads(a.jobs);
+    let threads = worker_threads(a.jobs)?;
     check_outputs(a.json, &a.output, &a.svg)?;
     let t0 = std::time::Instant::now();
     // On a terminal: a bar over the pose searches, then a spinner while the
