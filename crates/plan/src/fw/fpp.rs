@@ -747,6 +747,71 @@ mod tests {
         }
     }
 
+    /// The merge grid answers as a scan of every node would: queries at
+    /// random, and at points just inside and just outside a node's merge
+    /// distance (where a cell boundary may fall between them).
+    #[test]
+    fn merge_grid_finds_every_node_within_its_reach() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let merge = Merge {
+            distance: 7.5,
+            heading: 1.0 / 6.0,
+        };
+        let unit = |rng: &mut rand_chacha::ChaCha8Rng| {
+            Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize()
+        };
+        let mut dups = Duplicates::new(Some(merge));
+        let mut nodes = Vec::new();
+        for i in 0..300u32 {
+            let pos = Vec3::new(
+                rng.random_range(-40.0..40.0),
+                rng.random_range(-40.0..40.0),
+                rng.random_range(-10.0..10.0),
+            );
+            dups.insert(&pos, i);
+            nodes.push(Node {
+                pos,
+                incoming: unit(&mut rng),
+                parent: None,
+                candidates: Vec::new(),
+                resamples: 0,
+            });
+        }
+        let brute = |p: &Vec3, h: &Vec3| {
+            nodes.iter().any(|n| {
+                (n.pos - p).norm_squared() <= merge.distance * merge.distance
+                    && n.incoming.dot(h) >= merge.heading.cos()
+            })
+        };
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..20_000 {
+            let n = &nodes[k % nodes.len()];
+            let (p, h) = match k % 3 {
+                0 => (
+                    n.pos + unit(&mut rng) * (merge.distance * (1.0 - 1e-12)),
+                    n.incoming,
+                ),
+                1 => (
+                    n.pos + unit(&mut rng) * (merge.distance * (1.0 + 1e-12)),
+                    n.incoming,
+                ),
+                _ => (
+                    n.pos + unit(&mut rng) * rng.random_range(0.0..20.0),
+                    unit(&mut rng),
+                ),
+            };
+            let expected = brute(&p, &h);
+            assert_eq!(dups.contains(&nodes, &p, &h), expected, "{p:?}");
+            if expected { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 5000 && misses > 2000, "{hits} {misses}");
+    }
+
     #[test]
     fn refinement_leaves_the_first_restarts_coarse_and_cycles() {
         let s = FppSettings::default();
