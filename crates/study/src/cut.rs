@@ -222,12 +222,30 @@ pub struct ApproachLine {
     /// The index of the first pose (at or beyond the smallest retreat) that
     /// keeps the optimiser's clearance (and its aim), if the line reaches one.
     pub clear: Option<usize>,
-    /// The largest clearance to the obstacles other than the branch seen at
-    /// or beyond the smallest retreat, m, and its retreat, m.
-    pub best_clearance: (f64, f64),
+    /// The smallest retreat (the insertion's end in the cut space), m.
+    pub smallest_retreat: f64,
 }
 
 impl ApproachLine {
+    /// The largest clearance to the obstacles other than the branch
+    /// (`clear`'s, the optimiser's space) among the poses at or beyond the
+    /// smallest retreat, m, and its retreat, m (the first of equal ones;
+    /// −∞ at the smallest retreat when there is none). Measured when asked:
+    /// only a line without a clear pose needs it, to say how near it came.
+    pub fn best_clearance(&self, clear: &ArmSpace) -> (f64, f64) {
+        let s_min = self.smallest_retreat;
+        let mut best = (f64::NEG_INFINITY, s_min);
+        for (s, q) in &self.points {
+            if *s >= s_min - 1e-12 {
+                let c = clear.clearance_to_others(q, f64::INFINITY);
+                if c > best.0 {
+                    best = (c, *s);
+                }
+            }
+        }
+        best
+    }
+
     /// The insertion from point `from` (a pre-cut pose) to the cut.
     pub fn insertion(&self, from: usize) -> Vec<Joints> {
         self.points[..=from].iter().rev().map(|p| p.1).collect()
@@ -294,7 +312,6 @@ pub fn approach_line(
     let mut points = vec![(0.0, *cut)];
     let mut standard = None;
     let mut clear = None;
-    let mut best_clearance = (f64::NEG_INFINITY, s_min);
     // The last point's certificate, and whether it is the cut space's.
     let mut last: Option<(bool, Certificate)> = None;
     for &s in &grid {
@@ -337,14 +354,13 @@ pub fn approach_line(
             });
         }
         points.push((s, q));
-        if s >= s_min - 1e-12 {
-            let c = sp.clear.clearance_to_others(&q, f64::INFINITY);
-            if c > best_clearance.0 {
-                best_clearance = (c, s);
-            }
-            if clear.is_none() && sp.clear.certificate_value(&q, 1.0) >= ctx.clear_slack {
-                clear = Some(points.len() - 1);
-            }
+        // Whether the slack reaches `clear_slack` only: the value capped
+        // just above it (exact below the cap, so the same answer).
+        if s >= s_min - 1e-12
+            && clear.is_none()
+            && sp.clear.certificate_value(&q, ctx.clear_slack + 1e-3) >= ctx.clear_slack
+        {
+            clear = Some(points.len() - 1);
         }
         if (s - s_std).abs() < 1e-12 {
             standard = Some(points.len() - 1);
@@ -357,7 +373,7 @@ pub fn approach_line(
         standard: standard.expect("the line reached the standard retreat"),
         points,
         clear,
-        best_clearance,
+        smallest_retreat: s_min,
     })
 }
 

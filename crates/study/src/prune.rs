@@ -719,7 +719,7 @@ fn run_optimize(
     if clear_goals.is_empty() {
         let (best, at) = approaches
             .iter()
-            .map(|a| a.line.best_clearance)
+            .map(|a| a.line.best_clearance(&sp.clear))
             .max_by(|a, b| a.0.total_cmp(&b.0))
             .expect("reachable branches have approaches");
         return fail(
