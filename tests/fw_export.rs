@@ -550,3 +550,70 @@ fn geojson_and_kml_parse_with_their_crates() {
     assert_eq!(kpolys, rings);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Scenario 1, seed 11, shortcut and thinned: the start's own turn (an arc
+/// of R_min from the start's heading, then a line) would pass 9.88 m from
+/// obstacle 0, as the polyline's leg grazes its safety sphere. `--curve`
+/// moves the first waypoint that line reaches so that the turn clears:
+/// no corner is kept, the move says it was for the start's turn, the
+/// document checks, and the mission export has nothing to warn of.
+#[test]
+fn a_start_turn_that_grazes_is_fitted_too() {
+    let dir = scratch("start-turn");
+    let doc = dir.join("plan.json");
+    let summary = ok(planfw(&[
+        "plan",
+        "--config",
+        "configs/scenario1.toml",
+        "--seed",
+        "11",
+        "--simplify",
+        "--thin",
+        "2",
+        "--curve",
+        "--output",
+        doc.to_str().unwrap(),
+    ]));
+    assert!(summary.contains("0 corners kept"), "{summary}");
+    assert!(
+        summary.contains("the start's turn would have passed"),
+        "{summary}"
+    );
+    ok(planfw(&[
+        "check",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        doc.to_str().unwrap(),
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    let c = &v["curve"];
+    assert!(c["kept_corners"].as_array().unwrap().is_empty(), "{c}");
+    let moved = c["moved_corners"].as_array().unwrap();
+    let start: Vec<&Value> = moved
+        .iter()
+        .filter(|m| {
+            m["reason"]
+                .as_str()
+                .unwrap()
+                .starts_with("the start's turn")
+        })
+        .collect();
+    assert_eq!(start.len(), 1, "{moved:?}");
+    let m = start[0];
+    assert!(m["index"].as_u64().unwrap() >= 1, "{m}");
+    assert!(m["distance_m"].as_f64().unwrap() < 0.5, "{m}");
+    assert!(m["clearance_before_m"].as_f64().unwrap() < 10.0, "{m}");
+    let o = planfw(&[
+        "export",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        doc.to_str().unwrap(),
+        "--format",
+        "mavlink-wpl",
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("warning"), "{err}");
+}

@@ -91,14 +91,16 @@ pub struct KeptCornerDoc {
     pub reason: String,
 }
 
-/// A waypoint moved so that its fillet clears (`kinoplan_plan::fw::fit`).
+/// A waypoint moved so that its fillet, or the start's turn, clears
+/// (`kinoplan_plan::fw::fit`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MovedCornerDoc {
     /// Waypoint index.
     pub index: usize,
     /// How far it was moved, away from the inside of its turn, m.
     pub distance_m: f64,
-    /// The certified clearance its fillet would have had before, m.
+    /// The certified clearance its fillet (or the start's turn) would have
+    /// had before, m.
     pub clearance_before_m: f64,
     /// Why it was moved, in words.
     pub reason: String,
@@ -223,10 +225,19 @@ fn obstacle_name(o: Option<ObstacleId>) -> String {
 /// "`what` {clearance} m from {obstacle} (< {safety radius} m)": why a
 /// fillet was kept or its corner moved.
 fn too_close(what: &str, clearance: f64, obstacle: Option<ObstacleId>, s: &Scenario) -> String {
+    let safety = s.vehicle.safety_radius;
+    // Four decimals, or as many more as show the shortfall (9.999987 m is
+    // not "10.0000 m (< 10 m)").
+    let digits = (4..=9)
+        .find(|&d| {
+            format!("{clearance:.d$}")
+                .parse::<f64>()
+                .is_ok_and(|v| v < safety)
+        })
+        .unwrap_or(9);
     format!(
-        "{what} {clearance:.4} m from {} (< {} m)",
+        "{what} {clearance:.digits$} m from {} (< {safety} m)",
         obstacle_name(obstacle),
-        s.vehicle.safety_radius
     )
 }
 
@@ -238,7 +249,11 @@ impl MovedCornerDoc {
             distance_m: m.distance,
             clearance_before_m: m.clearance_before,
             reason: too_close(
-                "its fillet would have passed",
+                if m.corner == 0 {
+                    "the start's turn would have passed"
+                } else {
+                    "its fillet would have passed"
+                },
                 m.clearance_before,
                 m.obstacle,
                 scenario,

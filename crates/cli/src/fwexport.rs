@@ -168,7 +168,7 @@ pub fn render(
         (mission || curve_spacing.is_some()).then(|| fillet(s, path, &CurveSettings::default()));
     // A corner the curve keeps (the start's turn included) is a kink the
     // aircraft cannot fly: say so (a path planned with `--curve` has its
-    // grazing interior corners moved).
+    // grazing corners and start's turn fitted).
     if let Some(c) = &curve {
         let kept: Vec<String> = c.kept().map(|k| k.index.to_string()).collect();
         if !kept.is_empty() {

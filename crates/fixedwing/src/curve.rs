@@ -86,8 +86,9 @@ pub enum Piece {
 /// Why a corner was left as a polyline corner.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kept {
-    /// The fillet's arc (or, at the start, the line after it) would come
-    /// closer than the safety radius to this obstacle.
+    /// The fillet's arc (or, at the start, the arc or line to the first
+    /// waypoint it reaches) would come closer than the safety radius to
+    /// this obstacle.
     Clearance {
         /// The arc's (or line's) certified clearance, m.
         clearance: f64,
@@ -339,7 +340,9 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
     if turn0 > STRAIGHT {
         // Candidates in order: the first waypoint whose rejoining corner
         // also fits an R_min fillet in the line before it; failing that, the
-        // first one reachable at all.
+        // first one reachable at all. When none is, the reason is the first
+        // reachable one's (the start's own line; the later candidates skip
+        // more of the polyline).
         let mut why = Kept::InsideTurn;
         let mut fallback: Option<(usize, Arc3, f64)> = None;
         let mut chosen: Option<(usize, Arc3, f64)> = None;
@@ -372,14 +375,18 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
             };
             let pitch = arc_max_pitch(&arc);
             if worst.distance < safety {
-                why = Kept::Clearance {
-                    clearance: worst.distance,
-                    obstacle: worst.obstacle,
-                };
+                if why == Kept::InsideTurn {
+                    why = Kept::Clearance {
+                        clearance: worst.distance,
+                        obstacle: worst.obstacle,
+                    };
+                }
                 continue;
             }
             if !v.pitch_is_admissible(pitch) {
-                why = Kept::Climb { pitch };
+                if why == Kept::InsideTurn {
+                    why = Kept::Climb { pitch };
+                }
                 continue;
             }
             let fits = k + 1 == n || {

@@ -207,14 +207,15 @@ fn grazing_path(s: &Scenario, path: &[Vec3], tolerance: f64, rng: &mut ChaCha8Rn
 }
 
 /// On the shipped scenarios (FPP, shortcutting and thinning to 2 m, seeds
-/// 1–40), every interior corner the plain curve keeps because its fillet
-/// would pass inside a safety radius is cleared by fitting, each by moving
-/// its waypoint less than 0.5 m, and the fitted polyline stays flyable.
-/// Fails with the fitting off. (These seven corners all clear along the
-/// outward bisector; the other directions are `fit`'s unit tests'.)
+/// 1–40), every corner the plain curve keeps because its fillet (or the
+/// start's turn) would pass inside a safety radius is cleared by fitting,
+/// each by moving a waypoint less than 0.5 m, and the fitted polyline stays
+/// flyable. Fails with the fitting off, and with the start's turn left
+/// out of it (scenario 1, seed 11). (The interior corners all clear along
+/// the outward bisector; the other directions are `fit`'s unit tests'.)
 #[test]
 fn fitting_clears_every_grazing_corner_of_the_shipped_scenarios() {
-    let mut grazing = 0;
+    let (mut grazing, mut starts) = (0, 0);
     for name in ["scenario1.toml", "scenario2.toml"] {
         let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../configs")
@@ -238,16 +239,19 @@ fn fitting_clears_every_grazing_corner_of_the_shipped_scenarios() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let r = solve(&s, &FppSettings::default(), &mut rng, &Termination::none()).unwrap();
             let path = grazing_path(&s, &r.path, 2.0, &mut rng);
-            let interior_clearance = |c: &Curve| {
+            let for_clearance = |c: &Curve| {
                 c.kept()
-                    .filter(|k| k.index > 0 && matches!(k.kept, Some(Kept::Clearance { .. })))
-                    .count()
+                    .filter(|k| matches!(k.kept, Some(Kept::Clearance { .. })))
+                    .map(|k| k.index)
+                    .collect::<Vec<_>>()
             };
-            grazing += interior_clearance(&fillet(&s, &path, &CurveSettings::default()));
+            let before = for_clearance(&fillet(&s, &path, &CurveSettings::default()));
+            grazing += before.len();
+            starts += before.iter().filter(|&&i| i == 0).count();
             let f = fit_fillets(&s, &path, &FitSettings::default());
             assert!(validate(&s, &f.path).flyable(), "{name} seed {seed}");
             assert_eq!(
-                interior_clearance(&f.curve),
+                for_clearance(&f.curve).len(),
                 0,
                 "{name} seed {seed}: {:?}",
                 f.curve.corners
@@ -260,4 +264,5 @@ fn fitting_clears_every_grazing_corner_of_the_shipped_scenarios() {
         }
     }
     assert!(grazing >= 4, "only {grazing} grazing corners");
+    assert!(starts >= 1, "no start turn grazed ({grazing} corners did)");
 }

@@ -367,10 +367,13 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                 c.acceptance_radius_m.iter().copied().fold(0.0, f64::max)
             );
             for m in &c.moved_corners {
-                t += &format!(
-                    "  corner {} moved {:.4} m: {}\n",
-                    m.index, m.distance_m, m.reason
-                );
+                // Millimetres and below in µm (a move of 33 µm is not 0).
+                let by = if m.distance_m >= 1e-3 {
+                    format!("{:.4} m", m.distance_m)
+                } else {
+                    format!("{:.1} µm", m.distance_m * 1e6)
+                };
+                t += &format!("  corner {} moved {by}: {}\n", m.index, m.reason);
             }
             for k in &c.kept_corners {
                 t += &format!(

@@ -15,6 +15,11 @@
 //! and the curve through it keeps strictly fewer corners, none it did not
 //! keep before, and takes no arc beyond the turn rates unless the curve
 //! already had one as far. Deterministic; no random choice.
+//!
+//! The start's own turn (an arc of R_min from the start's heading, then a
+//! line to the first waypoint it reaches) is fitted the same way: when it is
+//! kept because its arc or line comes too close, the first few waypoints
+//! after the start are tried in turn, each moved as a corner would be.
 
 use kinoplan_fixedwing::curve::{Curve, CurveSettings, Kept, fillet};
 use kinoplan_fixedwing::{Scenario, Vec3, validate};
@@ -46,6 +51,9 @@ impl Default for FitSettings {
 pub struct Moved {
     /// Its index in the path.
     pub index: usize,
+    /// The corner the move lets the curve fly: `index` itself, or 0 when
+    /// the move is for the start's turn.
+    pub corner: usize,
     /// How far it moved, m.
     pub distance: f64,
     /// The clearance its fillet would have had before, m.
@@ -65,11 +73,11 @@ pub struct Fitted {
     pub moved: Vec<Moved>,
 }
 
-/// The interior corners `c` keeps because a fillet would come too close,
-/// with that clearance and the obstacle.
+/// The corners `c` keeps because a fillet (or the start's turn, corner 0)
+/// would come too close, with that clearance and the obstacle.
 fn kept_for_clearance(c: &Curve, n: usize) -> Vec<(usize, f64, Option<ObstacleId>)> {
     c.kept()
-        .filter(|k| k.index > 0 && k.index + 1 < n)
+        .filter(|k| k.index + 1 < n && n >= 3)
         .filter_map(|k| match k.kept {
             Some(Kept::Clearance {
                 clearance,
@@ -122,6 +130,10 @@ fn directions(
     out
 }
 
+/// The start's turn is fitted by moving one of this many waypoints after
+/// the start (the first it can reach lies within R_min of it: a few steps).
+pub const START_WAYPOINTS: usize = 4;
+
 /// Move the corners of the flyable `path` whose fillets would pass inside
 /// an obstacle's safety radius, as the module documentation says. `path`
 /// must be flyable (`validate` finds no violation); the result is, and its
@@ -135,12 +147,26 @@ pub fn fit_fillets(scenario: &Scenario, path: &[Vec3], settings: &FitSettings) -
     loop {
         let kept = kept_for_clearance(&curve, path.len());
         let mut progress = false;
-        for (i, clearance, obstacle) in kept {
+        for (corner, clearance, obstacle) in kept {
             let before: Vec<usize> = curve.kept().map(|k| k.index).collect();
-            if !before.contains(&i) {
+            if !before.contains(&corner) {
                 continue; // fixed by an earlier move in this pass
             }
-            'directions: for direction in directions(scenario, &path, i, obstacle) {
+            // The waypoint to move: the corner itself, or for the start's
+            // turn each of the first few after it.
+            let movable = if corner == 0 {
+                1..=START_WAYPOINTS.min(path.len() - 2)
+            } else {
+                corner..=corner
+            };
+            let tries: Vec<(usize, Vec3)> = movable
+                .flat_map(|i| {
+                    directions(scenario, &path, i, obstacle)
+                        .into_iter()
+                        .map(move |d| (i, d))
+                })
+                .collect();
+            'directions: for (i, direction) in tries {
                 let mut shift = (safety - clearance).max(1e-6) * 1.25;
                 for _ in 0..settings.tries {
                     if shift > settings.max_shift {
@@ -153,15 +179,18 @@ pub fn fit_fillets(scenario: &Scenario, path: &[Vec3], settings: &FitSettings) -
                         let after: Vec<usize> = c.kept().map(|k| k.index).collect();
                         // Fewer kept corners, none new, and no arc pushed
                         // beyond the turn rates (a sharper corner's longer
-                        // tangents can squeeze its neighbours' radii).
-                        let rates =
-                            c.max_turn_rate_ratio() <= curve.max_turn_rate_ratio().max(1.0) + 1e-12;
+                        // tangents can squeeze its neighbours' radii): the
+                        // curve's own test (the start's arc is found to
+                        // 1e-9 of its radius), or no worse than before.
+                        let rates = c.rates_ok()
+                            || c.max_turn_rate_ratio() <= curve.max_turn_rate_ratio() + 1e-12;
                         if after.len() < before.len()
                             && after.iter().all(|k| before.contains(k))
                             && rates
                         {
                             moved.push(Moved {
                                 index: i,
+                                corner,
                                 distance: shift,
                                 clearance_before: clearance,
                                 obstacle,
@@ -244,7 +273,7 @@ mod tests {
         assert_eq!(f.curve.kept().count(), 0, "{:?}", f.curve.corners);
         assert!(f.curve.min_clearance >= s.vehicle.safety_radius);
         assert_eq!(f.moved.len(), 1);
-        assert_eq!(f.moved[0].index, 1);
+        assert_eq!((f.moved[0].index, f.moved[0].corner), (1, 1));
         assert!(f.moved[0].distance < 1.0, "moved {} m", f.moved[0].distance);
         assert!(((f.path[1] - corner).norm() - f.moved[0].distance).abs() < 1e-9);
     }
