@@ -131,7 +131,8 @@ fn directions(
 }
 
 /// The start's turn is fitted by moving one of this many waypoints after
-/// the start (the first it can reach lies within R_min of it: a few steps).
+/// the start (the turn passes those inside its R_min circle and reaches a
+/// line to one a few steps on).
 pub const START_WAYPOINTS: usize = 4;
 
 /// Move the corners of the flyable `path` whose fillets would pass inside
