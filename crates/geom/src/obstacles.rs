@@ -372,6 +372,56 @@ impl ObstacleSet {
         self.segment_is_clear_except(a, b, margin, None)
     }
 
+    /// Do the walls (if any) keep `margin` from the segment?
+    #[inline]
+    fn walls_clear(&self, a: &Vec3, b: &Vec3, margin: f64) -> bool {
+        self.walls
+            .as_ref()
+            .is_none_or(|w| w.segment_distance(a, b) >= margin)
+    }
+
+    /// Into `out` (cleared first, in no particular order), the indices of
+    /// the shapes a segment lying in the ball of `radius` around `center`
+    /// may come within `margin` of: every shape whose bounding box is that
+    /// close to the ball's bounding box (a superset, padded by 1e-9 of the
+    /// scale of the coordinates and distances, so that neither rounding nor
+    /// a segment ending on the sphere, to an ulp, can leave one out). With
+    /// [`Self::segment_is_clear_among`]: the exact test of many short
+    /// segments from one point (FPP's candidate steps from a node) against
+    /// the few shapes near it instead of the whole set.
+    pub fn near_ball(&self, center: &Vec3, radius: f64, margin: f64, out: &mut Vec<usize>) {
+        out.clear();
+        let pad = 1e-9 * (1.0 + center.amax() + radius.abs() + margin.abs());
+        let r = radius.abs() + pad;
+        let ball = Aabb::new(center.add_scalar(-r), center.add_scalar(r));
+        self.bvh.any_within(
+            &ball,
+            |i, _| {
+                out.push(i);
+                false
+            },
+            margin + pad,
+        );
+    }
+
+    /// [`Self::segment_is_clear`], testing the walls and the shapes `among`
+    /// only: the same answer for a segment inside the ball (and with the
+    /// margin) that [`Self::near_ball`] gave `among` for, as every other
+    /// shape is farther than the margin from that ball.
+    pub fn segment_is_clear_among(&self, a: &Vec3, b: &Vec3, margin: f64, among: &[usize]) -> bool {
+        if !self.walls_clear(a, b, margin) {
+            return false;
+        }
+        match &self.spheres {
+            Some(spheres) => !among
+                .iter()
+                .any(|&i| spheres[i].segment_within(a, b, margin)),
+            None => !among
+                .iter()
+                .any(|&i| self.shapes[i].segment_within(a, b, margin)),
+        }
+    }
+
     /// As [`Self::segment_is_clear`], ignoring the shape with index `except`.
     pub fn segment_is_clear_except(
         &self,
@@ -380,9 +430,7 @@ impl ObstacleSet {
         margin: f64,
         except: Option<usize>,
     ) -> bool {
-        if let Some(w) = &self.walls
-            && w.segment_distance(a, b) < margin
-        {
+        if !self.walls_clear(a, b, margin) {
             return false;
         }
         if let Some(spheres) = &self.spheres {

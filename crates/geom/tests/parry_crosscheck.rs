@@ -394,6 +394,42 @@ proptest! {
         }
     }
 
+    /// The shapes `near_ball` keeps are all a segment inside the ball can
+    /// come within the margin of: the test among them gives the full set's
+    /// answer, for sets of spheres (flat and through the BVH) and of mixed
+    /// shapes, with and without walls, for segments ending anywhere in the
+    /// ball and on its sphere.
+    #[test]
+    fn segments_in_a_ball_need_only_the_shapes_near_it(
+        items in prop::collection::vec((0..4u8, v3(20.0), v3(6.0), 0.2..3.0f64), 1..60),
+        spheres_only in any::<bool>(), walls in any::<bool>(),
+        center in v3(22.0), radius in 0.1..12.0f64, margin in -1.0..4.0f64,
+        ends in prop::collection::vec((v3(1.0), 0.0..1.0f64, v3(1.0), 0.0..1.0f64, any::<bool>()), 1..24),
+    ) {
+        let shapes: Vec<Shape> = items.iter().map(|(k, c, e, r)| match (spheres_only, k) {
+            (true, _) | (_, 0) => Shape::Sphere(Sphere { center: *c, radius: *r }),
+            (_, 1) => Shape::Capsule(Capsule { a: *c, b: c + e, radius: *r }),
+            (_, 2) => Shape::Cylinder(Cylinder { a: *c, b: c + e.add_scalar(0.5), radius: *r }),
+            _ => Shape::Aabb(Aabb::new(*c, c + e.abs().add_scalar(0.1))),
+        }).collect();
+        let walls = walls.then_some(kinoplan_geom::WorkspaceBox { min: Vec3::repeat(-30.0), max: Vec3::repeat(30.0) });
+        let set = ObstacleSet::new(shapes, walls);
+        let mut near = Vec::new();
+        set.near_ball(&center, radius, margin, &mut near);
+        for (u, s, w, t, on_sphere) in ends {
+            let (Some(u), Some(w)) = (u.try_normalize(1e-9), w.try_normalize(1e-9)) else { continue };
+            // One end at the center (FPP's node) or inside; the other inside
+            // or on the sphere.
+            let a = center + u * (radius * s * s);
+            let b = center + w * (radius * if on_sphere { 1.0 } else { t });
+            prop_assert_eq!(
+                set.segment_is_clear_among(&a, &b, margin, &near),
+                set.segment_is_clear(&a, &b, margin),
+                "near {:?}", near
+            );
+        }
+    }
+
     #[test]
     fn obstacle_set_matches_brute_force(
         spheres in prop::collection::vec((v3(50.0), 0.5..8.0f64), 1..200),

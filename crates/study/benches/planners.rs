@@ -99,9 +99,43 @@ fn growth(c: &mut Criterion) {
     g.finish();
 }
 
+/// FPP on the first 20 dense-field stress scenarios that it solves within
+/// 20 000 nodes (60–250 spheres in a small field, `cargo xtask stress`'s
+/// third family: the paper-like fields), seed 1, one scenario per
+/// iteration in turn.
+fn dense_fields(c: &mut Criterion) {
+    use kinoplan_study::stress::{Family, scenario};
+    let fields: Vec<_> = (0..)
+        .map(scenario)
+        .filter(|(f, _)| *f == Family::DenseField)
+        .map(|(_, file)| {
+            let mut set = file.fpp.settings(&file.scenario.vehicle);
+            set.max_nodes = 20_000;
+            (file.scenario, set)
+        })
+        .filter(|(s, set)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            fpp::solve(s, set, &mut rng, &Termination::none()).is_ok()
+        })
+        .take(20)
+        .collect();
+    let mut g = c.benchmark_group("dense_field");
+    let mut k = 0usize;
+    g.bench_function("fpp", |b| {
+        b.iter(|| {
+            k = (k + 1) % fields.len();
+            let (s, set) = &fields[k];
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            fpp::solve(black_box(s), set, &mut rng, &Termination::none()).map(|r| r.cost)
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(benches, bench);
 criterion_group!(growth_benches, growth);
-criterion_main!(benches, growth_benches, arm_benches);
+criterion_group!(dense_benches, dense_fields);
+criterion_main!(benches, growth_benches, dense_benches, arm_benches);
 
 mod arm {
     use super::*;

@@ -519,6 +519,9 @@ pub fn solve<R: Rng + ?Sized>(
     let mut open: BinaryHeap<OpenNode> = BinaryHeap::new();
     let mut dups = Duplicates::new(settings.merge);
     let mut scratch = Scratch::default();
+    // The obstacles near the node being expanded (it is often expanded
+    // several times in a row), for its candidates' segment tests.
+    let mut near: (Option<u32>, Vec<usize>) = (None, Vec::new());
 
     let finish = |nodes: &[Node], last: u32, stats: PlanStats| {
         let mut path: Vec<Vec3> = to_root(last as usize, |k| nodes[k].parent.map(|p| p as usize))
@@ -546,6 +549,8 @@ pub fn solve<R: Rng + ?Sized>(
         // Algorithm 3: the first node at the start, with the initial heading.
         nodes.clear();
         open.clear();
+        // Node indices start again: the cached neighbourhood is not theirs.
+        near.0 = None;
         // Beyond the paper: a finer merge grid on some later restarts, each
         // such attempt bounded by the nodes of all attempts before it.
         let scale = refine_scale(settings, stats.restarts);
@@ -617,9 +622,13 @@ pub fn solve<R: Rng + ?Sized>(
             stats.iterations += 1;
             let parent = &mut nodes[best as usize];
             let from = parent.pos;
+            if near.0 != Some(best) {
+                space.near_step(&from, &mut near.1);
+                near.0 = Some(best);
+            }
             let mut next = None;
             while let Some(c) = parent.candidates.pop() {
-                if space.segment_is_clear(&from, &c) {
+                if space.step_is_clear_among(&from, &c, &near.1) {
                     next = Some(c);
                     break;
                 }

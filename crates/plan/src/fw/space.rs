@@ -120,6 +120,26 @@ impl<'a> FwSpace<'a> {
             .segment_is_clear(a, b, self.s.vehicle.safety_radius)
     }
 
+    /// Into `near` (cleared first), the obstacles a motion of one step (at
+    /// most r_s) from `p` may come near: with
+    /// [`Self::step_is_clear_among`], the segment test of many candidate
+    /// steps from one node against the few obstacles near it.
+    pub fn near_step(&self, p: &Vec3, near: &mut Vec<usize>) {
+        let v = &self.s.vehicle;
+        self.s
+            .obstacles()
+            .near_ball(p, v.step(), v.safety_radius, near);
+    }
+
+    /// [`Self::segment_is_clear`] for a step `a → b` (|b − a| ≤ r_s, to
+    /// rounding) with `near` from [`Self::near_step`] at `a`: the same
+    /// answer, testing only the obstacles near `a`.
+    pub fn step_is_clear_among(&self, a: &Vec3, b: &Vec3, near: &[usize]) -> bool {
+        self.s
+            .obstacles()
+            .segment_is_clear_among(a, b, self.s.vehicle.safety_radius, near)
+    }
+
     /// Is the turn from direction `from` into direction `to` admissible?
     ///
     /// The same answer as [`Vehicle::turn_is_admissible`] (the validator's
