@@ -50,8 +50,9 @@ fn plan(dir: &Path) -> (PathBuf, Vec<Vec3>) {
     (doc, w.into_iter().map(Vec3::from).collect())
 }
 
-fn export(doc: &Path, format: &str) -> String {
-    ok(planfw(&[
+/// `planfw export` of `doc` in scenario 1 as `format`, as it ran.
+fn export_output(doc: &Path, format: &str) -> Output {
+    planfw(&[
         "export",
         "--config",
         "configs/scenario1.toml",
@@ -59,7 +60,11 @@ fn export(doc: &Path, format: &str) -> String {
         doc.to_str().unwrap(),
         "--format",
         format,
-    ]))
+    ])
+}
+
+fn export(doc: &Path, format: &str) -> String {
+    ok(export_output(doc, format))
 }
 
 fn scratch(tag: &str) -> PathBuf {
@@ -324,6 +329,28 @@ fn geodetic_formats_need_an_origin_and_a_flyable_path() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// `planfw plan --config configs/scenario1.toml <args> --curve` into a
+/// scratch directory named after `tag`, its document checked by `planfw
+/// check`: the document's path, the summary and the document.
+fn curve_plan(tag: &str, args: &[&str]) -> (PathBuf, String, Value) {
+    let dir = scratch(tag);
+    let doc = dir.join("plan.json");
+    let path = doc.to_str().unwrap();
+    let mut plan = vec!["plan", "--config", "configs/scenario1.toml"];
+    plan.extend_from_slice(args);
+    plan.extend_from_slice(&["--curve", "--output", path]);
+    let summary = ok(planfw(&plan));
+    ok(planfw(&[
+        "check",
+        "--config",
+        "configs/scenario1.toml",
+        "--path",
+        path,
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    (doc, summary, v)
+}
+
 /// `planfw plan --thin --curve`: the thinned waypoints pass `planfw check`;
 /// the document's curve, rebuilt here from its arcs' centre, start, normal
 /// and sweep alone, is continuous in position and direction from the start's
@@ -333,27 +360,8 @@ fn geodetic_formats_need_an_origin_and_a_flyable_path() {
 /// curve is spaced as asked.
 #[test]
 fn thinned_plan_and_its_flyable_curve() {
-    let dir = scratch("curve");
-    let doc = dir.join("plan.json");
-    let summary = ok(planfw(&[
-        "plan",
-        "--config",
-        "configs/scenario1.toml",
-        "--thin",
-        "2",
-        "--curve",
-        "--output",
-        doc.to_str().unwrap(),
-    ]));
+    let (doc, summary, v) = curve_plan("curve", &["--thin", "2"]);
     assert!(summary.contains("thinning (≤ 2 m): "), "{summary}");
-    ok(planfw(&[
-        "check",
-        "--config",
-        "configs/scenario1.toml",
-        "--path",
-        doc.to_str().unwrap(),
-    ]));
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
     let n = v["waypoints"].as_array().unwrap().len();
     let thin = &v["thin"];
     assert!(n < thin["waypoints_before"].as_u64().unwrap() as usize);
@@ -559,34 +567,13 @@ fn geojson_and_kml_parse_with_their_crates() {
 /// document checks, and the mission export has nothing to warn of.
 #[test]
 fn a_start_turn_that_grazes_is_fitted_too() {
-    let dir = scratch("start-turn");
-    let doc = dir.join("plan.json");
-    let summary = ok(planfw(&[
-        "plan",
-        "--config",
-        "configs/scenario1.toml",
-        "--seed",
-        "11",
-        "--simplify",
-        "--thin",
-        "2",
-        "--curve",
-        "--output",
-        doc.to_str().unwrap(),
-    ]));
+    let (doc, summary, v) =
+        curve_plan("start-turn", &["--seed", "11", "--simplify", "--thin", "2"]);
     assert!(summary.contains("0 corners kept"), "{summary}");
     assert!(
         summary.contains("the start's turn would have passed"),
         "{summary}"
     );
-    ok(planfw(&[
-        "check",
-        "--config",
-        "configs/scenario1.toml",
-        "--path",
-        doc.to_str().unwrap(),
-    ]));
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
     let c = &v["curve"];
     assert!(c["kept_corners"].as_array().unwrap().is_empty(), "{c}");
     let moved = c["moved_corners"].as_array().unwrap();
@@ -604,15 +591,7 @@ fn a_start_turn_that_grazes_is_fitted_too() {
     assert!(m["index"].as_u64().unwrap() >= 1, "{m}");
     assert!(m["distance_m"].as_f64().unwrap() < 0.5, "{m}");
     assert!(m["clearance_before_m"].as_f64().unwrap() < 10.0, "{m}");
-    let o = planfw(&[
-        "export",
-        "--config",
-        "configs/scenario1.toml",
-        "--path",
-        doc.to_str().unwrap(),
-        "--format",
-        "mavlink-wpl",
-    ]);
+    let o = export_output(&doc, "mavlink-wpl");
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("warning"), "{err}");
