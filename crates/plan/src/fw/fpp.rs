@@ -623,12 +623,12 @@ pub fn solve<R: Rng + ?Sized>(
             let parent = &mut nodes[best as usize];
             let from = parent.pos;
             if near.0 != Some(best) {
-                space.near_step(&from, &mut near.1);
+                space.near(&from, s.vehicle.step(), &mut near.1);
                 near.0 = Some(best);
             }
             let mut next = None;
             while let Some(c) = parent.candidates.pop() {
-                if space.step_is_clear_among(&from, &c, &near.1) {
+                if space.segment_is_clear_among(&from, &c, &near.1) {
                     next = Some(c);
                     break;
                 }

@@ -120,21 +120,23 @@ impl<'a> FwSpace<'a> {
             .segment_is_clear(a, b, self.s.vehicle.safety_radius)
     }
 
-    /// Into `near` (cleared first), the obstacles a motion of one step (at
-    /// most r_s) from `p` may come near: with
-    /// [`Self::step_is_clear_among`], the segment test of many candidate
-    /// steps from one node against the few obstacles near it.
-    pub fn near_step(&self, p: &Vec3, near: &mut Vec<usize>) {
-        let v = &self.s.vehicle;
+    /// Into `near` (cleared first), the obstacles a segment lying in the
+    /// ball of `radius` around `p` may come within the safety radius of
+    /// (`ObstacleSet::near_ball`): with [`Self::segment_is_clear_among`],
+    /// the tests of many segments near one point (FPP's candidate steps
+    /// from a node) against the few obstacles near it. (RRT*'s motions to
+    /// and from a new node gain nothing from it: most new positions are
+    /// rejected by their first test, and the rest have few neighbours.)
+    pub fn near(&self, p: &Vec3, radius: f64, near: &mut Vec<usize>) {
         self.s
             .obstacles()
-            .near_ball(p, v.step(), v.safety_radius, near);
+            .near_ball(p, radius, self.s.vehicle.safety_radius, near);
     }
 
-    /// [`Self::segment_is_clear`] for a step `a → b` (|b − a| ≤ r_s, to
-    /// rounding) with `near` from [`Self::near_step`] at `a`: the same
-    /// answer, testing only the obstacles near `a`.
-    pub fn step_is_clear_among(&self, a: &Vec3, b: &Vec3, near: &[usize]) -> bool {
+    /// [`Self::segment_is_clear`] for a segment inside the ball (to
+    /// rounding) that [`Self::near`] gave `near` for: the same answer,
+    /// testing only the obstacles near it.
+    pub fn segment_is_clear_among(&self, a: &Vec3, b: &Vec3, near: &[usize]) -> bool {
         self.s
             .obstacles()
             .segment_is_clear_among(a, b, self.s.vehicle.safety_radius, near)
