@@ -23,7 +23,13 @@
 //!   nearest candidate, exactly as if the unsafe ones had been filtered first
 //!   (same nodes, same random stream), at a fraction of the cost;
 //! * pitch draws are clipped to the climb bound `max_climb` where one is set
-//!   (the paper has none), and to ±85° otherwise so that yaw stays defined.
+//!   (the paper has none), and to ±85° otherwise so that yaw stays defined;
+//! * a node's candidate steps (each r_s long) are tested against the
+//!   obstacles that can come within the safety radius of the ball of r_s
+//!   around it ([`FwSpace::near`], found once per node expanded): the same
+//!   exact test, on the few shapes that can matter;
+//! * the candidates are sorted by integer keys with the order of a stable
+//!   `total_cmp` sort (ties in draw order), as the paper's list is kept.
 //!
 //! One optional improvement, [`Merge`]: a node within a small distance *and*
 //! heading of an existing node is treated as that node (a duplicate), which
