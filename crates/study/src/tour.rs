@@ -280,41 +280,38 @@ pub fn plan_tour(
     let pairs: Vec<(usize, usize)> = (1..=n)
         .flat_map(|a| (a + 1..=n).map(move |b| (a, b)))
         .collect();
-    let mut direct = crate::jobs::map_in_order(&pairs, threads, |&(a, b)| {
+    let direct = crate::jobs::map_in_order(&pairs, threads, |&(a, b)| {
         let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
         let pb = cuts[b - 1].approach.pre_cut();
         plan(&cuts[a - 1].approach.pre_cut(), &[pb], ia, ib).map(|path| {
             let time = time_path(&transit_space, &path, 0.0).out;
             (path, time)
         })
-    })
-    .into_iter();
+    });
     let mut via_home = 0;
-    for a in 1..=n {
-        for b in a + 1..=n {
-            let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
-            planned += 1;
-            let through = || {
-                let mut path = legs[a][0].as_ref().expect("planned").path.clone();
-                path.extend(legs[0][b].as_ref().expect("planned").path.iter().skip(1));
-                path
-            };
-            let home_time = cost_of(&legs, a, 0) + cost_of(&legs, 0, b);
-            // The direct motion when RRT-Connect finds one no slower than
-            // going through home (so the tour is never slower than the
-            // paper's one-by-one way).
-            let (path, through_home) = match direct.next().expect("every pair planned") {
-                Ok((path, time)) if time <= home_time => (path, false),
-                _ => {
-                    via_home += 1;
-                    (through(), true)
-                }
-            };
-            let mut back = path.clone();
-            back.reverse();
-            legs[b][a] = Some(transit(Some(ib), Some(ia), back, through_home));
-            legs[a][b] = Some(transit(Some(ia), Some(ib), path, through_home));
-        }
+    for (&(a, b), planned_pair) in pairs.iter().zip(direct) {
+        let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
+        planned += 1;
+        let through = || {
+            let mut path = legs[a][0].as_ref().expect("planned").path.clone();
+            path.extend(legs[0][b].as_ref().expect("planned").path.iter().skip(1));
+            path
+        };
+        let home_time = cost_of(&legs, a, 0) + cost_of(&legs, 0, b);
+        // The direct motion when RRT-Connect finds one no slower than going
+        // through home (so the tour is never slower than the paper's
+        // one-by-one way).
+        let (path, through_home) = match planned_pair {
+            Ok((path, time)) if time <= home_time => (path, false),
+            _ => {
+                via_home += 1;
+                (through(), true)
+            }
+        };
+        let mut back = path.clone();
+        back.reverse();
+        legs[b][a] = Some(transit(Some(ib), Some(ia), back, through_home));
+        legs[a][b] = Some(transit(Some(ia), Some(ib), path, through_home));
     }
     let cost = |a: usize, b: usize| cost_of(&legs, a, b);
     let home_cost: Vec<f64> = (1..=n).map(|k| cost(0, k)).collect();
