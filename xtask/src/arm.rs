@@ -14,6 +14,7 @@ use anyhow::Result;
 use indicatif::ProgressBar;
 use kinoplan_cli::text::{blockers, unreachable_reason};
 use kinoplan_study::cut::{Feasibility, PoseMode};
+use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::paper::{Table4, table4};
@@ -23,7 +24,6 @@ use kinoplan_study::prune::{
 use kinoplan_study::stats::{mean, median, std_dev};
 use kinoplan_study::verify::check_cut;
 use kinoplan_ur5::Robot;
-use rayon::prelude::*;
 
 use crate::plots::histograms;
 use crate::stats::{cell, csv_num};
@@ -85,26 +85,27 @@ impl Accessibility {
     }
 }
 
-/// Choose every branch's pose (in the current pool).
-pub fn accessibility(scene: &Orchard, robot: &Robot, options: &StudyOptions) -> Accessibility {
+/// Choose every branch's pose, on `threads` threads.
+pub fn accessibility(
+    scene: &Orchard,
+    robot: &Robot,
+    options: &StudyOptions,
+    threads: usize,
+) -> Accessibility {
     let ideal = StudyOptions {
         pose: PoseMode::Ideal,
         ..options.clone()
     };
-    let branches = scene
-        .branches
-        .par_iter()
-        .map(|b| {
-            (
-                prepare_branch(scene, robot, b.id, &ideal),
-                prepare_branch(scene, robot, b.id, options),
-            )
-        })
-        .collect();
+    let branches = map_in_order(&scene.branches, threads, |b| {
+        (
+            prepare_branch(scene, robot, b.id, &ideal),
+            prepare_branch(scene, robot, b.id, options),
+        )
+    });
     Accessibility { branches }
 }
 
-/// Run every branch of the scene with seeds 1..=runs, in the current pool
+/// Run every branch of the scene with seeds 1..=runs, on `threads` threads
 /// (an unreachable branch costs nothing more, whatever the seed).
 pub fn study(
     scene: &Orchard,
@@ -112,6 +113,7 @@ pub fn study(
     access: &Accessibility,
     options: &StudyOptions,
     runs: u64,
+    threads: usize,
     progress: &ProgressBar,
 ) -> Vec<ArmRun> {
     let jobs: Vec<(&PreparedBranch, u64)> = access
@@ -119,19 +121,17 @@ pub fn study(
         .iter()
         .flat_map(|(_, searched)| (1..=runs).map(move |s| (searched, s)))
         .collect();
-    jobs.par_iter()
-        .map(|&(prepared, seed)| {
-            let study = run_trials(scene, robot, prepared, &Method::ALL, 1, seed, options);
-            let (rechecked, recheck_failures) = recheck(scene, robot, &study);
-            progress.inc(1);
-            ArmRun {
-                study,
-                seed,
-                rechecked,
-                recheck_failures,
-            }
-        })
-        .collect()
+    map_in_order(&jobs, threads, |&(prepared, seed)| {
+        let study = run_trials(scene, robot, prepared, &Method::ALL, 1, seed, options);
+        let (rechecked, recheck_failures) = recheck(scene, robot, &study);
+        progress.inc(1);
+        ArmRun {
+            study,
+            seed,
+            rechecked,
+            recheck_failures,
+        }
+    })
 }
 
 /// The accessibility table: per branch, the ideal pose (feasible, or what

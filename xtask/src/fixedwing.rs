@@ -12,8 +12,8 @@ use anyhow::Result;
 use indicatif::ProgressBar;
 use kinoplan_fixedwing::validate;
 use kinoplan_study::fw::{FwPlanner, FwScenario, run};
+use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::{mean, median, variance};
-use rayon::prelude::*;
 
 use crate::plots::histograms;
 use crate::stats::{cell, csv_num};
@@ -108,12 +108,13 @@ fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
     row
 }
 
-/// Run every (scenario, planner, seed 1..=runs) in the current rayon pool.
+/// Run every (scenario, planner, seed 1..=runs) on `threads` threads.
 /// Rows come back sorted by scenario order, planner order, then seed.
 pub fn study(
     scenarios: &[FwScenario],
     planners: &[FwPlanner],
     runs: u64,
+    threads: usize,
     progress: &ProgressBar,
 ) -> Vec<FwRow> {
     let jobs: Vec<(usize, FwPlanner, u64)> = (0..scenarios.len())
@@ -123,13 +124,11 @@ pub fn study(
                 .flat_map(move |&p| (1..=runs).map(move |seed| (i, p, seed)))
         })
         .collect();
-    jobs.par_iter()
-        .map(|&(i, p, seed)| {
-            let row = one(&scenarios[i], p, seed);
-            progress.inc(1);
-            row
-        })
-        .collect()
+    map_in_order(&jobs, threads, |&(i, p, seed)| {
+        let row = one(&scenarios[i], p, seed);
+        progress.inc(1);
+        row
+    })
 }
 
 /// The rows as CSV lines (no header).

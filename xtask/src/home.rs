@@ -5,10 +5,10 @@ use anyhow::Result;
 use kinoplan_study::home::{
     HomeCandidate, HomeCriteria, HomeGrid, assess, rounded_degrees, search,
 };
+use kinoplan_study::jobs::{map_in_order, threads};
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::{Method, StudyOptions, study_branch};
 use kinoplan_ur5::{IkBranch, Robot};
-use rayon::prelude::*;
 
 const TRIALS: usize = 4;
 
@@ -78,56 +78,53 @@ pub fn home(top: usize) -> Result<()> {
         .collect();
     // Per IK branch: its row, whether the RRT reached all three cuts every
     // time, and the sum of the mean smoothed lengths to 2 and 6 (mm).
-    let rows: Vec<(IkBranch, String, bool, f64)> = best
-        .par_iter()
-        .map(|(b, c)| {
-            let options = StudyOptions {
-                home: ("candidate".into(), c.q),
-                ..StudyOptions::defaults(&scene, &robot)
-            };
-            let mut rrt = Vec::new();
-            let mut smooth = Vec::new();
-            let mut all_reached = true;
-            let mut to_2_and_6 = 0.0;
-            for id in [2, 6, 8] {
-                let s = study_branch(
-                    &scene,
-                    &robot,
-                    id,
-                    &[Method::Rrt, Method::Smooth],
-                    TRIALS,
-                    1,
-                    &options,
-                );
-                let ok: Vec<f64> = s
-                    .trials
-                    .iter()
-                    .filter(|t| t[1].success)
-                    .map(|t| t[1].path_length_mm)
-                    .collect();
-                let reached = s.trials.iter().filter(|t| t[0].success).count();
-                all_reached &= reached == TRIALS;
-                rrt.push(format!("{reached}/{TRIALS}"));
-                let mean = ok.iter().sum::<f64>() / ok.len() as f64;
-                if id != 8 {
-                    to_2_and_6 += mean;
-                }
-                smooth.push(if ok.is_empty() {
-                    "—".to_string()
-                } else {
-                    format!("{mean:.0}")
-                });
-            }
-            let row = format!(
-                "| {} | {} {} | {} |",
-                b.label(),
-                line(c),
-                rrt.join(" / "),
-                smooth.join(" / ")
+    let rows: Vec<(IkBranch, String, bool, f64)> = map_in_order(&best, threads(0), |(b, c)| {
+        let options = StudyOptions {
+            home: ("candidate".into(), c.q),
+            ..StudyOptions::defaults(&scene, &robot)
+        };
+        let mut rrt = Vec::new();
+        let mut smooth = Vec::new();
+        let mut all_reached = true;
+        let mut to_2_and_6 = 0.0;
+        for id in [2, 6, 8] {
+            let s = study_branch(
+                &scene,
+                &robot,
+                id,
+                &[Method::Rrt, Method::Smooth],
+                TRIALS,
+                1,
+                &options,
             );
-            (*b, row, all_reached, to_2_and_6)
-        })
-        .collect();
+            let ok: Vec<f64> = s
+                .trials
+                .iter()
+                .filter(|t| t[1].success)
+                .map(|t| t[1].path_length_mm)
+                .collect();
+            let reached = s.trials.iter().filter(|t| t[0].success).count();
+            all_reached &= reached == TRIALS;
+            rrt.push(format!("{reached}/{TRIALS}"));
+            let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+            if id != 8 {
+                to_2_and_6 += mean;
+            }
+            smooth.push(if ok.is_empty() {
+                "—".to_string()
+            } else {
+                format!("{mean:.0}")
+            });
+        }
+        let row = format!(
+            "| {} | {} {} | {} |",
+            b.label(),
+            line(c),
+            rrt.join(" / "),
+            smooth.join(" / ")
+        );
+        (*b, row, all_reached, to_2_and_6)
+    });
     for r in &rows {
         kinoplan_cli::outln!("{}", r.1)?;
     }

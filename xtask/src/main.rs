@@ -57,7 +57,9 @@ enum Cmd {
         /// Fixed-wing planners, comma-separated (fpp, fpp-exact, rrtstar).
         #[arg(long, value_delimiter = ',', default_value = "fpp,rrtstar")]
         planners: Vec<String>,
-        /// Worker threads (default: all cores).
+        /// Worker threads (0 or absent: one per core). The results are the same
+        /// for any number; the measured times are taken while the threads
+        /// share the machine.
         #[arg(long)]
         jobs: Option<usize>,
         /// Output directory.
@@ -90,7 +92,9 @@ enum Cmd {
         /// Index of the first.
         #[arg(long, default_value_t = 0)]
         first: u64,
-        /// Worker threads (default: all cores).
+        /// Worker threads (0 or absent: one per core). The results are the same
+        /// for any number; the measured times are taken while the threads
+        /// share the machine.
         #[arg(long)]
         jobs: Option<usize>,
         /// Override `fpp.resample_closed` (0: FPP as before its restarts
@@ -249,14 +253,7 @@ fn montecarlo(
     if runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if jobs == 0 {
-        bail!("--jobs must be at least 1");
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("starting the worker threads")?;
+    let jobs = kinoplan_study::jobs::threads(jobs.unwrap_or(0));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let command = std::env::args().skip(1).collect::<Vec<_>>().join(" ");
     let mut recheck_failures = 0;
@@ -292,7 +289,7 @@ fn montecarlo(
         let total = scenarios.len() as u64 * planners.len() as u64 * runs;
         let pb = progress(total, "fixed-wing");
         let t = Instant::now();
-        let rows = pool.install(|| fixedwing::study(&scenarios, &planners, runs, &pb));
+        let rows = fixedwing::study(&scenarios, &planners, runs, jobs, &pb);
         pb.finish_and_clear();
         let wall = t.elapsed();
         md += "## Fixed-wing planners (the FPP paper's Tables 1 and 2)\n\n";
@@ -327,7 +324,7 @@ fn montecarlo(
         )?;
         let options = kinoplan_study::prune::StudyOptions::defaults(&scene, &robot);
         let t = Instant::now();
-        let access = pool.install(|| arm::accessibility(&scene, &robot, &options));
+        let access = arm::accessibility(&scene, &robot, &options, jobs);
         let pose_wall = t.elapsed();
         md += &format!(
             "## UR5e pruning: which branches can be cut, and how\n\n\
@@ -352,7 +349,7 @@ fn montecarlo(
         let total = scene.branches.len() as u64 * runs;
         let pb = progress(total, "arm");
         let t = Instant::now();
-        let rows = pool.install(|| arm::study(&scene, &robot, &access, &options, runs, &pb));
+        let rows = arm::study(&scene, &robot, &access, &options, runs, jobs, &pb);
         pb.finish_and_clear();
         let wall = t.elapsed();
         md += "## UR5e pruning (the pruning paper's Table 4, every branch)\n\n";

@@ -10,9 +10,9 @@ use std::fmt::Write as _;
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
 use kinoplan_study::fw::{FwPlanner, run};
+use kinoplan_study::jobs::{map_in_order, threads};
 use kinoplan_study::stats::median;
 use kinoplan_study::stress::{Family, scenario};
-use rayon::prelude::*;
 
 struct Row {
     index: u64,
@@ -53,45 +53,38 @@ impl Overrides {
 /// Run `n` stress scenarios from `first`; print the report, and fail when a
 /// path does not pass the validator.
 pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.unwrap_or(0))
-        .build()?;
     let t0 = std::time::Instant::now();
-    let rows: Vec<Row> = pool.install(|| {
-        (first..first + n)
-            .into_par_iter()
-            .map(|index| {
-                let (family, mut f) = scenario(index);
-                if let Some(k) = over.resample {
-                    f.fpp.resample_closed = k;
-                }
-                if let Some(k) = over.refine {
-                    f.fpp.refine_merge_from = k;
-                }
-                let mut row = Row {
-                    index,
-                    family,
-                    ok: [false; 2],
-                    ms: [f64::NAN; 2],
-                    why: [String::new(), String::new()],
-                };
-                for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
-                    let t = std::time::Instant::now();
-                    match run(&f, planner, over.seed.unwrap_or(1), false) {
-                        Ok(out) => {
-                            let report = validate(&f.scenario, &out.plan.path);
-                            row.ok[k] = report.flyable();
-                            if !report.flyable() {
-                                row.why[k] = format!("NOT FLYABLE: {}", report.violations[0]);
-                            }
-                        }
-                        Err(e) => row.why[k] = e.to_string(),
+    let indices: Vec<u64> = (first..first + n).collect();
+    let rows: Vec<Row> = map_in_order(&indices, threads(jobs.unwrap_or(0)), |&index| {
+        let (family, mut f) = scenario(index);
+        if let Some(k) = over.resample {
+            f.fpp.resample_closed = k;
+        }
+        if let Some(k) = over.refine {
+            f.fpp.refine_merge_from = k;
+        }
+        let mut row = Row {
+            index,
+            family,
+            ok: [false; 2],
+            ms: [f64::NAN; 2],
+            why: [String::new(), String::new()],
+        };
+        for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
+            let t = std::time::Instant::now();
+            match run(&f, planner, over.seed.unwrap_or(1), false) {
+                Ok(out) => {
+                    let report = validate(&f.scenario, &out.plan.path);
+                    row.ok[k] = report.flyable();
+                    if !report.flyable() {
+                        row.why[k] = format!("NOT FLYABLE: {}", report.violations[0]);
                     }
-                    row.ms[k] = t.elapsed().as_secs_f64() * 1e3;
                 }
-                row
-            })
-            .collect()
+                Err(e) => row.why[k] = e.to_string(),
+            }
+            row.ms[k] = t.elapsed().as_secs_f64() * 1e3;
+        }
+        row
     });
     let mut md = format!(
         "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed {}, default budgets; {:.1} s wall.\n\n\
