@@ -204,13 +204,21 @@ pub fn plan_tour(
             )
         })
     };
-    let transit = |from: Option<u32>, to: Option<u32>, path: Vec<Joints>, via_home: bool| Transit {
+    // A transit, timed unless its time is already known.
+    let timed = |from: Option<u32>,
+                 to: Option<u32>,
+                 path: Vec<Joints>,
+                 via_home: bool,
+                 time: Option<f64>| Transit {
         from,
         to,
-        time: time_path(&transit_space, &path, 0.0).out,
+        time: time.unwrap_or_else(|| time_path(&transit_space, &path, 0.0).out),
         length: transit_space.tcp_length(&path),
         path,
         via_home,
+    };
+    let transit = |from: Option<u32>, to: Option<u32>, path: Vec<Joints>, via_home: bool| {
+        timed(from, to, path, via_home, None)
     };
     let mut cuts = Vec::new();
     let mut home_legs = Vec::new();
@@ -301,17 +309,17 @@ pub fn plan_tour(
         // The direct motion when RRT-Connect finds one no slower than going
         // through home (so the tour is never slower than the paper's
         // one-by-one way).
-        let (path, through_home) = match planned_pair {
-            Ok((path, time)) if time <= home_time => (path, false),
+        let (path, through_home, time) = match planned_pair {
+            Ok((path, time)) if time <= home_time => (path, false, Some(time)),
             _ => {
                 via_home += 1;
-                (through(), true)
+                (through(), true, None)
             }
         };
         let mut back = path.clone();
         back.reverse();
         legs[b][a] = Some(transit(Some(ib), Some(ia), back, through_home));
-        legs[a][b] = Some(transit(Some(ia), Some(ib), path, through_home));
+        legs[a][b] = Some(timed(Some(ia), Some(ib), path, through_home, time));
     }
     let cost = |a: usize, b: usize| cost_of(&legs, a, b);
     let home_cost: Vec<f64> = (1..=n).map(|k| cost(0, k)).collect();
