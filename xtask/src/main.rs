@@ -239,6 +239,17 @@ fn progress(total: u64, label: &str) -> ProgressBar {
     pb
 }
 
+/// The threads `--jobs` asks for (absent or 0: one per core), at most
+/// [`kinoplan_study::jobs::MAX_THREADS`].
+pub fn worker_threads(jobs: Option<usize>) -> Result<usize> {
+    kinoplan_study::jobs::threads_at_most_max(jobs.unwrap_or(0)).with_context(|| {
+        format!(
+            "--jobs: at most {} (0: one per core)",
+            kinoplan_study::jobs::MAX_THREADS
+        )
+    })
+}
+
 #[allow(clippy::too_many_arguments)]
 fn montecarlo(
     runs: u64,
@@ -253,7 +264,7 @@ fn montecarlo(
     if runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let jobs = kinoplan_study::jobs::threads(jobs.unwrap_or(0));
+    let jobs = worker_threads(jobs)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let command = std::env::args().skip(1).collect::<Vec<_>>().join(" ");
     let mut recheck_failures = 0;

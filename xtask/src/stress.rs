@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
 use kinoplan_study::fw::{FwPlanner, run};
-use kinoplan_study::jobs::{map_in_order, threads};
+use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::median;
 use kinoplan_study::stress::{Family, scenario};
 
@@ -53,9 +53,10 @@ impl Overrides {
 /// Run `n` stress scenarios from `first`; print the report, and fail when a
 /// path does not pass the validator.
 pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Result<()> {
+    let threads = crate::worker_threads(jobs)?;
     let t0 = std::time::Instant::now();
     let indices: Vec<u64> = (first..first + n).collect();
-    let rows: Vec<Row> = map_in_order(&indices, threads(jobs.unwrap_or(0)), |&index| {
+    let rows: Vec<Row> = map_in_order(&indices, threads, |&index| {
         let (family, mut f) = scenario(index);
         if let Some(k) = over.resample {
             f.fpp.resample_closed = k;

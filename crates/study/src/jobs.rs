@@ -7,6 +7,9 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// The most threads a command's `--jobs` may ask for.
+pub const MAX_THREADS: usize = 1024;
+
 /// The threads to use for `jobs`: `0` means one per core.
 pub fn threads(jobs: usize) -> usize {
     if jobs == 0 {
@@ -14,6 +17,12 @@ pub fn threads(jobs: usize) -> usize {
     } else {
         jobs
     }
+}
+
+/// [`threads`] for a command's `--jobs`, or `None` when it asks for more
+/// than [`MAX_THREADS`].
+pub fn threads_at_most_max(jobs: usize) -> Option<usize> {
+    (jobs <= MAX_THREADS).then(|| threads(jobs))
 }
 
 /// `items.iter().map(f)` on up to `threads` threads (each takes the next

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use kinoplan_cli::armargs::{branch_list, config_path, numbers};
 use kinoplan_cli::armdoc;
@@ -375,15 +375,15 @@ fn ik(
     })
 }
 
-/// The most worker threads `prune --jobs` and `tour --jobs` start.
-const MAX_JOBS: usize = 1024;
-
-/// The threads `--jobs` asks for (0: one per core), at most [`MAX_JOBS`].
+/// The threads `--jobs` asks for (0: one per core), at most
+/// [`jobs::MAX_THREADS`](kinoplan_study::jobs::MAX_THREADS).
 fn worker_threads(jobs: usize) -> Result<usize> {
-    if jobs > MAX_JOBS {
-        bail!("--jobs: at most {MAX_JOBS} (0: one per core)");
-    }
-    Ok(kinoplan_study::jobs::threads(jobs))
+    kinoplan_study::jobs::threads_at_most_max(jobs).with_context(|| {
+        format!(
+            "--jobs: at most {} (0: one per core)",
+            kinoplan_study::jobs::MAX_THREADS
+        )
+    })
 }
 
 #[derive(clap::Args)]
