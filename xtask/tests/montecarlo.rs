@@ -182,3 +182,40 @@ fn arm_study_writes_table_4_for_every_branch() {
             .starts_with("<svg")
     );
 }
+
+/// `--jobs 0` is one thread per core, as for `planarm`: the same runs
+/// again. Above the cap it is a one-line error, exit 2, before any output.
+#[test]
+fn jobs_zero_is_one_per_core_and_too_many_is_refused() {
+    let (one, all) = (out_dir("jobs1"), out_dir("jobs0"));
+    study("1", &one);
+    study("0", &all);
+    let read = |d: &Path| without_timing(&std::fs::read_to_string(d.join("runs.csv")).unwrap());
+    assert_eq!(read(&one), read(&all));
+    let none = out_dir("jobs-too-many");
+    for cmd in [
+        vec![
+            "montecarlo",
+            "--runs",
+            "1",
+            "--suite",
+            "fixedwing",
+            "--jobs",
+            "5000",
+            "--out",
+        ],
+        vec!["stress", "--scenarios", "1", "--jobs", "5000"],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(&cmd)
+            .args(cmd[0].eq("montecarlo").then_some(&none))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("--jobs: at most 1024"), "{err}");
+        assert!(o.stdout.is_empty(), "{cmd:?}");
+    }
+    assert!(!none.exists(), "nothing written");
+}
