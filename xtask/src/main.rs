@@ -242,12 +242,7 @@ fn progress(total: u64, label: &str) -> ProgressBar {
 /// The threads `--jobs` asks for (absent or 0: one per core), at most
 /// [`kinoplan_study::jobs::MAX_THREADS`].
 pub fn worker_threads(jobs: Option<usize>) -> Result<usize> {
-    kinoplan_study::jobs::threads_at_most_max(jobs.unwrap_or(0)).with_context(|| {
-        format!(
-            "--jobs: at most {} (0: one per core)",
-            kinoplan_study::jobs::MAX_THREADS
-        )
-    })
+    kinoplan_study::jobs::checked_threads(jobs.unwrap_or(0)).context("--jobs")
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -19,10 +19,20 @@ pub fn threads(jobs: usize) -> usize {
     }
 }
 
-/// [`threads`] for a command's `--jobs`, or `None` when it asks for more
-/// than [`MAX_THREADS`].
-pub fn threads_at_most_max(jobs: usize) -> Option<usize> {
-    (jobs <= MAX_THREADS).then(|| threads(jobs))
+/// A command asked for more than [`MAX_THREADS`] threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("at most {MAX_THREADS} (0: one per core), not {asked}")]
+pub struct TooManyThreads {
+    /// The number asked for.
+    pub asked: usize,
+}
+
+/// [`threads`] for a command's `--jobs`, at most [`MAX_THREADS`].
+pub fn checked_threads(jobs: usize) -> Result<usize, TooManyThreads> {
+    if jobs > MAX_THREADS {
+        return Err(TooManyThreads { asked: jobs });
+    }
+    Ok(threads(jobs))
 }
 
 /// `items.iter().map(f)` on up to `threads` threads (each takes the next

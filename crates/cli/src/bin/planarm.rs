@@ -376,14 +376,9 @@ fn ik(
 }
 
 /// The threads `--jobs` asks for (0: one per core), at most
-/// [`jobs::MAX_THREADS`](kinoplan_study::jobs::MAX_THREADS).
+/// [`MAX_THREADS`](kinoplan_study::jobs::MAX_THREADS).
 fn worker_threads(jobs: usize) -> Result<usize> {
-    kinoplan_study::jobs::threads_at_most_max(jobs).with_context(|| {
-        format!(
-            "--jobs: at most {} (0: one per core)",
-            kinoplan_study::jobs::MAX_THREADS
-        )
-    })
+    kinoplan_study::jobs::checked_threads(jobs).context("--jobs")
 }
 
 #[derive(clap::Args)]
