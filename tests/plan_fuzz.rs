@@ -12,7 +12,9 @@
 //! loads. Budgets are capped by counts, so each case is bounded and the
 //! test is deterministic.
 
+use kinoplan_fixedwing::curve::{CurveSettings, fillet};
 use kinoplan_fixedwing::validate;
+use kinoplan_plan::fw::fit::{FitSettings, fit_fillets};
 use kinoplan_study::fw::{FwPlanner, FwScenario, run};
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::prune::{Method, StudyOptions, study_branch};
@@ -127,6 +129,22 @@ fn perturbed_scenarios_plan_only_flyable_paths() {
                             short.flyable(),
                             "{planner:?} shortcut: {:?}",
                             short.violations
+                        );
+                        // `planfw plan --simplify --curve`: the fillets
+                        // fitted keep the polyline flyable and keep no
+                        // corner the plain curve did not.
+                        let plain = fillet(&f.scenario, &s.path, &CurveSettings::default());
+                        let fitted = fit_fillets(&f.scenario, &s.path, &FitSettings::default());
+                        let moved = validate(&f.scenario, &fitted.path);
+                        prop_assert!(
+                            moved.flyable(),
+                            "{planner:?} fitted: {:?}",
+                            moved.violations
+                        );
+                        let was: Vec<usize> = plain.kept().map(|k| k.index).collect();
+                        prop_assert!(
+                            fitted.curve.kept().all(|k| was.contains(&k.index)),
+                            "{planner:?}: the fitted curve keeps a new corner"
                         );
                     }
                     found = true;
