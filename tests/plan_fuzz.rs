@@ -17,8 +17,9 @@ use kinoplan_fixedwing::validate;
 use kinoplan_plan::fw::fit::{FitSettings, fit_fillets};
 use kinoplan_study::fw::{FwPlanner, FwScenario, run};
 use kinoplan_study::orchard::Orchard;
-use kinoplan_study::prune::{Method, StudyOptions, study_branch};
-use kinoplan_study::verify::check_cut;
+use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, study_branch};
+use kinoplan_study::tour::plan_tour;
+use kinoplan_study::verify::{check_cut, check_transit};
 use kinoplan_testkit::check_counting;
 use kinoplan_ur5::Robot;
 use proptest::prelude::*;
@@ -206,9 +207,23 @@ fn arm_case(scene: &Orchard, robot: &Robot, branch: u32, seed: u64) -> Result<bo
 #[test]
 fn perturbed_orchards_give_only_paths_that_pass_the_dense_recheck() {
     let robot = Robot::load(&kinoplan_testkit::config("ur5e.toml")).unwrap();
+    let planned = check_counting(file!(), 40, (moves(), 0.0..1.0f64), |(m, pick)| {
+        let Some(scene) = perturbed_orchard(&m) else {
+            return Ok(false);
+        };
+        let ids: Vec<u32> = scene.branches.iter().map(|b| b.id).collect();
+        let branch = ids[((ids.len() as f64 * pick) as usize).min(ids.len() - 1)];
+        arm_case(&scene, &robot, branch, 1)
+    });
+    assert!(planned >= 15, "{planned} perturbed orchards planned");
+}
+
+/// The shipped orchard with `moves` applied to the tree, the cutting pose
+/// and the planner's distances and steps (not the pose search's grid,
+/// whose size sets the cost of a case), its iteration budgets capped; `None`
+/// when it does not load.
+fn perturbed_orchard(moves: &[Move]) -> Option<Orchard> {
     let base = read("orchard.toml");
-    // The tree, the cutting pose and the planner's distances; not the pose
-    // search's grid, whose size sets the cost of a case.
     let lines = numeric_lines(&base, |k| {
         k.ends_with("_mm") && k != "sample_margin_mm"
             || k.ends_with("_deg")
@@ -217,19 +232,59 @@ fn perturbed_orchards_give_only_paths_that_pass_the_dense_recheck() {
                 && !k.starts_with("max_roll")
             || k == "connect_step_rad"
     });
-    let planned = check_counting(file!(), 40, (moves(), 0.0..1.0f64), |(m, pick)| {
-        let text = perturb(&base, &lines, &m, 50.0);
-        let Ok(mut scene) = Orchard::from_toml_str("perturbed.toml", &text) else {
+    let text = perturb(&base, &lines, moves, 50.0);
+    let mut scene = Orchard::from_toml_str("perturbed.toml", &text).ok()?;
+    scene.planner.max_iterations = scene.planner.max_iterations.min(4000);
+    scene.planner.optimize_connect_iterations =
+        scene.planner.optimize_connect_iterations.min(16_000);
+    Some(scene)
+}
+
+/// Tours of four branches of perturbed trees: each leg and the insertion
+/// after it pass the dense re-check, the way home passes the transit
+/// re-check, the legs join home to home through every cut, and the tour is
+/// never slower than cutting one branch at a time.
+#[test]
+fn perturbed_orchards_tour_with_every_leg_rechecked() {
+    let robot = Robot::load(&kinoplan_testkit::config("ur5e.toml")).unwrap();
+    let toured = check_counting(file!(), 10, (moves(), 0usize..12), |(m, first)| {
+        let Some(scene) = perturbed_orchard(&m) else {
             return Ok(false);
         };
-        scene.planner.max_iterations = scene.planner.max_iterations.min(4000);
-        scene.planner.optimize_connect_iterations =
-            scene.planner.optimize_connect_iterations.min(16_000);
-        let ids: Vec<u32> = scene.branches.iter().map(|b| b.id).collect();
-        let branch = ids[((ids.len() as f64 * pick) as usize).min(ids.len() - 1)];
-        arm_case(&scene, &robot, branch, 1)
+        let options = StudyOptions::defaults(&scene, &robot);
+        let prepared: Vec<_> = (0..4)
+            .map(|k| scene.branches[(first + k) % scene.branches.len()].id)
+            .map(|id| prepare_branch(&scene, &robot, id, &options))
+            .collect();
+        let Ok(tour) = plan_tour(&scene, &robot, &prepared, 1, &options, 1) else {
+            return Ok(false);
+        };
+        prop_assert_eq!(tour.legs.len(), tour.cuts.len() + 1);
+        prop_assert_eq!(tour.path.first(), Some(&options.home.1));
+        prop_assert_eq!(tour.path.last(), Some(&options.home.1));
+        for (k, cut) in tour.cuts.iter().enumerate() {
+            let leg = &tour.legs[k];
+            prop_assert_eq!(leg.to, Some(cut.branch));
+            prop_assert_eq!(leg.path.last(), cut.insertion.first());
+            let mut path = leg.path.clone();
+            path.extend(cut.insertion.iter().skip(1));
+            let pre = leg.path.len() - 1;
+            let checked = check_cut(&robot, &scene, cut.branch, &cut.pose.pose, &path, pre, None);
+            prop_assert!(
+                checked.is_ok(),
+                "branch {}: {:?}",
+                cut.branch,
+                checked.err()
+            );
+        }
+        let home = tour.legs.last().expect("the way home");
+        prop_assert_eq!(home.to, None);
+        let checked = check_transit(&robot, &scene, &home.path);
+        prop_assert!(checked.is_ok(), "the way home: {:?}", checked.err());
+        prop_assert!(tour.total_time <= tour.one_by_one_time + 1e-9);
+        Ok(true)
     });
-    assert!(planned >= 15, "{planned} perturbed orchards planned");
+    assert!(toured >= 5, "{toured} perturbed orchards toured");
 }
 
 /// FK∘IK on 20 fixed configurations: every IK solution of a pose reached
