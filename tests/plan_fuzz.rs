@@ -3,14 +3,15 @@
 //! their numbers moved — scaled, shifted or zeroed: obstacle and branch
 //! geometry, start and goal, the vehicle, the cutting pose, link lengths,
 //! capsules and the tool. `tests/fuzz.rs` feeds the loaders malformed text;
-//! here what loads is planned. Nothing may panic, and every path a planner
-//! returns must pass the exact checks every other test uses: the fixed-wing
-//! validator (`validate`: clearance, turn and climb limits on every
-//! segment) and the arm's dense phase-by-phase re-check
-//! (`verify::check_cut`: collisions, the branch only through the jaws'
-//! mouth, the optimiser's clearance). IK must invert FK on every robot that
-//! loads. Budgets are capped by counts, so each case is bounded and the
-//! test is deterministic.
+//! here what loads is planned — by every fixed-wing planner, with
+//! shortcutting and the fitted fillets of `--curve`; by every arm method,
+//! and as tours. Nothing may panic, and every path must pass the exact
+//! checks every other test uses: the fixed-wing validator (`validate`:
+//! clearance, turn and climb limits on every segment) and the arm's dense
+//! re-checks (`verify::check_cut`: collisions, the branch only through the
+//! jaws' mouth, the optimiser's clearance; `verify::check_transit`). IK
+//! must invert FK on every robot that loads. Budgets are capped by counts,
+//! so each case is bounded and the test is deterministic.
 
 use kinoplan_fixedwing::curve::{CurveSettings, fillet};
 use kinoplan_fixedwing::validate;
