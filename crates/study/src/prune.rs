@@ -24,7 +24,7 @@ use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::optimize::{MAX_WAYPOINTS, OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
-use kinoplan_plan::arm::smooth::{densify, node_elimination, shortcut};
+use kinoplan_plan::arm::smooth::{densify, node_elimination_measured, shortcut};
 use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
 use kinoplan_plan::{Budget, PlanError, PlanResult, PlanStats};
@@ -526,7 +526,7 @@ fn run_methods(
         let pre_cut_tcp = robot.tcp_pose(&aim.pre_cut());
         let target = pre_cut_tcp.translation.vector;
         let settings = cfg.rrt(&sp.approach.tcp(&home), &target);
-        let found = rrt::solve(
+        let found = rrt::solve_measured(
             &sp.approach,
             &home,
             &pre_cut_tcp.rotation,
@@ -549,12 +549,12 @@ fn run_methods(
                     }
                 }
             }
-            Ok(r) => {
+            Ok((r, measured)) => {
                 if wants(Method::Rrt) {
-                    out.push(finish(Method::Rrt, r.path.clone(), rrt_ms));
+                    out.push(finish(Method::Rrt, r.path, rrt_ms));
                 }
                 let t = Instant::now();
-                let res = node_elimination(&sp.approach, &r.path, &term);
+                let res = node_elimination_measured(&sp.approach, &measured, &term);
                 let smooth_ms = rrt_ms + t.elapsed().as_secs_f64() * 1e3;
                 match res {
                     Err(e) => {

@@ -6,13 +6,15 @@ mod common;
 use std::cell::Cell;
 
 use common::World;
-use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::optimize;
 use kinoplan_plan::arm::rrt;
-use kinoplan_plan::arm::smooth::{node_elimination, shortcut};
+use kinoplan_plan::arm::smooth::{
+    MeasuredPath, node_elimination, node_elimination_measured, shortcut,
+};
 use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
 use kinoplan_plan::arm::{ArmSpace, lerp};
+use kinoplan_plan::{PlanResult, Termination};
 use kinoplan_testkit::check_counting;
 use kinoplan_ur5::Joints;
 use proptest::prelude::*;
@@ -25,6 +27,17 @@ fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> O
     if connect {
         return w.connect(space, id, seed);
     }
+    rrt_path(w, space, id, seed).map(|(r, _)| r.path)
+}
+
+/// The paper's RRT home → branch `id`'s pre-cut pose, with the path as it
+/// measured it.
+fn rrt_path(
+    w: &World,
+    space: &ArmSpace,
+    id: u32,
+    seed: u64,
+) -> Option<(PlanResult<Joints>, MeasuredPath)> {
     let goals = w.goals(id);
     let pre_cut = w.robot.tcp_pose(&goals[0]);
     let target = pre_cut.translation.vector;
@@ -33,7 +46,7 @@ fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> O
         max_iterations: 3000,
         ..w.scene.planner.rrt(&space.tcp(&w.home), &target)
     };
-    rrt::solve(
+    rrt::solve_measured(
         space,
         &w.home,
         &pre_cut.rotation,
@@ -44,7 +57,6 @@ fn raw_path(w: &World, space: &ArmSpace, id: u32, seed: u64, connect: bool) -> O
         &Termination::none(),
     )
     .ok()
-    .map(|r| r.path)
 }
 
 /// Dense re-check: `ok` holds at states every ≤ 1 mm of arm motion.
@@ -338,6 +350,44 @@ fn simplifiers_never_lengthen_or_collide() {
         },
     );
     assert!(planned >= 16, "only {planned} of {cases} planned");
+}
+
+/// The RRT hands node elimination its path as measuring gives it: every
+/// waypoint's TCP position and every motion's length bit for bit, the
+/// path's cost their sum as `tcp_length` sums them, and node elimination
+/// from those measures the same path as from the bare waypoints.
+#[test]
+fn a_measured_path_is_what_measuring_gives() {
+    let w = World::new();
+    let cases = 12;
+    let planned = check_counting(
+        file!(),
+        cases,
+        (0u64..10_000, prop::sample::select(vec![2u32, 3, 7, 9])),
+        |(seed, id)| {
+            let space = w.space(id);
+            let Some((r, measured)) = rrt_path(&w, &space, id, seed) else {
+                return Ok(false);
+            };
+            prop_assert_eq!(&measured.path, &r.path);
+            let again = MeasuredPath::new(&space, r.path.clone());
+            prop_assert_eq!(&measured, &again);
+            for (k, q) in r.path.windows(2).enumerate() {
+                prop_assert_eq!(measured.lengths[k], space.tcp_edge_length(&q[0], &q[1]));
+            }
+            for (p, q) in measured.tcp.iter().zip(&r.path) {
+                prop_assert_eq!(*p, space.tcp(q));
+            }
+            prop_assert_eq!(r.cost, space.tcp_length(&r.path));
+            let term = Termination::none();
+            prop_assert_eq!(
+                node_elimination_measured(&space, &measured, &term).unwrap(),
+                node_elimination(&space, &r.path, &term).unwrap()
+            );
+            Ok(true)
+        },
+    );
+    assert!(planned >= 8, "only {planned} of {cases} planned");
 }
 
 /// Wherever the optimiser claims success, every interior waypoint keeps

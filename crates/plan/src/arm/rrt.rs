@@ -26,6 +26,7 @@ use kinoplan_ur5::{Joints, Pose};
 use nalgebra::{Rotation3, Translation3, UnitQuaternion};
 use rand::{Rng, RngExt};
 
+use crate::arm::smooth::MeasuredPath;
 use crate::arm::{ArmSpace, Certificate};
 use crate::nn::KdTree;
 use crate::sampling::uniform_in_box;
@@ -99,6 +100,23 @@ pub fn solve<R: Rng + ?Sized>(
     rng: &mut R,
     term: &Termination,
 ) -> Result<PlanResult<Joints>, PlanError> {
+    solve_measured(space, home, cutting, target, goals, settings, rng, term).map(|(r, _)| r)
+}
+
+/// [`solve`], with the path as its cost measured it (each waypoint's TCP
+/// position and each motion's TCP length), for node elimination to go on
+/// from ([`crate::arm::smooth::node_elimination_measured`]).
+#[allow(clippy::too_many_arguments)]
+pub fn solve_measured<R: Rng + ?Sized>(
+    space: &ArmSpace,
+    home: &Joints,
+    cutting: &Rotation3<f64>,
+    target: &Vec3,
+    goals: &[Joints],
+    settings: &RrtSettings,
+    rng: &mut R,
+    term: &Termination,
+) -> Result<(PlanResult<Joints>, MeasuredPath), PlanError> {
     let robot = space.robot;
     let home_cert = space.check_query(home, goals)?;
     let mut nodes = vec![Node {
@@ -222,7 +240,7 @@ fn finish(
     goal: Joints,
     mut stats: PlanStats,
     term: &Termination,
-) -> PlanResult<Joints> {
+) -> (PlanResult<Joints>, MeasuredPath) {
     let mut path: Vec<Joints> = to_root(last, |k| nodes[k].parent)
         .into_iter()
         .rev()
@@ -230,10 +248,12 @@ fn finish(
         .collect();
     path.push(goal);
     stats.nodes = nodes.len();
+    let measured = MeasuredPath::new(space, path);
     stats.elapsed = term.elapsed();
-    PlanResult {
-        cost: space.tcp_length(&path),
-        path,
+    let result = PlanResult {
+        cost: measured.length(),
+        path: measured.path.clone(),
         stats,
-    }
+    };
+    (result, measured)
 }

@@ -19,6 +19,8 @@ use std::collections::HashSet;
 use kinoplan_ur5::Joints;
 use rand::{Rng, RngExt};
 
+use kinoplan_geom::Vec3;
+
 use crate::arm::{ArmSpace, lerp};
 use crate::{PlanError, PlanStats, Termination};
 
@@ -34,15 +36,58 @@ fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError
     }
 }
 
-/// Two cheap rejections of a candidate motion a → b that must be shorter
-/// than `bound` and valid, each implying one of those fails (so a simplifier
-/// that asks first decides the same): a lower bound of its TCP length
-/// already above `bound` ([`ArmSpace::tcp_edge_length_exceeds`]), or its
-/// midpoint invalid (a valid motion has only valid configurations). Most
-/// rejected shortcuts are caught here for about a tenth of the cost of
-/// measuring their length.
-fn rejected_early(space: &ArmSpace, a: &Joints, b: &Joints, bound: f64) -> bool {
-    space.tcp_edge_length_exceeds(a, b, bound) || !space.is_valid(&lerp(a, b, 0.5))
+/// A joint path with what the simplifiers measure of it, each measured
+/// once: `tcp[i]` is [`ArmSpace::tcp`] of `path[i]` and `lengths[i]`
+/// [`ArmSpace::tcp_edge_length`] of the motion `path[i]` → `path[i + 1]`,
+/// m. Forward kinematics is most of what measuring costs, so a planner that
+/// has measured its path hands these on instead of having them measured
+/// again (the same numbers, so the same choices).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasuredPath {
+    /// The waypoints.
+    pub path: Vec<Joints>,
+    /// The TCP position at each waypoint, m.
+    pub tcp: Vec<Vec3>,
+    /// The TCP length of each motion, m (one fewer than the waypoints).
+    pub lengths: Vec<f64>,
+}
+
+impl MeasuredPath {
+    /// `path` measured in `space`: one forward kinematics per waypoint, then
+    /// each motion's length from its ends' positions.
+    pub fn new(space: &ArmSpace, path: Vec<Joints>) -> Self {
+        let tcp: Vec<Vec3> = path.iter().map(|q| space.tcp(q)).collect();
+        let lengths = path
+            .windows(2)
+            .zip(tcp.windows(2))
+            .map(|(q, p)| space.tcp_edge_length_placed(&q[0], p[0], &q[1], p[1]))
+            .collect();
+        Self { path, tcp, lengths }
+    }
+
+    /// The TCP path's length, m: the motions' lengths summed in order, as
+    /// [`ArmSpace::tcp_length`] sums them (the same value).
+    pub fn length(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+}
+
+/// Two cheap rejections of a candidate motion a → b (TCP positions `pa`,
+/// `pb`) that must be shorter than `bound` and valid, each implying one of
+/// those fails (so a simplifier that asks first decides the same): a lower
+/// bound of its TCP length already above `bound`
+/// ([`ArmSpace::tcp_edge_length_exceeds`]), or its midpoint invalid (a
+/// valid motion has only valid configurations). Most rejected shortcuts are
+/// caught here for about a tenth of the cost of measuring their length.
+fn rejected_early(
+    space: &ArmSpace,
+    a: &Joints,
+    pa: Vec3,
+    b: &Joints,
+    pb: Vec3,
+    bound: f64,
+) -> bool {
+    space.tcp_edge_length_exceeds_placed(a, pa, b, pb, bound) || !space.is_valid(&lerp(a, b, 0.5))
 }
 
 /// The paper's node elimination, one pass.
@@ -54,27 +99,43 @@ pub fn node_elimination(
     if path.len() < 3 {
         return Ok(path.to_vec());
     }
+    node_elimination_measured(space, &MeasuredPath::new(space, path.to_vec()), term)
+}
+
+/// [`node_elimination`] of a path already measured (the same result).
+pub fn node_elimination_measured(
+    space: &ArmSpace,
+    measured: &MeasuredPath,
+    term: &Termination,
+) -> Result<Vec<Joints>, PlanError> {
+    let MeasuredPath { path, tcp, lengths } = measured;
+    if path.len() < 3 {
+        return Ok(path.to_vec());
+    }
     let mut out = vec![path[0]];
+    // The kept waypoint n the next triple starts from, by index.
+    let mut n = 0;
     // The TCP length of n → n+1, known from the step before: the direct
     // motion it accepted, or the n+1 → n+2 it measured.
-    let mut to_next = space.tcp_edge_length(&path[0], &path[1]);
+    let mut to_next = lengths[0];
     let mut k = 1;
     while k + 1 < path.len() {
         if term.expired() {
             return Err(interrupted(term, k - 1, path.len()));
         }
-        let n = *out.last().expect("non-empty");
         let (a, b) = (path[k], path[k + 1]);
-        let onward = space.tcp_edge_length(&a, &b);
+        let onward = lengths[k];
         let via = to_next + onward;
-        let direct = (!rejected_early(space, &n, &b, via))
-            .then(|| space.tcp_edge_length(&n, &b))
-            .filter(|&d| d < via && space.edge_is_valid(&n, &b));
+        let (from, pn, pb) = (path[n], tcp[n], tcp[k + 1]);
+        let direct = (!rejected_early(space, &from, pn, &b, pb, via))
+            .then(|| space.tcp_edge_length_placed(&from, pn, &b, pb))
+            .filter(|&d| d < via && space.edge_is_valid(&from, &b));
         match direct {
             // Drop n+1: the next triple is n, n+2, n+3.
             Some(d) => to_next = d,
             None => {
                 out.push(a);
+                n = k;
                 to_next = onward;
             }
         }
@@ -97,43 +158,43 @@ pub fn shortcut<R: Rng + ?Sized>(
     rng: &mut R,
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
-    let mut p = densify(path, 0.1);
-    // Each motion's TCP length, measured once (adaptive FK is the costly
-    // part) and kept in step with the path: a span's length is then a sum of
-    // cached values, the same numbers in the same order as measuring it.
-    let mut lens: Vec<f64> = p
-        .windows(2)
-        .map(|w| space.tcp_edge_length(&w[0], &w[1]))
-        .collect();
+    // Each waypoint's TCP position and each motion's TCP length, measured
+    // once (adaptive FK is the costly part) and kept in step with the path:
+    // a span's length is then a sum of cached values, the same numbers in
+    // the same order as measuring it.
+    let mut m = MeasuredPath::new(space, densify(path, 0.1));
     // The spans tried since the path last changed: trying one again would
     // decide the same (the same motion, the same proof), so it is skipped,
     // its draws still made (the same choices after it). Once the path has
     // shrunk to a few waypoints most attempts are such repeats.
     let mut tried: HashSet<(usize, usize)> = HashSet::new();
     for attempt in 0..attempts {
-        if p.len() < 3 {
+        let len = m.path.len();
+        if len < 3 {
             break;
         }
         if term.expired() {
-            return Err(interrupted(term, attempt, p.len()));
+            return Err(interrupted(term, attempt, len));
         }
-        let i = rng.random_range(0..p.len() - 2);
-        let j = rng.random_range(i + 2..p.len());
+        let i = rng.random_range(0..len - 2);
+        let j = rng.random_range(i + 2..len);
         if !tried.insert((i, j)) {
             continue;
         }
-        let before: f64 = lens[i..j].iter().sum();
-        if rejected_early(space, &p[i], &p[j], before) {
+        let before: f64 = m.lengths[i..j].iter().sum();
+        let (a, b, pa, pb) = (m.path[i], m.path[j], m.tcp[i], m.tcp[j]);
+        if rejected_early(space, &a, pa, &b, pb, before) {
             continue;
         }
-        let direct = space.tcp_edge_length(&p[i], &p[j]);
-        if direct < before && space.edge_is_valid(&p[i], &p[j]) {
-            p.drain(i + 1..j);
-            lens.splice(i..j, [direct]);
+        let direct = space.tcp_edge_length_placed(&a, pa, &b, pb);
+        if direct < before && space.edge_is_valid(&a, &b) {
+            m.path.drain(i + 1..j);
+            m.tcp.drain(i + 1..j);
+            m.lengths.splice(i..j, [direct]);
             tried.clear();
         }
     }
-    node_elimination(space, &p, term)
+    node_elimination_measured(space, &m, term)
 }
 
 /// `path` with waypoints inserted on its motions so that no joint changes by

@@ -91,7 +91,15 @@ pub struct ArmSpace<'a> {
 thread_local! {
     /// The calling thread's buffer for the arm's world geometry.
     static SCRATCH: RefCell<ArmGeometry> = RefCell::new(ArmGeometry::default());
+    /// The calling thread's buffers for a motion proof
+    /// ([`ArmSpace::edge_is_valid`]): the configurations met with their
+    /// certificates, and the pieces still to prove as (start, end, depth),
+    /// the ends by index into the first.
+    static PROOF: RefCell<ProofBuffers> = RefCell::default();
 }
+
+/// See `PROOF`.
+type ProofBuffers = (Vec<(Joints, Certificate)>, VecDeque<(u32, u32, u32)>);
 
 /// One sampled minimum's walk back along a motion ([`ArmSpace::min_along`]):
 /// the smallest value so far and the sample it needs next (0: none on this
@@ -542,32 +550,44 @@ impl<'a> ArmSpace<'a> {
         // through an obstacle meets it at a coarse midpoint instead of after
         // proving everything to its left. Beyond `BREADTH_FIRST` pieces the
         // newest goes first (depth first), which bounds the queue by that
-        // plus the depth.
-        let mut pieces = VecDeque::from([(*a, *b, *ca, *cb, 0usize)]);
-        while let Some((p, q, cp, cq, depth)) = if pieces.len() > BREADTH_FIRST {
-            pieces.pop_back()
-        } else {
-            pieces.pop_front()
-        } {
-            let bounds = self.motion_bounds(&p, &q, &cp, &cq);
-            let m = bounds[0];
-            // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
-            // with M its bound.
-            if Self::proved(&cp, &cq, &bounds) {
-                continue;
+        // plus the depth. A piece names its ends by index into `ends` (each
+        // configuration with its certificate, stored once: a certificate is
+        // ~0.6 kB, and copying two with every piece was ~3% of planning).
+        PROOF.with(|buffers| {
+            let (ends, pieces) = &mut *buffers.borrow_mut();
+            ends.clear();
+            pieces.clear();
+            ends.push((*a, *ca));
+            ends.push((*b, *cb));
+            pieces.push_back((0, 1, 0));
+            while let Some((ip, iq, depth)) = if pieces.len() > BREADTH_FIRST {
+                pieces.pop_back()
+            } else {
+                pieces.pop_front()
+            } {
+                let ((p, cp), (q, cq)) = (&ends[ip as usize], &ends[iq as usize]);
+                let bounds = self.motion_bounds(p, q, cp, cq);
+                let m = bounds[0];
+                // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
+                // with M its bound.
+                if Self::proved(cp, cq, &bounds) {
+                    continue;
+                }
+                if depth as usize >= MAX_EDGE_DEPTH {
+                    return false;
+                }
+                let mid = lerp(p, q, 0.5);
+                let cm = self.certificate(&mid, m);
+                if cm.slack < 0.0 {
+                    return false;
+                }
+                let im = ends.len() as u32;
+                ends.push((mid, cm));
+                pieces.push_back((ip, im, depth + 1));
+                pieces.push_back((im, iq, depth + 1));
             }
-            if depth >= MAX_EDGE_DEPTH {
-                return false;
-            }
-            let mid = lerp(&p, &q, 0.5);
-            let cm = self.certificate(&mid, m);
-            if cm.slack < 0.0 {
-                return false;
-            }
-            pieces.push_back((p, mid, cp, cm, depth + 1));
-            pieces.push_back((mid, q, cm, cq, depth + 1));
-        }
-        true
+            true
+        })
     }
 
     /// Every edge of `path` valid?
@@ -596,6 +616,14 @@ impl<'a> ArmSpace<'a> {
     /// levels). The curve is smooth, so the sum converges to the arc length
     /// from below, to about 1e-5 relative.
     pub fn tcp_edge_length(&self, a: &Joints, b: &Joints) -> f64 {
+        self.tcp_edge_length_placed(a, self.tcp(a), b, self.tcp(b))
+    }
+
+    /// [`Self::tcp_edge_length`] with the TCP positions at both ends given
+    /// (`pa` = [`Self::tcp`]`(a)`, `pb` = `tcp(b)`, which a simplifier keeps
+    /// per waypoint): the same arithmetic, so the same value bit for bit
+    /// when they are those positions, two forward kinematics fewer.
+    pub fn tcp_edge_length_placed(&self, a: &Joints, pa: Vec3, b: &Joints, pb: Vec3) -> f64 {
         fn piece(
             space: &ArmSpace,
             a: &Joints,
@@ -614,7 +642,7 @@ impl<'a> ArmSpace<'a> {
                 piece(space, a, &m, pa, pm, depth + 1) + piece(space, &m, b, pm, pb, depth + 1)
             }
         }
-        piece(self, a, b, self.tcp(a), self.tcp(b), 0)
+        piece(self, a, b, pa, pb, 0)
     }
 
     /// Is [`Self::tcp_edge_length`]`(a, b)` certainly above `bound`? A cheap
@@ -627,16 +655,29 @@ impl<'a> ArmSpace<'a> {
     /// sum exceeds `bound` by more than 1 nm (far above the rounding of
     /// either sum), so `true` implies `tcp_edge_length(a, b) > bound`.
     pub fn tcp_edge_length_exceeds(&self, a: &Joints, b: &Joints, bound: f64) -> bool {
+        self.tcp_edge_length_exceeds_placed(a, self.tcp(a), b, self.tcp(b), bound)
+    }
+
+    /// [`Self::tcp_edge_length_exceeds`] with the TCP positions at both ends
+    /// given, as [`Self::tcp_edge_length_placed`] takes them: the same
+    /// answer when they are those positions.
+    pub fn tcp_edge_length_exceeds_placed(
+        &self,
+        a: &Joints,
+        pa: Vec3,
+        b: &Joints,
+        pb: Vec3,
+        bound: f64,
+    ) -> bool {
         const PIECES: usize = 8;
-        let mut prev = self.tcp(a);
+        let mut prev = pa;
         let mut sum = 0.0;
         for k in 1..=PIECES {
-            let q = if k == PIECES {
-                *b
+            let p = if k == PIECES {
+                pb
             } else {
-                lerp(a, b, k as f64 / PIECES as f64)
+                self.tcp(&lerp(a, b, k as f64 / PIECES as f64))
             };
-            let p = self.tcp(&q);
             sum += (p - prev).norm();
             if sum > bound + 1e-9 {
                 return true;
