@@ -434,13 +434,33 @@ impl<'a> ArmSpace<'a> {
         ca: &Certificate,
         cb: &Certificate,
     ) -> [f64; 7] {
+        let reach = self.reach_bounds(a, b, ca, cb);
+        self.tighter_bounds(a, b, ca, cb, reach)
+    }
+
+    /// The reach sums' part of [`Self::motion_bounds`]: bounds no smaller
+    /// than it (the cheaper part, from either end).
+    fn reach_bounds(&self, a: &Joints, b: &Joints, ca: &Certificate, cb: &Certificate) -> [f64; 7] {
         let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
         let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
-        // Four speed bounds, each valid along the whole motion: the reach
-        // sums and the axes' (tighter on short motions) from either end.
         let from_a = self.robot.motion_bounds_from(&ca.reach, &ab);
         let from_b = self.robot.motion_bounds_from(&cb.reach, &ba);
-        let reach: [f64; 7] = std::array::from_fn(|f| from_a[f].min(from_b[f]));
+        std::array::from_fn(|f| from_a[f].min(from_b[f]))
+    }
+
+    /// [`Self::motion_bounds`] from its reach part `reach`
+    /// ([`Self::reach_bounds`]): that, or the joint axes' bounds from either
+    /// end where they are tighter.
+    fn tighter_bounds(
+        &self,
+        a: &Joints,
+        b: &Joints,
+        ca: &Certificate,
+        cb: &Certificate,
+        reach: [f64; 7],
+    ) -> [f64; 7] {
+        let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
+        let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
         // The axes' bounds are at least their second-order part: on long
         // motions, where that alone reaches the reach sums', they are not
         // computed (the same minimum).
@@ -566,10 +586,17 @@ impl<'a> ArmSpace<'a> {
                 pieces.pop_front()
             } {
                 let ((p, cp), (q, cq)) = (&ends[ip as usize], &ends[iq as usize]);
-                let bounds = self.motion_bounds(p, q, cp, cq);
-                let m = bounds[0];
                 // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
-                // with M its bound.
+                // with M its bound. The reach sums' bounds are never below
+                // the full ones, so a piece they prove is proved, and the
+                // axes' bounds (the costlier part) are only computed for
+                // the pieces left: the same verdicts.
+                let reach = self.reach_bounds(p, q, cp, cq);
+                if Self::proved(cp, cq, &reach) {
+                    continue;
+                }
+                let bounds = self.tighter_bounds(p, q, cp, cq, reach);
+                let m = bounds[0];
                 if Self::proved(cp, cq, &bounds) {
                     continue;
                 }
