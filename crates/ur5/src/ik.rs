@@ -132,11 +132,15 @@ impl IkSolutions {
     /// `reference`, each joint shifted by multiples of 2π to its
     /// representative within `limits` nearest to the reference.
     pub fn nearest(&self, reference: &Joints, limits: &[(f64, f64); 6]) -> Option<Joints> {
+        // Each candidate's displacement computed once; `min_by` keeps the
+        // first of equal minima, as comparing the candidates themselves did.
         self.branches
             .iter()
             .filter_map(|b| b.ok())
             .filter_map(|q| nearest_representative(&q, reference, limits))
-            .min_by(|a, b| displacement(a, reference).total_cmp(&displacement(b, reference)))
+            .map(|q| (displacement(&q, reference), q))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, q)| q)
     }
 }
 
@@ -162,6 +166,15 @@ pub fn nearest_representative(
         // The representative nearest to the reference, then the nearest
         // in-limit neighbours of it.
         let k = ((reference[i] - q[i]) / TAU).round();
+        // Within limits and nearer than π (less a margin far above the
+        // rounding here), the representative k is the nearest: every other
+        // lies at least 2π − |v − reference| > π away, so the scan below
+        // would choose it too.
+        let v = q[i] + (k + 0.0) * TAU;
+        if v >= lo && v <= hi && (v - reference[i]).abs() < PI - 1e-6 {
+            out[i] = v;
+            continue;
+        }
         let mut best: Option<f64> = None;
         for dk in [-1.0, 0.0, 1.0, -2.0, 2.0] {
             let v = q[i] + (k + dk) * TAU;
