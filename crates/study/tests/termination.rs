@@ -100,6 +100,13 @@ fn simplifiers_stop_at_the_time_limit() {
         node_elimination(&space, &long, term)
     });
     assert_time_limit("node elimination", &r.unwrap_err());
+    // Shortcutting measures every waypoint of that path before its first
+    // attempt.
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let r = timed("shortcut of a long path", |term| {
+        shortcut(&space, &long, 10, &mut rng, term)
+    });
+    assert_time_limit("shortcut of a long path", &r.unwrap_err());
     // A billion random shortcut attempts.
     let path = w.connect(&space, 8, 1).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2);

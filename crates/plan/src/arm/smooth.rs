@@ -56,13 +56,25 @@ impl MeasuredPath {
     /// `path` measured in `space`: one forward kinematics per waypoint, then
     /// each motion's length from its ends' positions.
     pub fn new(space: &ArmSpace, path: Vec<Joints>) -> Self {
-        let tcp: Vec<Vec3> = path.iter().map(|q| space.tcp(q)).collect();
-        let lengths = path
-            .windows(2)
-            .zip(tcp.windows(2))
-            .map(|(q, p)| space.tcp_edge_length_placed(&q[0], p[0], &q[1], p[1]))
-            .collect();
-        Self { path, tcp, lengths }
+        Self::new_within(space, path, &Termination::none()).expect("no limit")
+    }
+
+    /// [`Self::new`] under `term`, checked every 16 waypoints: `None` once it
+    /// has expired (a long path takes a while to measure).
+    pub fn new_within(space: &ArmSpace, path: Vec<Joints>, term: &Termination) -> Option<Self> {
+        let mut tcp: Vec<Vec3> = Vec::with_capacity(path.len());
+        let mut lengths = Vec::with_capacity(path.len().saturating_sub(1));
+        for (k, q) in path.iter().enumerate() {
+            if k % 16 == 0 && term.expired() {
+                return None;
+            }
+            let p = space.tcp(q);
+            if k > 0 {
+                lengths.push(space.tcp_edge_length_placed(&path[k - 1], tcp[k - 1], q, p));
+            }
+            tcp.push(p);
+        }
+        Some(Self { path, tcp, lengths })
     }
 
     /// The TCP path's length, m: the motions' lengths summed in order, as
@@ -99,7 +111,10 @@ pub fn node_elimination(
     if path.len() < 3 {
         return Ok(path.to_vec());
     }
-    node_elimination_measured(space, &MeasuredPath::new(space, path.to_vec()), term)
+    let Some(measured) = MeasuredPath::new_within(space, path.to_vec(), term) else {
+        return Err(interrupted(term, 0, path.len()));
+    };
+    node_elimination_measured(space, &measured, term)
 }
 
 /// [`node_elimination`] of a path already measured (the same result).
@@ -162,7 +177,11 @@ pub fn shortcut<R: Rng + ?Sized>(
     // once (adaptive FK is the costly part) and kept in step with the path:
     // a span's length is then a sum of cached values, the same numbers in
     // the same order as measuring it.
-    let mut m = MeasuredPath::new(space, densify(path, 0.1));
+    let dense = densify(path, 0.1);
+    let n = dense.len();
+    let Some(mut m) = MeasuredPath::new_within(space, dense, term) else {
+        return Err(interrupted(term, 0, n));
+    };
     // The spans tried since the path last changed: trying one again would
     // decide the same (the same motion, the same proof), so it is skipped,
     // its draws still made (the same choices after it). Once the path has
