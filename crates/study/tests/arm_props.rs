@@ -369,13 +369,13 @@ fn a_measured_path_is_what_measuring_gives() {
             let Some((r, measured)) = rrt_path(&w, &space, id, seed) else {
                 return Ok(false);
             };
-            prop_assert_eq!(&measured.path, &r.path);
+            prop_assert_eq!(measured.path(), r.path.as_slice());
             let again = MeasuredPath::new(&space, r.path.clone());
             prop_assert_eq!(&measured, &again);
             for (k, q) in r.path.windows(2).enumerate() {
-                prop_assert_eq!(measured.lengths[k], space.tcp_edge_length(&q[0], &q[1]));
+                prop_assert_eq!(measured.lengths()[k], space.tcp_edge_length(&q[0], &q[1]));
             }
-            for (p, q) in measured.tcp.iter().zip(&r.path) {
+            for (p, q) in measured.tcp().iter().zip(&r.path) {
                 prop_assert_eq!(*p, space.tcp(q));
             }
             prop_assert_eq!(r.cost, space.tcp_length(&r.path));

@@ -252,7 +252,7 @@ fn finish(
     stats.elapsed = term.elapsed();
     let result = PlanResult {
         cost: measured.length(),
-        path: measured.path.clone(),
+        path: measured.path().to_vec(),
         stats,
     };
     (result, measured)

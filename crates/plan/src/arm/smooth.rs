@@ -10,6 +10,10 @@
 //! * [`shortcut`]: OMPL-style random shortcutting (seeded): join two random
 //!   waypoints when that motion is valid and shortens the TCP path.
 //!
+//! Both measure a path once ([`MeasuredPath`]: each waypoint's TCP position
+//! and each motion's TCP length) and keep the measures in step with it; the
+//! paper's RRT hands its measured path to [`node_elimination_measured`].
+//!
 //! Neither lengthens the path's TCP curve. Both honour the caller's
 //! [`Termination`]: when it expires they stop and report the time limit (the
 //! study counts an unfinished simplification as a failure of its method).
@@ -37,19 +41,20 @@ fn interrupted(term: &Termination, iterations: usize, nodes: usize) -> PlanError
 }
 
 /// A joint path with what the simplifiers measure of it, each measured
-/// once: `tcp[i]` is [`ArmSpace::tcp`] of `path[i]` and `lengths[i]`
-/// [`ArmSpace::tcp_edge_length`] of the motion `path[i]` → `path[i + 1]`,
+/// once: `tcp()[i]` is [`ArmSpace::tcp`] of `path()[i]` and `lengths()[i]`
+/// [`ArmSpace::tcp_edge_length`] of the motion `path()[i]` → `path()[i + 1]`,
 /// m. Forward kinematics is most of what measuring costs, so a planner that
 /// has measured its path hands these on instead of having them measured
 /// again (the same numbers, so the same choices).
+///
+/// The fields are private so that the three always agree: a value is made
+/// only by measuring ([`MeasuredPath::new`]), and the simplifiers that
+/// shorten it keep them in step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeasuredPath {
-    /// The waypoints.
-    pub path: Vec<Joints>,
-    /// The TCP position at each waypoint, m.
-    pub tcp: Vec<Vec3>,
-    /// The TCP length of each motion, m (one fewer than the waypoints).
-    pub lengths: Vec<f64>,
+    path: Vec<Joints>,
+    tcp: Vec<Vec3>,
+    lengths: Vec<f64>,
 }
 
 impl MeasuredPath {
@@ -75,6 +80,21 @@ impl MeasuredPath {
             tcp.push(p);
         }
         Some(Self { path, tcp, lengths })
+    }
+
+    /// The waypoints.
+    pub fn path(&self) -> &[Joints] {
+        &self.path
+    }
+
+    /// The TCP position at each waypoint, m.
+    pub fn tcp(&self) -> &[Vec3] {
+        &self.tcp
+    }
+
+    /// The TCP length of each motion, m (one fewer than the waypoints).
+    pub fn lengths(&self) -> &[f64] {
+        &self.lengths
     }
 
     /// The TCP path's length, m: the motions' lengths summed in order, as
