@@ -352,10 +352,36 @@ fn simplifiers_never_lengthen_or_collide() {
     assert!(planned >= 16, "only {planned} of {cases} planned");
 }
 
+/// The paper's node elimination written plainly, every length measured
+/// where it is needed and no early rejection: the reference the simplifier
+/// must agree with waypoint for waypoint (its shortcuts only skip work).
+fn paper_node_elimination(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
+    if path.len() < 3 {
+        return path.to_vec();
+    }
+    let mut out = vec![path[0]];
+    let mut to_next = space.tcp_edge_length(&path[0], &path[1]);
+    for k in 1..path.len() - 1 {
+        let n = *out.last().unwrap();
+        let (a, b) = (path[k], path[k + 1]);
+        let onward = space.tcp_edge_length(&a, &b);
+        let direct = space.tcp_edge_length(&n, &b);
+        if direct < to_next + onward && space.edge_is_valid(&n, &b) {
+            to_next = direct;
+        } else {
+            out.push(a);
+            to_next = onward;
+        }
+    }
+    out.push(path[path.len() - 1]);
+    out
+}
+
 /// The RRT hands node elimination its path as measuring gives it: every
 /// waypoint's TCP position and every motion's length bit for bit, the
 /// path's cost their sum as `tcp_length` sums them, and node elimination
-/// from those measures the same path as from the bare waypoints.
+/// from those measures, or from the bare waypoints, the paper's rule's
+/// path.
 #[test]
 fn a_measured_path_is_what_measuring_gives() {
     let w = World::new();
@@ -380,9 +406,14 @@ fn a_measured_path_is_what_measuring_gives() {
             }
             prop_assert_eq!(r.cost, space.tcp_length(&r.path));
             let term = Termination::none();
+            let reference = paper_node_elimination(&space, &r.path);
             prop_assert_eq!(
-                node_elimination_measured(&space, &measured, &term).unwrap(),
-                node_elimination(&space, &r.path, &term).unwrap()
+                &node_elimination_measured(&space, &measured, &term).unwrap(),
+                &reference
+            );
+            prop_assert_eq!(
+                &node_elimination(&space, &r.path, &term).unwrap(),
+                &reference
             );
             Ok(true)
         },
