@@ -9,7 +9,7 @@ use common::World;
 use kinoplan_plan::arm::optimize::optimize;
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::smooth::{
-    MeasuredPath, node_elimination, node_elimination_measured, shortcut,
+    MeasuredPath, densify, node_elimination, node_elimination_measured, shortcut,
 };
 use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
@@ -18,7 +18,7 @@ use kinoplan_plan::{PlanResult, Termination};
 use kinoplan_testkit::check_counting;
 use kinoplan_ur5::Joints;
 use proptest::prelude::*;
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// A raw path home → branch `id`'s pre-cut pose from the paper's RRT or
@@ -375,6 +375,54 @@ fn paper_node_elimination(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
     }
     out.push(path[path.len() - 1]);
     out
+}
+
+/// OMPL-style shortcutting written plainly (each span's length summed
+/// afresh, no early rejection, no memory of tried spans), then the paper's
+/// node elimination: the reference [`shortcut`] must agree with.
+fn plain_shortcut(space: &ArmSpace, path: &[Joints], attempts: usize, seed: u64) -> Vec<Joints> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut p = densify(path, 0.1);
+    for _ in 0..attempts {
+        if p.len() < 3 {
+            break;
+        }
+        let i = rng.random_range(0..p.len() - 2);
+        let j = rng.random_range(i + 2..p.len());
+        let before: f64 = p[i..=j]
+            .windows(2)
+            .map(|w| space.tcp_edge_length(&w[0], &w[1]))
+            .sum();
+        let direct = space.tcp_edge_length(&p[i], &p[j]);
+        if direct < before && space.edge_is_valid(&p[i], &p[j]) {
+            p.drain(i + 1..j);
+        }
+    }
+    paper_node_elimination(space, &p)
+}
+
+/// Shortcutting, with its cached measures, skipped repeats and early
+/// rejections, shortens exactly as the plain version does.
+#[test]
+fn shortcut_agrees_with_the_plain_rule() {
+    let w = World::new();
+    let cases = 8;
+    let planned = check_counting(
+        file!(),
+        cases,
+        (0u64..10_000, prop::sample::select(vec![3u32, 6, 8])),
+        |(seed, id)| {
+            let space = w.space(id);
+            let Some(path) = w.connect(&space, id, seed) else {
+                return Ok(false);
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let short = shortcut(&space, &path, 200, &mut rng, &Termination::none()).unwrap();
+            prop_assert_eq!(short, plain_shortcut(&space, &path, 200, seed));
+            Ok(true)
+        },
+    );
+    assert!(planned >= 6, "only {planned} of {cases} planned");
 }
 
 /// The RRT hands node elimination its path as measuring gives it: every
