@@ -526,7 +526,7 @@ fn run_methods(
         let pre_cut_tcp = robot.tcp_pose(&aim.pre_cut());
         let target = pre_cut_tcp.translation.vector;
         let settings = cfg.rrt(&sp.approach.tcp(&home), &target);
-        let found = rrt::solve_measured(
+        let found = rrt::solve(
             &sp.approach,
             &home,
             &pre_cut_tcp.rotation,

@@ -46,7 +46,7 @@ fn rrt_path(
         max_iterations: 3000,
         ..w.scene.planner.rrt(&space.tcp(&w.home), &target)
     };
-    rrt::solve_measured(
+    rrt::solve(
         space,
         &w.home,
         &pre_cut.rotation,

@@ -88,26 +88,12 @@ struct Node {
 /// Plan from `home` to one of `goals` (configurations whose TCP is at
 /// `target` with orientation `cutting`). The path runs home → a goal, in the
 /// representative of it (the same configuration up to 2π per joint, within
-/// the limits) nearest the tree node that reaches it.
+/// the limits) nearest the tree node that reaches it. It comes twice: in the
+/// result, and as its cost measured it (each waypoint's TCP position and
+/// each motion's TCP length), for node elimination to go on from
+/// ([`crate::arm::smooth::node_elimination_measured`]).
 #[allow(clippy::too_many_arguments)]
 pub fn solve<R: Rng + ?Sized>(
-    space: &ArmSpace,
-    home: &Joints,
-    cutting: &Rotation3<f64>,
-    target: &Vec3,
-    goals: &[Joints],
-    settings: &RrtSettings,
-    rng: &mut R,
-    term: &Termination,
-) -> Result<PlanResult<Joints>, PlanError> {
-    solve_measured(space, home, cutting, target, goals, settings, rng, term).map(|(r, _)| r)
-}
-
-/// [`solve`], with the path as its cost measured it (each waypoint's TCP
-/// position and each motion's TCP length), for node elimination to go on
-/// from ([`crate::arm::smooth::node_elimination_measured`]).
-#[allow(clippy::too_many_arguments)]
-pub fn solve_measured<R: Rng + ?Sized>(
     space: &ArmSpace,
     home: &Joints,
     cutting: &Rotation3<f64>,
