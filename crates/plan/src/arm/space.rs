@@ -92,14 +92,55 @@ thread_local! {
     /// The calling thread's buffer for the arm's world geometry.
     static SCRATCH: RefCell<ArmGeometry> = RefCell::new(ArmGeometry::default());
     /// The calling thread's buffers for a motion proof
-    /// ([`ArmSpace::edge_is_valid`]): the configurations met with their
-    /// certificates, and the pieces still to prove as (start, end, depth),
-    /// the ends by index into the first.
+    /// ([`ArmSpace::edge_is_valid`]).
     static PROOF: RefCell<ProofBuffers> = RefCell::default();
 }
 
-/// See `PROOF`.
-type ProofBuffers = (Vec<(Joints, Certificate)>, VecDeque<(u32, u32, u32)>);
+/// A motion proof's working memory: the configurations of the pieces still
+/// to prove, each with its certificate (~0.6 kB) stored once and counted by
+/// the pieces that end at it, a slot reused once none does (so the memory
+/// stays bounded by the queue, as when each piece carried copies); the
+/// free slots; the pieces as (start, end, depth), their ends by slot.
+#[derive(Default)]
+struct ProofBuffers {
+    ends: Vec<(Joints, Certificate, u32)>,
+    free: Vec<u32>,
+    pieces: VecDeque<(u32, u32, u32)>,
+}
+
+impl ProofBuffers {
+    /// A new end, referenced by no piece yet.
+    fn add(&mut self, q: Joints, c: Certificate) -> u32 {
+        match self.free.pop() {
+            Some(i) => {
+                self.ends[i as usize] = (q, c, 0);
+                i
+            }
+            None => {
+                self.ends.push((q, c, 0));
+                (self.ends.len() - 1) as u32
+            }
+        }
+    }
+
+    /// Queue the piece from end `i` to end `j`.
+    fn push(&mut self, i: u32, j: u32, depth: u32) {
+        self.ends[i as usize].2 += 1;
+        self.ends[j as usize].2 += 1;
+        self.pieces.push_back((i, j, depth));
+    }
+
+    /// A popped piece is done with its ends.
+    fn release(&mut self, i: u32, j: u32) {
+        for k in [i, j] {
+            let refs = &mut self.ends[k as usize].2;
+            *refs -= 1;
+            if *refs == 0 {
+                self.free.push(k);
+            }
+        }
+    }
+}
 
 /// One sampled minimum's walk back along a motion ([`ArmSpace::min_along`]):
 /// the smallest value so far and the sample it needs next (0: none on this
@@ -574,18 +615,19 @@ impl<'a> ArmSpace<'a> {
         // configuration with its certificate, stored once: a certificate is
         // ~0.6 kB, and copying two with every piece was ~3% of planning).
         PROOF.with(|buffers| {
-            let (ends, pieces) = &mut *buffers.borrow_mut();
-            ends.clear();
-            pieces.clear();
-            ends.push((*a, *ca));
-            ends.push((*b, *cb));
-            pieces.push_back((0, 1, 0));
-            while let Some((ip, iq, depth)) = if pieces.len() > BREADTH_FIRST {
-                pieces.pop_back()
+            let buf = &mut *buffers.borrow_mut();
+            buf.ends.clear();
+            buf.free.clear();
+            buf.pieces.clear();
+            let (ia, ib) = (buf.add(*a, *ca), buf.add(*b, *cb));
+            buf.push(ia, ib, 0);
+            while let Some((ip, iq, depth)) = if buf.pieces.len() > BREADTH_FIRST {
+                buf.pieces.pop_back()
             } else {
-                pieces.pop_front()
+                buf.pieces.pop_front()
             } {
-                let ((p, cp), (q, cq)) = (&ends[ip as usize], &ends[iq as usize]);
+                let (p, cp, _) = &buf.ends[ip as usize];
+                let (q, cq, _) = &buf.ends[iq as usize];
                 // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
                 // with M its bound. The reach sums' bounds are never below
                 // the full ones, so a piece they prove is proved, and the
@@ -593,11 +635,13 @@ impl<'a> ArmSpace<'a> {
                 // the pieces left: the same verdicts.
                 let reach = self.reach_bounds(p, q, cp, cq);
                 if Self::proved(cp, cq, &reach) {
+                    buf.release(ip, iq);
                     continue;
                 }
                 let bounds = self.tighter_bounds(p, q, cp, cq, reach);
                 let m = bounds[0];
                 if Self::proved(cp, cq, &bounds) {
+                    buf.release(ip, iq);
                     continue;
                 }
                 if depth as usize >= MAX_EDGE_DEPTH {
@@ -608,10 +652,13 @@ impl<'a> ArmSpace<'a> {
                 if cm.slack < 0.0 {
                     return false;
                 }
-                let im = ends.len() as u32;
-                ends.push((mid, cm));
-                pieces.push_back((ip, im, depth + 1));
-                pieces.push_back((im, iq, depth + 1));
+                let im = buf.add(mid, cm);
+                buf.push(ip, im, depth + 1);
+                buf.push(im, iq, depth + 1);
+                buf.release(ip, iq);
+                // The queue holds at most `BREADTH_FIRST` pieces plus one
+                // per level beyond, each with two ends.
+                debug_assert!(buf.ends.len() <= 2 * (BREADTH_FIRST + MAX_EDGE_DEPTH + 2));
             }
             true
         })
