@@ -169,7 +169,8 @@ pub fn nearest_representative(
         // Within limits and nearer than π (less a margin far above the
         // rounding here), the representative k is the nearest: every other
         // lies at least 2π − |v − reference| > π away, so the scan below
-        // would choose it too.
+        // would choose it too. (`k + 0.0` is the scan's value for dk = 0
+        // bit for bit, a zero's sign included.)
         let v = q[i] + (k + 0.0) * TAU;
         if v >= lo && v <= hi && (v - reference[i]).abs() < PI - 1e-6 {
             out[i] = v;
