@@ -662,6 +662,8 @@ impl Robot {
     /// ([`Robot::speed_change_bounds`]`(dq)`) already computed.
     pub fn motion_bounds_with(&self, axes: &Axes, dq: &[f64; 6], change: &[f64; 7]) -> [f64; 7] {
         let mut out = [0.0f64; 7];
+        // Each joint's angular velocity, the same for every sphere.
+        let zs: [Vec3; 6] = std::array::from_fn(|j| axes.axis[j] * dq[j]);
         for g in 1..7 {
             let Some((_, radius)) = self.spheres[g] else {
                 continue;
@@ -671,7 +673,7 @@ impl Robot {
             // Joints g−1 down to 0: after joint j the sums are those of the
             // motion relative to frame j.
             for j in (0..g).rev() {
-                let z = axes.axis[j] * dq[j];
+                let z = zs[j];
                 v += z.cross(&(c - axes.origin[j]));
                 w += z;
                 out[j] = out[j].max(v.norm() + w.norm() * radius);
