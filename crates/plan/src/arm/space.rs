@@ -96,6 +96,22 @@ thread_local! {
     static PROOF: RefCell<ProofBuffers> = RefCell::default();
 }
 
+/// A motion's joint steps both ways (b − a and a − b), formed once for the
+/// bounds from either end.
+struct Steps {
+    ab: Joints,
+    ba: Joints,
+}
+
+impl Steps {
+    fn between(a: &Joints, b: &Joints) -> Self {
+        Self {
+            ab: std::array::from_fn(|i| b[i] - a[i]),
+            ba: std::array::from_fn(|i| a[i] - b[i]),
+        }
+    }
+}
+
 /// A motion proof's working memory: the configurations of the pieces still
 /// to prove, each with its certificate (~0.6 kB) stored once and counted by
 /// the pieces that end at it, a slot reused once none does (so the memory
@@ -475,17 +491,17 @@ impl<'a> ArmSpace<'a> {
         ca: &Certificate,
         cb: &Certificate,
     ) -> [f64; 7] {
-        let reach = self.reach_bounds(a, b, ca, cb);
-        self.tighter_bounds(a, b, ca, cb, reach)
+        let steps = Steps::between(a, b);
+        let reach = self.reach_bounds(&steps, ca, cb);
+        self.tighter_bounds(&steps, ca, cb, reach)
     }
 
     /// The reach sums' part of [`Self::motion_bounds`]: bounds no smaller
     /// than it (the cheaper part, from either end).
-    fn reach_bounds(&self, a: &Joints, b: &Joints, ca: &Certificate, cb: &Certificate) -> [f64; 7] {
-        let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
-        let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
-        let from_a = self.robot.motion_bounds_from(&ca.reach, &ab);
-        let from_b = self.robot.motion_bounds_from(&cb.reach, &ba);
+    fn reach_bounds(&self, steps: &Steps, ca: &Certificate, cb: &Certificate) -> [f64; 7] {
+        let Steps { ab, ba } = steps;
+        let from_a = self.robot.motion_bounds_from(&ca.reach, ab);
+        let from_b = self.robot.motion_bounds_from(&cb.reach, ba);
         std::array::from_fn(|f| from_a[f].min(from_b[f]))
     }
 
@@ -494,23 +510,21 @@ impl<'a> ArmSpace<'a> {
     /// end where they are tighter.
     fn tighter_bounds(
         &self,
-        a: &Joints,
-        b: &Joints,
+        steps: &Steps,
         ca: &Certificate,
         cb: &Certificate,
         reach: [f64; 7],
     ) -> [f64; 7] {
-        let ab: Joints = std::array::from_fn(|i| b[i] - a[i]);
-        let ba: Joints = std::array::from_fn(|i| a[i] - b[i]);
+        let Steps { ab, ba } = steps;
         // The axes' bounds are at least their second-order part: on long
         // motions, where that alone reaches the reach sums', they are not
         // computed (the same minimum).
-        let change = self.robot.speed_change_bounds(&ab);
+        let change = self.robot.speed_change_bounds(ab);
         if change.iter().zip(&reach).all(|(a, r)| a >= r) {
             return reach;
         }
-        let axes_a = self.robot.motion_bounds_with(&ca.axes, &ab, &change);
-        let axes_b = self.robot.motion_bounds_with(&cb.axes, &ba, &change);
+        let axes_a = self.robot.motion_bounds_with(&ca.axes, ab, &change);
+        let axes_b = self.robot.motion_bounds_with(&cb.axes, ba, &change);
         std::array::from_fn(|f| reach[f].min(axes_a[f]).min(axes_b[f]))
     }
 
@@ -633,12 +647,13 @@ impl<'a> ArmSpace<'a> {
                 // the full ones, so a piece they prove is proved, and the
                 // axes' bounds (the costlier part) are only computed for
                 // the pieces left: the same verdicts.
-                let reach = self.reach_bounds(p, q, cp, cq);
+                let steps = Steps::between(p, q);
+                let reach = self.reach_bounds(&steps, cp, cq);
                 if Self::proved(cp, cq, &reach) {
                     buf.release(ip, iq);
                     continue;
                 }
-                let bounds = self.tighter_bounds(p, q, cp, cq, reach);
+                let bounds = self.tighter_bounds(&steps, cp, cq, reach);
                 let m = bounds[0];
                 if Self::proved(cp, cq, &bounds) {
                     buf.release(ip, iq);
