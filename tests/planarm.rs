@@ -209,6 +209,23 @@ fn check_document(doc: &Value) -> usize {
             }
             let len = m["path_length_mm"].as_f64().unwrap();
             assert!(len > 0.0 && m["move_time_s"].as_f64().unwrap() > 2.0);
+            // A path needs its motions proved: at least its waypoints were
+            // evaluated.
+            let work = m["configurations"].as_u64().unwrap();
+            assert!(work as usize > pre, "{id} {name}: {work} configurations");
+        }
+        // The paper's chain counts its earlier steps' work: smooth includes
+        // its RRT, the optimiser from the smoothed path includes both.
+        let work = |k: &str| b["methods"][k]["configurations"].as_u64();
+        let done = |k: &str| b["methods"][k]["success"].as_bool() == Some(true);
+        if done("rrt") && done("smooth") {
+            assert!(work("smooth") > work("rrt"), "{id}: smooth counts its RRT");
+        }
+        if done("smooth") && b["methods"]["optimize"]["optimize_start"] == "smoothed" {
+            assert!(
+                work("optimize") > work("smooth"),
+                "{id}: optimize counts its start"
+            );
         }
     }
     assert!(paths > 0, "some method found some path");

@@ -214,7 +214,7 @@ pub fn csv(runs: &[ArmRun]) -> String {
         for m in &r.study.trials[0] {
             let _ = writeln!(
                 out,
-                "arm,branch {},{},{},{},{},{},{},,,{},,,,,{}",
+                "arm,branch {},{},{},{},{},{},{},,,{},,,,,{},{}",
                 r.study.branch,
                 m.method.name(),
                 r.seed,
@@ -224,6 +224,7 @@ pub fn csv(runs: &[ArmRun]) -> String {
                 csv_num(m.path_length_mm / 1000.0),
                 csv_num(m.min_clearance_mm / 1000.0),
                 csv_num(m.move_time_s),
+                m.configurations,
             );
         }
     }
@@ -329,6 +330,61 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
     for f in &failures {
         let _ = writeln!(md, "{f}");
     }
+    md
+}
+
+/// The planning's work: configurations evaluated per successful run
+/// (median, and the largest), per branch and method, and each method's
+/// planning time per configuration over all its successful runs. The
+/// counts are the same in every run of the study, whatever the machine.
+pub fn work_table(runs: &[ArmRun], scene: &Orchard) -> String {
+    let mut md =
+        String::from("| branch | rrt | smooth | optimize | rrtconnect |\n|---|---|---|---|---|\n");
+    let ok = |id: u32, m: Method| -> Vec<&MethodOutcome> {
+        runs.iter()
+            .filter(|r| r.study.branch == id)
+            .filter_map(|r| {
+                r.study.trials[0]
+                    .iter()
+                    .find(|o| o.method == m && o.success)
+            })
+            .collect()
+    };
+    for b in &scene.branches {
+        let cells: Vec<String> = Method::ALL
+            .iter()
+            .map(|&m| {
+                let n: Vec<f64> = ok(b.id, m)
+                    .iter()
+                    .map(|o| o.configurations as f64)
+                    .collect();
+                if n.is_empty() {
+                    "—".to_string()
+                } else {
+                    let max = n.iter().fold(0.0, |a: f64, &x| a.max(x));
+                    format!("{:.0} (max {max:.0})", median(&n))
+                }
+            })
+            .collect();
+        if cells.iter().any(|c| c != "—") {
+            let _ = writeln!(md, "| {} | {} |", b.id, cells.join(" | "));
+        }
+    }
+    let per: Vec<String> = Method::ALL
+        .iter()
+        .map(|&m| {
+            let all: Vec<&MethodOutcome> =
+                scene.branches.iter().flat_map(|b| ok(b.id, m)).collect();
+            let ms: f64 = all.iter().map(|o| o.compute_time_ms).sum();
+            let n: u64 = all.iter().map(|o| o.configurations).sum();
+            format!("{} {}", m.name(), cell(ms * 1e3 / n as f64, 2))
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nPlanning time per configuration over every successful run (µs; this machine, this sitting): {}.",
+        per.join(", ")
+    );
     md
 }
 

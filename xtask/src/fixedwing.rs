@@ -57,7 +57,7 @@ pub struct FwRow {
 /// columns empty. `case` is the scenario (fixed wing) or `branch N` (arm);
 /// `valid` is "flyable" or "collision-free"; the timing columns are
 /// `plan_time_ms` and `shortcut_time_ms`.
-pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s";
+pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations";
 
 fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
     let s = &file.scenario;
@@ -137,7 +137,7 @@ pub fn csv(rows: &[FwRow]) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "fixedwing,{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
+            "fixedwing,{},{},{},{},{},{},{},{},{},{},{},{},{},{},,",
             r.scenario,
             r.planner.name(),
             r.seed,

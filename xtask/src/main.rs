@@ -368,6 +368,12 @@ fn montecarlo(
             wall.as_secs_f64()
         );
         md += &arm::summary(&rows, &scene, &robot);
+        md += "\n### Planning work\n\n\
+               Configurations evaluated against the scene per successful run (every validity check, \
+               motion-proof certificate, clearance or slack value counts one, over the span of the compute \
+               time): median (largest). Unlike the times these are the same on every machine and in every \
+               run.\n\n";
+        md += &arm::work_table(&rows, &scene);
         md.push('\n');
         recheck_failures += arm::recheck_failures(&rows);
         csv += &arm::csv(&rows);

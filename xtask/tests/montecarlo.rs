@@ -87,7 +87,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
-        "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s"
+        "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations"
     );
     let rows = without_timing(&csv);
     assert_eq!(
@@ -96,7 +96,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
         "two scenarios, two planners, five seeds"
     );
     for r in &rows {
-        assert_eq!(r.len(), 16);
+        assert_eq!(r.len(), 17);
         assert_eq!(r[0], "fixedwing");
         assert_eq!(r[4], "true", "every run found a path: {r:?}");
         assert_eq!(r[5], "true", "every path is flyable: {r:?}");
@@ -161,6 +161,7 @@ fn arm_study_writes_table_4_for_every_branch() {
         summary.contains("Table 4")
             && summary.contains("| 8 | rrt |")
             && summary.contains("unreachable")
+            && summary.contains("### Planning work")
     );
     let csv = std::fs::read_to_string(d.join("runs.csv")).unwrap();
     let rows = without_timing(&csv);
@@ -170,6 +171,8 @@ fn arm_study_writes_table_4_for_every_branch() {
         if r[4] == "true" {
             let len: f64 = r[7].parse().unwrap();
             assert!(len > 0.0 && r[15].parse::<f64>().unwrap() > 2.0, "{r:?}");
+            // A found path's planning evaluated configurations.
+            assert!(r[16].parse::<u64>().unwrap() > 0, "{r:?}");
         }
     }
     assert!(

@@ -34,6 +34,11 @@ pub struct TrialStats {
     pub path_length_mm: Spread,
     /// Planning time, ms.
     pub compute_time_ms: Spread,
+    /// Configurations the planning evaluated against the scene (its work,
+    /// unlike its time the same from run to run; absent from documents
+    /// written before it was recorded).
+    #[serde(default)]
+    pub configurations: Spread,
     /// Move time (out, dwell, back), s.
     pub move_time_s: Spread,
 }
@@ -53,6 +58,13 @@ pub struct MethodDoc {
     /// Planning time, ms (smooth includes its RRT; optimize the RRT and
     /// smoothing of its first start).
     pub compute_time_ms: f64,
+    /// Configurations evaluated against the scene over the same span as
+    /// `compute_time_ms` (every validity check, motion-proof certificate,
+    /// clearance or slack value counts one): the planning's work, the same
+    /// from run to run for the same seed (0 in documents written before it
+    /// was recorded).
+    #[serde(default)]
+    pub configurations: u64,
     /// Home → cut, dwell, back home, s.
     pub move_time_s: Option<f64>,
     /// Smallest distance to the tree along the path (the branch being cut in
@@ -265,6 +277,11 @@ fn stats(outcomes: &[&MethodOutcome]) -> TrialStats {
         successes: ok.len(),
         path_length_mm: Spread::of(&ok.iter().map(|o| o.path_length_mm).collect::<Vec<_>>()),
         compute_time_ms: Spread::of(&ok.iter().map(|o| o.compute_time_ms).collect::<Vec<_>>()),
+        configurations: Spread::of(
+            &ok.iter()
+                .map(|o| o.configurations as f64)
+                .collect::<Vec<_>>(),
+        ),
         move_time_s: Spread::of(&ok.iter().map(|o| o.move_time_s).collect::<Vec<_>>()),
     }
 }
@@ -301,6 +318,7 @@ pub fn document(
                         failure: first.failure.as_ref().map(FailureDoc::of),
                         path_length_mm: finite(first.path_length_mm),
                         compute_time_ms: first.compute_time_ms,
+                        configurations: first.configurations,
                         move_time_s: finite(first.move_time_s),
                         min_clearance_mm: finite(first.min_clearance_mm),
                         clearance_to_others_mm: finite(first.clearance_to_others_mm),

@@ -174,6 +174,11 @@ pub struct MethodOutcome {
     /// Wall-clock planning time, ms (smooth includes its RRT; the
     /// optimiser's includes the RRT and smoothing of its first start).
     pub compute_time_ms: f64,
+    /// Configurations evaluated against the scene over the same span as
+    /// `compute_time_ms` (see
+    /// [`kinoplan_plan::arm::configurations_evaluated`]): the planning's
+    /// work, the same from run to run for the same seed.
+    pub configurations: u64,
     /// Home → cut, dwell, back home, s.
     pub move_time_s: f64,
     /// The timing.
@@ -187,7 +192,7 @@ pub struct MethodOutcome {
 }
 
 impl MethodOutcome {
-    fn failed(method: Method, failure: MethodFailure, compute_time_ms: f64) -> Self {
+    fn failed(method: Method, failure: MethodFailure, spent: Spent) -> Self {
         Self {
             method,
             success: false,
@@ -197,11 +202,52 @@ impl MethodOutcome {
             retreat: f64::NAN,
             optimize_start: None,
             path_length_mm: f64::NAN,
-            compute_time_ms,
+            compute_time_ms: spent.ms,
+            configurations: spent.configurations,
             move_time_s: f64::NAN,
             timing: None,
             min_clearance_mm: f64::NAN,
             clearance_to_others_mm: f64::NAN,
+        }
+    }
+}
+
+/// What planning spent: its wall-clock time and the configurations it
+/// evaluated.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Spent {
+    ms: f64,
+    configurations: u64,
+}
+
+impl std::ops::Add for Spent {
+    type Output = Spent;
+    fn add(self, o: Spent) -> Spent {
+        Spent {
+            ms: self.ms + o.ms,
+            configurations: self.configurations + o.configurations,
+        }
+    }
+}
+
+/// Measures [`Spent`] from its start, on the calling thread.
+struct Meter {
+    start: Instant,
+    configurations: u64,
+}
+
+impl Meter {
+    fn start() -> Self {
+        Self {
+            start: Instant::now(),
+            configurations: kinoplan_plan::arm::configurations_evaluated(),
+        }
+    }
+
+    fn spent(&self) -> Spent {
+        Spent {
+            ms: self.start.elapsed().as_secs_f64() * 1e3,
+            configurations: kinoplan_plan::arm::configurations_evaluated() - self.configurations,
         }
     }
 }
@@ -429,7 +475,7 @@ pub fn run_trials(
             Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k),
             None => methods
                 .iter()
-                .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, 0.0))
+                .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, Spent::default()))
                 .collect(),
         })
         .collect();
@@ -474,7 +520,7 @@ fn run_methods(
     let home = ctx.home;
     let approaches = &eval.approaches;
     let goals: Vec<Joints> = approaches.iter().map(Approach::pre_cut).collect();
-    let finish = |m: Method, to_pre_cut: Vec<Joints>, ms: f64| -> MethodOutcome {
+    let finish = |m: Method, to_pre_cut: Vec<Joints>, spent: Spent| -> MethodOutcome {
         let a = approach_ending(approaches, to_pre_cut.last().expect("a goal"), robot);
         let pre_cut_index = to_pre_cut.len() - 1;
         let insertion = a.line.insertion(a.pre_cut_index());
@@ -494,7 +540,8 @@ fn run_methods(
             retreat: a.retreat(),
             optimize_start: None,
             path_length_mm: sp.cut.tcp_length(&path) * 1000.0,
-            compute_time_ms: ms,
+            compute_time_ms: spent.ms,
+            configurations: spent.configurations,
             move_time_s: timing.total,
             min_clearance_mm: min_clearance * 1000.0,
             clearance_to_others_mm: to_others * 1000.0,
@@ -505,11 +552,11 @@ fn run_methods(
     let wants = |m: Method| methods.contains(&m);
     let mut out = Vec::new();
     // The paper's chain: RRT → node elimination (→ the optimiser's first start).
-    let mut smoothed: Option<(Vec<Joints>, f64)> = None;
+    let mut smoothed: Option<(Vec<Joints>, Spent)> = None;
     if wants(Method::Rrt) || wants(Method::Smooth) || wants(Method::Optimize) {
         let mut rng = rng_for(seed, Stream::ArmPaperChain);
         let term = cfg.termination();
-        let t = Instant::now();
+        let meter = Meter::start();
         // The RRT follows IK continuously from home, so it aims at the
         // pre-cut pose of the approach on home's IK branch (the pose search
         // makes sure there is one that keeps the clearance, for a pose every
@@ -536,7 +583,7 @@ fn run_methods(
             &mut rng,
             &term,
         );
-        let rrt_ms = t.elapsed().as_secs_f64() * 1e3;
+        let rrt_spent = meter.spent();
         match found {
             Err(e) => {
                 for m in [Method::Rrt, Method::Smooth] {
@@ -544,33 +591,33 @@ fn run_methods(
                         out.push(MethodOutcome::failed(
                             m,
                             MethodFailure::Rrt(e.clone()),
-                            rrt_ms,
+                            rrt_spent,
                         ));
                     }
                 }
             }
             Ok((r, measured)) => {
                 if wants(Method::Rrt) {
-                    out.push(finish(Method::Rrt, r.path, rrt_ms));
+                    out.push(finish(Method::Rrt, r.path, rrt_spent));
                 }
-                let t = Instant::now();
+                let meter = Meter::start();
                 let res = node_elimination_measured(&sp.approach, &measured, &term);
-                let smooth_ms = rrt_ms + t.elapsed().as_secs_f64() * 1e3;
+                let smooth_spent = rrt_spent + meter.spent();
                 match res {
                     Err(e) => {
                         if wants(Method::Smooth) {
                             out.push(MethodOutcome::failed(
                                 Method::Smooth,
                                 MethodFailure::Smooth(e),
-                                smooth_ms,
+                                smooth_spent,
                             ));
                         }
                     }
                     Ok(p) => {
                         if wants(Method::Smooth) {
-                            out.push(finish(Method::Smooth, p.clone(), smooth_ms));
+                            out.push(finish(Method::Smooth, p.clone(), smooth_spent));
                         }
-                        smoothed = Some((p, smooth_ms));
+                        smoothed = Some((p, smooth_spent));
                     }
                 }
             }
@@ -589,7 +636,7 @@ fn run_methods(
     if wants(Method::RrtConnect) {
         let mut rng = rng_for(seed, Stream::ArmRrtConnect);
         let term = cfg.termination();
-        let t = Instant::now();
+        let meter = Meter::start();
         let res = connect(
             cfg.rrt_connect(),
             &sp.approach,
@@ -607,10 +654,12 @@ fn run_methods(
                 &term,
             )
         });
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let spent = meter.spent();
         out.push(match res {
-            Ok(path) => finish(Method::RrtConnect, path, ms),
-            Err(e) => MethodOutcome::failed(Method::RrtConnect, MethodFailure::RrtConnect(e), ms),
+            Ok(path) => finish(Method::RrtConnect, path, spent),
+            Err(e) => {
+                MethodOutcome::failed(Method::RrtConnect, MethodFailure::RrtConnect(e), spent)
+            }
         });
     }
     out.sort_by_key(|o| methods.iter().position(|m| *m == o.method));
@@ -696,20 +745,20 @@ fn run_optimize(
     cfg: &crate::orchard::PlannerConfig,
     ctx: &CutContext,
     approaches: &[Approach],
-    smoothed: Option<&(Vec<Joints>, f64)>,
+    smoothed: Option<&(Vec<Joints>, Spent)>,
     seed: u64,
-    finish: &dyn Fn(Method, Vec<Joints>, f64) -> MethodOutcome,
+    finish: &dyn Fn(Method, Vec<Joints>, Spent) -> MethodOutcome,
 ) -> MethodOutcome {
     let sp = &ctx.spaces;
     let home = ctx.home;
     let term = cfg.termination();
-    let t = Instant::now();
-    let base_ms = smoothed.map_or(0.0, |s| s.1);
-    let fail = |b: OptimizeBlock, t: &Instant| {
+    let t = Meter::start();
+    let base = smoothed.map_or(Spent::default(), |s| s.1);
+    let fail = |b: OptimizeBlock, t: &Meter| {
         MethodOutcome::failed(
             Method::Optimize,
             MethodFailure::Optimize(b),
-            base_ms + t.elapsed().as_secs_f64() * 1e3,
+            base + t.spent(),
         )
     };
     let clear_goals: Vec<Joints> = approaches
@@ -770,11 +819,7 @@ fn run_optimize(
         });
         match r {
             Ok(o) => {
-                let mut m = finish(
-                    Method::Optimize,
-                    o.path,
-                    base_ms + t.elapsed().as_secs_f64() * 1e3,
-                );
+                let mut m = finish(Method::Optimize, o.path, base + t.spent());
                 m.optimize_start = Some(start);
                 return m;
             }
@@ -826,11 +871,7 @@ fn run_optimize(
         Err(e @ OptimizeFailure::Budget(_)) => return fail(OptimizeBlock::Failed(e), &t),
         _ => path,
     };
-    let mut m = finish(
-        Method::Optimize,
-        optimized,
-        base_ms + t.elapsed().as_secs_f64() * 1e3,
-    );
+    let mut m = finish(Method::Optimize, optimized, base + t.spent());
     m.optimize_start = Some(OptimizeStart::Connect);
     m
 }

@@ -38,7 +38,14 @@ pub fn std_dev(v: &[f64]) -> f64 {
 /// each `None` where it is undefined (empty sample; a single value has no
 /// deviation) or not finite.
 #[derive(
-    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
 )]
 pub struct Spread {
     /// Mean.

@@ -7,7 +7,7 @@
 //! * [`rrt`]: the paper's RRT over the TCP position (§3.1);
 //! * [`smooth`]: the paper's node elimination (§3.2), and random shortcutting;
 //! * [`optimize`]: length minimisation under the 60 mm clearance (the paper's
-//!   fmincon step), with COBYLA;
+//!   fmincon step), by a trust-region SQP (COBYLA kept for comparison);
 //! * [`rrtconnect`]: bidirectional RRT-Connect in joint space;
 //! * [`trajectory`]: cubic time scaling under joint and tool speed limits.
 //!
@@ -23,7 +23,7 @@ pub mod trajectory;
 
 use kinoplan_ur5::Joints;
 
-pub use space::{ArmSpace, Certificate};
+pub use space::{ArmSpace, Certificate, configurations_evaluated};
 
 /// Straight joint-space interpolation: `a + s·(b − a)`.
 #[inline]

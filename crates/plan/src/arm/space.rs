@@ -94,6 +94,21 @@ thread_local! {
     /// The calling thread's buffers for a motion proof
     /// ([`ArmSpace::edge_is_valid`]).
     static PROOF: RefCell<ProofBuffers> = RefCell::default();
+    /// Configurations whose arm geometry this thread has placed in the
+    /// scene (see [`configurations_evaluated`]).
+    static EVALUATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many configurations the calling thread has evaluated against a scene
+/// so far: every query of an [`ArmSpace`] that places the arm's parts at a
+/// configuration and measures them (a validity check, a certificate of the
+/// motion validator, a slack or clearance value, one term of a gradient)
+/// counts one. The count is the planners' work in the unit of the issue's
+/// clearance kernel, the same from run to run for the same seed (unlike
+/// their time); a study takes the difference around what it measures.
+/// Queries on other threads count on theirs.
+pub fn configurations_evaluated() -> u64 {
+    EVALUATED.with(|n| n.get())
 }
 
 /// A motion's joint steps both ways (b − a and a − b), formed once for the
@@ -203,6 +218,7 @@ impl Walk {
 /// Run `f` on the arm's world geometry at the DH `frames` (in the thread's
 /// scratch buffer). `f` must not start another geometry query.
 fn with_geometry<R>(robot: &Robot, frames: &[Pose; 7], f: impl FnOnce(&ArmGeometry) -> R) -> R {
+    EVALUATED.with(|n| n.set(n.get() + 1));
     SCRATCH.with(|s| {
         let mut g = s.borrow_mut();
         robot.collision.geometry_into(frames, &mut g);
@@ -934,6 +950,7 @@ impl<'a> ArmSpace<'a> {
                 angle: q[i],
             });
         }
+        EVALUATED.with(|n| n.set(n.get() + 1));
         let g = r.collision.geometry(&r.dh.frames(q));
         let own = r.collision.self_clearance(&g);
         if own.distance < 0.0 {
