@@ -56,7 +56,8 @@ pub struct FwRow {
 /// The CSV header shared by both suites; a row leaves the other suite's
 /// columns empty. `case` is the scenario (fixed wing) or `branch N` (arm);
 /// `valid` is "flyable" or "collision-free"; the timing columns are
-/// `plan_time_ms` and `shortcut_time_ms`.
+/// `plan_time_ms` and `shortcut_time_ms`; `configurations` (arm) is the
+/// planning's work, deterministic (see the prune document's field).
 pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations";
 
 fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
