@@ -389,3 +389,37 @@ fn export_needs_a_choice_when_the_document_has_several() {
     assert_eq!(o.status.code(), Some(2));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A document written before the methods reported their work (no
+/// `configurations`, in the method or its trial statistics) still exports,
+/// to the same program.
+#[test]
+fn a_document_without_the_work_counts_still_exports() {
+    let d = scratch("older");
+    let (doc, mut v) = prune_document(&d);
+    for (_, m) in v["branches"][0]["methods"].as_object_mut().unwrap() {
+        let m = m.as_object_mut().unwrap();
+        assert!(m.remove("configurations").is_some());
+        let trials = m["trials"].as_object_mut().unwrap();
+        assert!(trials.remove("configurations").is_some());
+    }
+    let older = d.join("older.json");
+    std::fs::write(&older, serde_json::to_string(&v).unwrap()).unwrap();
+    let export = |f: &Path| {
+        stdout(&planarm(&[
+            "export",
+            "--document",
+            f.to_str().unwrap(),
+            "--method",
+            "rrtconnect",
+            "--format",
+            "urscript",
+        ]))
+    };
+    let (new, old) = (export(&doc), export(&older));
+    // The header names the document; the program is the same.
+    let body = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&old), body(&new));
+    assert!(body(&new).contains("movej"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
