@@ -506,6 +506,13 @@ fn check_tour(doc: &Value) {
     }
     let claimed = doc["total_move_time_s"].as_f64().unwrap();
     assert!((claimed - total).abs() < 1e-9, "{claimed} vs {total}");
+    // Every transit planned evaluated at least its two ends.
+    let work = doc["configurations"].as_u64().unwrap();
+    let transits = doc["transits_planned"].as_u64().unwrap();
+    assert!(
+        work >= 2 * transits,
+        "{work} configurations for {transits} transits"
+    );
     assert!(claimed <= doc["one_by_one_move_time_s"].as_f64().unwrap() + 1e-9);
 }
 

@@ -115,6 +115,12 @@ pub struct TourDoc {
     pub min_clearance_mm: Option<f64>,
     /// Wall-clock time, ms.
     pub compute_time_ms: f64,
+    /// Configurations the transits' planning evaluated against the scene,
+    /// over every transit planned: the tour's planning work, unlike its
+    /// time the same from run to run and for any `--jobs` (0 without a
+    /// tour, and in documents written before it was recorded).
+    #[serde(default)]
+    pub configurations: u64,
     /// Configurations home → … → home, rad; consecutive ones are joined by
     /// straight joint-space motions, each proved collision-free.
     pub joint_path: Vec<Joints>,
@@ -173,6 +179,7 @@ pub fn document(
         path_length_mm: None,
         min_clearance_mm: None,
         compute_time_ms,
+        configurations: 0,
         joint_path: Vec::new(),
         tcp_path_mm: Vec::new(),
         trajectory: None,
@@ -220,6 +227,7 @@ pub fn document(
     doc.total_move_time_s = Some(t.total_time);
     doc.one_by_one_move_time_s = Some(t.one_by_one_time);
     doc.transits_planned = t.transits_planned;
+    doc.configurations = t.configurations;
     doc.transits_via_home = t.via_home;
     for (id, e) in &t.no_transit {
         let s = study(*id);

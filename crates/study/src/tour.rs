@@ -108,6 +108,11 @@ pub struct Tour {
     /// Wall-clock time of the transits and the order (not of the pose
     /// choices), ms.
     pub compute_time_ms: f64,
+    /// Configurations the transits' planning evaluated against the scene
+    /// (see [`kinoplan_plan::arm::configurations_evaluated`]), summed over
+    /// every transit planned: the tour's planning work, the same for any
+    /// number of threads.
+    pub configurations: u64,
 }
 
 /// The order of least total cost over `n` cuts: `home[i]` is the cost home
@@ -183,10 +188,12 @@ pub fn plan_tour(
     // Each transit draws from its own stream, keyed by the branch numbers of
     // its ends (home = 0), so that the set of branches asked for does not
     // change what a pair draws.
+    // Each returns its work (on the thread that plans it) beside its path.
     let plan = |from: &Joints, goals: &[Joints], a: u32, b: u32| {
         let mut rng = rng_for(seed ^ (u64::from(a) << 32 | u64::from(b)), Stream::ArmTour);
         let term = cfg.termination();
-        connect(
+        let before = kinoplan_plan::arm::configurations_evaluated();
+        let path = connect(
             cfg.rrt_connect(),
             &transit_space,
             from,
@@ -202,8 +209,13 @@ pub fn plan_tour(
                 &mut rng,
                 &term,
             )
-        })
+        });
+        (
+            path,
+            kinoplan_plan::arm::configurations_evaluated() - before,
+        )
     };
+    let mut configurations = 0;
     // A transit, timed unless its time is already known.
     let timed = |from: Option<u32>,
                  to: Option<u32>,
@@ -240,11 +252,12 @@ pub fn plan_tour(
     });
     for (p, out) in prepared.into_iter().zip(outs) {
         let id = p.id;
-        let (Some(pose), Some(out)) = (p.pose.chosen.clone(), out) else {
+        let (Some(pose), Some((out, work))) = (p.pose.chosen.clone(), out) else {
             unreachable.push(id);
             continue;
         };
         planned += 1;
+        configurations += work;
         let out = match out {
             Ok(path) => path,
             Err(e) => {
@@ -291,15 +304,18 @@ pub fn plan_tour(
     let direct = crate::jobs::map_in_order(&pairs, threads, |&(a, b)| {
         let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
         let pb = cuts[b - 1].approach.pre_cut();
-        plan(&cuts[a - 1].approach.pre_cut(), &[pb], ia, ib).map(|path| {
+        let (path, work) = plan(&cuts[a - 1].approach.pre_cut(), &[pb], ia, ib);
+        let timed = path.map(|path| {
             let time = time_path(&transit_space, &path, 0.0).out;
             (path, time)
-        })
+        });
+        (timed, work)
     });
     let mut via_home = 0;
-    for (&(a, b), planned_pair) in pairs.iter().zip(direct) {
+    for (&(a, b), (planned_pair, work)) in pairs.iter().zip(direct) {
         let (ia, ib) = (cuts[a - 1].branch, cuts[b - 1].branch);
         planned += 1;
+        configurations += work;
         let through = || {
             let mut path = legs[a][0].as_ref().expect("planned").path.clone();
             path.extend(legs[0][b].as_ref().expect("planned").path.iter().skip(1));
@@ -375,6 +391,7 @@ pub fn plan_tour(
         no_transit,
         min_clearance,
         compute_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+        configurations,
     })
 }
 
