@@ -65,7 +65,7 @@ const NONE: u32 = u32::MAX;
 /// than the tree's search in few points (the arm's RRT-Connect trees in 6
 /// joints, ~100 nodes, where box pruning prunes little), the answer the
 /// same. 128 measured best of 32–4 096 by instruction counts on both the
-/// arm's `rrtconnect` (−1.8%) and the fixed-wing RRT* (−0.7%).
+/// arm's `rrtconnect` (−1.6%) and the fixed-wing RRT* (−0.5%).
 const LINEAR_MAX: usize = 128;
 
 /// The weight balance kept: no child holds more than this share of its
@@ -319,26 +319,6 @@ impl<const K: usize> KdTree<K> {
         best
     }
 
-    /// [`KdTree::nearest`], knowing one point already: `seed`, the
-    /// insertion index of a stored point (0 for the first inserted). The
-    /// answer is the same, ties included (the seed only starts the search
-    /// with a bound, which prunes every subtree farther than it); it is
-    /// cheaper when the seed is near `q`, as the node a planner just added
-    /// towards `q` is.
-    ///
-    /// # Panics
-    /// If `seed` is not the index of a stored point.
-    pub fn nearest_seeded(&self, q: &[f64; K], seed: usize) -> (u32, f64) {
-        if self.nodes.len() <= LINEAR_MAX {
-            assert!(seed < self.nodes.len(), "seed {seed} is not a stored point");
-            return self.nearest_linear(q);
-        }
-        let s = &self.nodes[seed];
-        let mut best = (s.item, dist2(&s.point, q), seed as u32);
-        self.nearest_rec(self.root, q, &mut best);
-        (best.0, best.1)
-    }
-
     fn nearest_rec(&self, node: u32, q: &[f64; K], best: &mut (u32, f64, u32)) {
         #[cfg(test)]
         visits::VISITS.with(|v| v.set(v.get() + 1));
@@ -488,10 +468,6 @@ mod tests {
             let brute = pts.iter().enumerate().map(|(i, p)| (dist2(p, &q), i)).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))).unwrap();
             prop_assert_eq!(d, brute.0);
             prop_assert_eq!(item as usize, brute.1);
-            // Seeded from any stored point: the same answer, ties included.
-            for seed in 0..pts.len() {
-                prop_assert_eq!(t.nearest_seeded(&q, seed), (item, d), "seed {}", seed);
-            }
             let mut got = Vec::new();
             t.within(&q, r, &mut got);
             got.sort();
@@ -521,9 +497,6 @@ mod tests {
             let brute = pts.iter().enumerate().map(|(i, p)| (dist2(p, &q), i)).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))).unwrap();
             prop_assert_eq!(d, brute.0);
             prop_assert_eq!(item as usize, brute.1);
-            for seed in (0..pts.len()).step_by(pts.len() / 64 + 1) {
-                prop_assert_eq!(t.nearest_seeded(&q, seed), (item, d), "seed {}", seed);
-            }
             let mut got = Vec::new();
             t.within(&q, r, &mut got);
             let want: Vec<u32> = pts.iter().enumerate().filter(|(_, p)| dist2(p, &q) <= r * r).map(|(i, _)| i as u32).collect();

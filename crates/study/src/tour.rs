@@ -187,8 +187,8 @@ pub fn plan_tour(
     let transit_space = ArmSpace::new(robot, orchard.obstacles(), None, cfg.contact_margin);
     // Each transit draws from its own stream, keyed by the branch numbers of
     // its ends (home = 0), so that the set of branches asked for does not
-    // change what a pair draws.
-    // Each returns its work (on the thread that plans it) beside its path.
+    // change what a pair draws. Each returns its path and its work (counted
+    // on the thread that plans it).
     let plan = |from: &Joints, goals: &[Joints], a: u32, b: u32| {
         let mut rng = rng_for(seed ^ (u64::from(a) << 32 | u64::from(b)), Stream::ArmTour);
         let term = cfg.termination();

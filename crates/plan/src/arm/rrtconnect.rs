@@ -79,16 +79,9 @@ enum Step {
     Trapped,
 }
 
-/// One step of tree `t` towards `target`. `seed`, a node of `t` known to be
-/// near `target` (the one a connect's previous step added), only speeds up
-/// the nearest-node search: the node found is the same.
-fn extend(space: &ArmSpace, t: &mut Tree, target: &Joints, step: f64, seed: Option<usize>) -> Step {
-    let near = match seed {
-        Some(s) => t.kd.nearest_seeded(target, s).0,
-        None => match t.kd.nearest(target) {
-            Some((near, _)) => near,
-            None => return Step::Trapped,
-        },
+fn extend(space: &ArmSpace, t: &mut Tree, target: &Joints, step: f64) -> Step {
+    let Some((near, _)) = t.kd.nearest(target) else {
+        return Step::Trapped;
     };
     let near = near as usize;
     let from = t.q[near];
@@ -152,7 +145,7 @@ pub fn solve<R: Rng + ?Sized>(
         } else {
             (&mut goal, &mut start)
         };
-        let new = match extend(space, a, &sample, settings.step, None) {
+        let new = match extend(space, a, &sample, settings.step) {
             Step::Trapped => {
                 forward = !forward;
                 continue;
@@ -163,15 +156,14 @@ pub fn solve<R: Rng + ?Sized>(
         // Connect: extend b towards the new node until reached or trapped
         // (or out of time: a connect with a small step can be long).
         let mut steps = 0usize;
-        let mut seed = None;
         let joined = loop {
             steps += 1;
             if steps.is_multiple_of(32) && term.expired() {
                 break None;
             }
-            match extend(space, b, &target, settings.step, seed) {
+            match extend(space, b, &target, settings.step) {
                 Step::Reached(i) => break Some(i),
-                Step::Advanced(i) => seed = Some(i),
+                Step::Advanced(_) => continue,
                 Step::Trapped => break None,
             }
         };
