@@ -720,3 +720,39 @@ impl Robot {
         out
     }
 }
+
+/// ∫₀¹ min(r, va + a·s, vb + a·(1 − s)) ds for a ≥ 0, rounded up (a relative
+/// 1e-9 above the computed value, far beyond its rounding), m: how far a
+/// point can travel along a motion (parameter s ∈ [0, 1]) whose speed is at
+/// most `r` everywhere and, from either end, at most its first-order part
+/// there (`va` at s = 0, `vb` at s = 1) plus `a` per unit of s from that
+/// end. With the speed bounds of [`Robot::motion_bounds_at`] from both ends
+/// of a motion (`va`, `vb` those less their second-order part A, `a` = A)
+/// and the reach sums' `r` ([`Robot::motion_bounds_from`]), it bounds every
+/// point's travel over the whole motion, at most the uniform
+/// min(r, va + a, vb + a) and about A·3/4 below it when the two ends' first
+/// orders agree. Never above the uniform bound; the uniform bound itself
+/// when `a` is not positive or an input is not finite.
+pub fn travel_bound(r: f64, va: f64, vb: f64, a: f64) -> f64 {
+    let uniform = r.min(va + a).min(vb + a);
+    let usable = a > 0.0 && va >= 0.0 && vb >= 0.0 && uniform.is_finite();
+    if !usable {
+        return uniform;
+    }
+    // ∫₀ˡ min(r, v + a·t) dt.
+    let part = |v: f64, len: f64| {
+        if v >= r {
+            return r * len;
+        }
+        let tc = (r - v) / a;
+        if tc >= len {
+            v * len + a * len * len / 2.0
+        } else {
+            v * tc + a * tc * tc / 2.0 + r * (len - tc)
+        }
+    };
+    // The two lines cross at x; left of it the one from s = 0 is lower.
+    let x = ((vb - va + a) / (2.0 * a)).clamp(0.0, 1.0);
+    let integral = part(va, x) + part(vb, 1.0 - x);
+    (integral * (1.0 + 1e-9)).min(uniform)
+}

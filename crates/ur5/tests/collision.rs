@@ -11,6 +11,7 @@ use kinoplan_geom::{
 };
 use kinoplan_ur5::Among;
 use kinoplan_ur5::collision::{ArmGeometry, Body, ClearanceTerm};
+use kinoplan_ur5::robot::travel_bound;
 use kinoplan_ur5::{Joints, Robot};
 use parry3d_f64::math::{Pose as PPose, Vector};
 use parry3d_f64::shape as ps;
@@ -419,6 +420,30 @@ proptest! {
     }
 }
 
+/// Each point the speed tests follow, with the frame it moves with: the
+/// capsules' ends and the points of their surfaces beside the ends (offset
+/// along the axes of the capsule's frame, so fixed to it), the boxes'
+/// corners.
+fn moving_points(r: &Robot, q: &Joints) -> Vec<(usize, Vec3)> {
+    let g = r.geometry(q);
+    let frames = r.dh.frames(q);
+    let mut out = Vec::new();
+    for (cap, c) in g.capsules.iter().zip(&r.collision.capsules) {
+        for e in [cap.a, cap.b] {
+            out.push((c.frame, e));
+            for k in 0..3 {
+                let off = frames[c.frame].rotation.matrix().column(k) * cap.radius;
+                out.push((c.frame, e + off));
+                out.push((c.frame, e - off));
+            }
+        }
+    }
+    for b in [g.tool, g.jaws].into_iter().flatten() {
+        out.extend(b.corners().into_iter().map(|p| (6, p)));
+    }
+    out
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
@@ -441,28 +466,7 @@ proptest! {
         for f in 1..7 {
             prop_assert!(bounds[f] <= bounds[f - 1]);
         }
-        // Each point with the frame it moves with, at every sample.
-        // (The surface points are offset along the axes of the capsule's
-        // frame, so they are fixed to it.)
-        let points = |q: &Joints| -> Vec<(usize, Vec3)> {
-            let g = r.geometry(q);
-            let frames = r.dh.frames(q);
-            let mut out = Vec::new();
-            for (cap, c) in g.capsules.iter().zip(&r.collision.capsules) {
-                for e in [cap.a, cap.b] {
-                    out.push((c.frame, e));
-                    for k in 0..3 {
-                        let off = frames[c.frame].rotation.matrix().column(k) * cap.radius;
-                        out.push((c.frame, e + off));
-                        out.push((c.frame, e - off));
-                    }
-                }
-            }
-            for b in [g.tool, g.jaws].into_iter().flatten() {
-                out.extend(b.corners().into_iter().map(|p| (6, p)));
-            }
-            out
-        };
+        let points = |q: &Joints| moving_points(&r, q);
         let n = 64;
         let at = |k: usize| -> Joints { std::array::from_fn(|i| a[i] + dq[i] * k as f64 / n as f64) };
         let mut prev = (r.dh.frames(&at(0)), points(&at(0)));
@@ -549,4 +553,81 @@ fn bad_robot_files() {
     );
     let e = Robot::load(Path::new("/nonexistent/robot.toml")).unwrap_err();
     assert!(e.to_string().contains("cannot read"));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The travel bound is the integral it states: never below the
+    /// integral of min(r, va + a·s, vb + a·(1 − s)) by the midpoint rule
+    /// over 4 096 pieces (the integrand is piecewise linear with at most
+    /// three kinks, so the rule is within a²/4096² of it), within 1e-6
+    /// relative above it, and never above the uniform bound min(r, va + a,
+    /// vb + a), which it is when a = 0.
+    #[test]
+    fn travel_bound_is_the_integral_of_the_speed_bound(r in 0.0..2.0f64, va in 0.0..2.0f64, vb in 0.0..2.0f64, a in prop::sample::select(vec![0.0, 1e-6, 0.01, 0.5, 3.0])) {
+        let bound = travel_bound(r, va, vb, a);
+        let uniform = r.min(va + a).min(vb + a);
+        prop_assert!(bound <= uniform);
+        if a == 0.0 {
+            prop_assert_eq!(bound, uniform);
+        }
+        let n = 4096;
+        let integral: f64 = (0..n)
+            .map(|k| {
+                let s = (k as f64 + 0.5) / n as f64;
+                r.min(va + a * s).min(vb + a * (1.0 - s))
+            })
+            .sum::<f64>()
+            / n as f64;
+        let rule = a * a / (n * n) as f64 + 1e-12;
+        prop_assert!(bound >= integral - rule, "{} < {}", bound, integral);
+        prop_assert!(bound <= integral * (1.0 + 1e-6) + rule, "{} > {}", bound, integral);
+    }
+
+    /// What the motion validator's travel bound rests on, in every frame:
+    /// along a straight joint-space motion a → b (small steps as a proof
+    /// bisects to, and whole motions), every followed point's speed over
+    /// each of 64 equal pieces is at most the first-order part of
+    /// `motion_bounds_at` from a plus the second-order part A per unit of
+    /// the parameter from a (and the same from b), and its whole path over
+    /// the pieces is at most `travel_bound` of those and the reach sums.
+    /// The path check fails with the travel bound scaled by 0.8, the speed
+    /// checks with A scaled by 0.05 (they pass at 0.25: A is loose).
+    #[test]
+    fn travel_bounds_bound_every_path(a in prop::array::uniform6(-PI..PI), dir in prop::array::uniform6(-1.0..1.0f64), scale in prop::sample::select(vec![0.002, 0.02, 0.2, 1.0, 3.0])) {
+        let r = robot();
+        let dq: Joints = std::array::from_fn(|i| dir[i] * scale);
+        let back: Joints = std::array::from_fn(|i| -dq[i]);
+        let b: Joints = std::array::from_fn(|i| a[i] + dq[i]);
+        let change = r.speed_change_bounds(&dq);
+        let from_a = r.motion_bounds_at(&r.axes_at(&r.dh.frames(&a)), &dq);
+        let from_b = r.motion_bounds_at(&r.axes_at(&r.dh.frames(&b)), &back);
+        let reach_a = r.motion_bounds_from(&r.reach_at(&r.dh.frames(&a), &r.geometry(&a)), &dq);
+        let reach_b = r.motion_bounds_from(&r.reach_at(&r.dh.frames(&b), &r.geometry(&b)), &back);
+        let n = 64;
+        let at = |k: usize| -> Joints { std::array::from_fn(|i| a[i] + dq[i] * k as f64 / n as f64) };
+        let samples: Vec<_> = (0..=n).map(|k| (r.dh.frames(&at(k)), moving_points(&r, &at(k)))).collect();
+        for f in 0..7 {
+            let (va, vb) = (from_a[f] - change[f], from_b[f] - change[f]);
+            let travel = travel_bound(reach_a[f].min(reach_b[f]), va, vb, change[f]);
+            let count = samples[0].1.len();
+            for i in (0..count).filter(|&i| samples[0].1[i].0 >= f) {
+                let mut path = 0.0;
+                for k in 1..=n {
+                    let (f0, p0) = (&samples[k - 1].0[f], samples[k - 1].1[i].1);
+                    let (f1, p1) = (&samples[k].0[f], samples[k].1[i].1);
+                    let step = (f0.inverse_transform_point(&p0.into()) - f1.inverse_transform_point(&p1.into())).norm();
+                    // The piece's speed at most the bound at its far end from
+                    // either end of the motion.
+                    let (s0, s1) = ((k - 1) as f64 / n as f64, k as f64 / n as f64);
+                    let speed = step * n as f64;
+                    prop_assert!(speed <= va + change[f] * s1 + 1e-9, "frame {} piece {}: {} > {} + {}·{}", f, k, speed, va, change[f], s1);
+                    prop_assert!(speed <= vb + change[f] * (1.0 - s0) + 1e-9, "frame {} piece {} from b: {} > {} + {}·{}", f, k, speed, vb, change[f], 1.0 - s0);
+                    path += step;
+                }
+                prop_assert!(path <= travel + 1e-9, "frame {}: path {} > travel {}", f, path, travel);
+            }
+        }
+    }
 }

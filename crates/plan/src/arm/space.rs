@@ -25,8 +25,14 @@
 //! parts' velocities through the joint axes plus a second-order term
 //! ([`Robot::motion_bounds_at`], where the joints' motions partly cancel;
 //! about half the former on the short pieces a proof bisects to), each from
-//! either end. Where a bound is not met the motion is bisected, down to
-//! [`MAX_EDGE_DEPTH`] levels.
+//! either end. The latter is a first-order speed at its end that grows by
+//! at most a second-order A per unit of the motion's parameter away from
+//! it, so what the proof uses in place of M is the integral over the motion
+//! of the smallest speed bound there, min(R, V_a + A·s, V_b + A·(1 − s))
+//! ([`kinoplan_ur5::robot::travel_bound`]; about 3A/4 below M when the ends'
+//! V agree): the slacks cover the motion when s_a + s_b is at least that
+//! whole travel, in the world and in each pair's frame alike. Where a bound
+//! is not met the motion is bisected, down to [`MAX_EDGE_DEPTH`] levels.
 //!
 //! The branch being cut (the *target*) is met according to [`Contact`]: as an
 //! ordinary obstacle for every part (the approach), or through the jaws' slot
@@ -109,6 +115,18 @@ thread_local! {
 /// Queries on other threads count on theirs.
 pub fn configurations_evaluated() -> u64 {
     EVALUATED.with(|n| n.get())
+}
+
+/// Bounds on how the arm's points move along a motion (parameter s ∈ [0,
+/// 1]), m: `frames[f]` bounds the speed (per unit s, so also the travel over
+/// any part, times its length) of every point that moves with frame f or a
+/// later one, relative to frame f (`frames[0]` in the world); `travel[f]`
+/// bounds the same points' whole travel over the motion (at most
+/// `frames[f]`).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    frames: [f64; 7],
+    travel: [f64; 7],
 }
 
 /// A motion's joint steps both ways (b − a and a − b), formed once for the
@@ -494,34 +512,26 @@ impl<'a> ArmSpace<'a> {
     /// Upper bound on how far any point of the arm moves along the motion
     /// a → b, from what is known at both ends.
     pub fn motion_bound(&self, a: &Joints, b: &Joints, ca: &Certificate, cb: &Certificate) -> f64 {
-        self.motion_bounds(a, b, ca, cb)[0]
-    }
-
-    /// [`Self::motion_bound`] in every frame (see
-    /// [`Robot::motion_bounds_from`]): `out[f]` bounds how far any point
-    /// moves relative to frame f.
-    fn motion_bounds(
-        &self,
-        a: &Joints,
-        b: &Joints,
-        ca: &Certificate,
-        cb: &Certificate,
-    ) -> [f64; 7] {
         let steps = Steps::between(a, b);
         let reach = self.reach_bounds(&steps, ca, cb);
-        self.tighter_bounds(&steps, ca, cb, reach)
+        self.tighter_bounds(&steps, ca, cb, reach).frames[0]
     }
 
-    /// The reach sums' part of [`Self::motion_bounds`]: bounds no smaller
-    /// than it (the cheaper part, from either end).
-    fn reach_bounds(&self, steps: &Steps, ca: &Certificate, cb: &Certificate) -> [f64; 7] {
+    /// The reach sums' part of the motion bounds: uniform speed bounds (see
+    /// [`Bounds`]) no smaller than the full ones, from either end (the
+    /// cheaper part).
+    fn reach_bounds(&self, steps: &Steps, ca: &Certificate, cb: &Certificate) -> Bounds {
         let Steps { ab, ba } = steps;
         let from_a = self.robot.motion_bounds_from(&ca.reach, ab);
         let from_b = self.robot.motion_bounds_from(&cb.reach, ba);
-        std::array::from_fn(|f| from_a[f].min(from_b[f]))
+        let frames: [f64; 7] = std::array::from_fn(|f| from_a[f].min(from_b[f]));
+        Bounds {
+            frames,
+            travel: frames,
+        }
     }
 
-    /// [`Self::motion_bounds`] from its reach part `reach`
+    /// The motion bounds from their reach part `reach`
     /// ([`Self::reach_bounds`]): that, or the joint axes' bounds from either
     /// end where they are tighter.
     fn tighter_bounds(
@@ -529,29 +539,49 @@ impl<'a> ArmSpace<'a> {
         steps: &Steps,
         ca: &Certificate,
         cb: &Certificate,
-        reach: [f64; 7],
-    ) -> [f64; 7] {
+        reach: Bounds,
+    ) -> Bounds {
         let Steps { ab, ba } = steps;
         // The axes' bounds are at least their second-order part: on long
         // motions, where that alone reaches the reach sums', they are not
-        // computed (the same minimum).
+        // computed (the same speed bounds; their travel could be a little
+        // lower, which on the shipped studies proves no more pieces: the
+        // configurations counted are the same with them always computed).
         let change = self.robot.speed_change_bounds(ab);
-        if change.iter().zip(&reach).all(|(a, r)| a >= r) {
+        if change.iter().zip(&reach.frames).all(|(a, r)| a >= r) {
             return reach;
         }
         let axes_a = self.robot.motion_bounds_with(&ca.axes, ab, &change);
         let axes_b = self.robot.motion_bounds_with(&cb.axes, ba, &change);
-        std::array::from_fn(|f| reach[f].min(axes_a[f]).min(axes_b[f]))
+        let frames: [f64; 7] =
+            std::array::from_fn(|f| reach.frames[f].min(axes_a[f]).min(axes_b[f]));
+        // In each frame the speed bound from an end grows from its
+        // first-order part V at that end by at most A per unit of the
+        // parameter, so the speed at s is at most
+        // min(R, V_a + A·s, V_b + A·(1 − s)); its integral bounds every
+        // point's whole travel.
+        let travel = std::array::from_fn(|f| {
+            let a = change[f];
+            kinoplan_ur5::robot::travel_bound(reach.frames[f], axes_a[f] - a, axes_b[f] - a, a)
+                .min(frames[f])
+        });
+        Bounds { frames, travel }
     }
 
     /// Is the motion between two configurations with certificates `cp`,
-    /// `cq` proved valid by the bounds `m` ([`Self::motion_bounds`])? The
-    /// obstacles' slack changes at most as fast as the arm moves, m[0]; a
-    /// pair's half-distance at most half as fast as its farther body moves
-    /// relative to the nearer one's frame f, m[f] / 2.
-    fn proved(cp: &Certificate, cq: &Certificate, m: &[f64; 7]) -> bool {
-        cp.obstacles + cq.obstacles >= m[0]
-            && (0..7).all(|f| cp.pairs[f] + cq.pairs[f] >= m[f] / 2.0)
+    /// `cq` proved valid by the bounds `m`? The obstacles' slack changes at
+    /// most as fast as the arm moves: it is at least sp − D(0, s) and at
+    /// least sq − D(s, 1) at s, with D(s₁, s₂) the integral of the world
+    /// speed bound over [s₁, s₂] (how far any point can move there); some s
+    /// splits the whole travel T = D(0, 1) into D(0, s) = min(sp, T) and the
+    /// rest, so sp + sq ≥ T covers the motion. A pair's half-distance
+    /// changes at most half as fast as its farther body moves relative to
+    /// the nearer one's frame f: the same with half the travel in frame f.
+    /// Whatever the uniform bounds prove this proves (each travel is at
+    /// most its uniform bound), so only the number of bisections changes.
+    fn proved(cp: &Certificate, cq: &Certificate, m: &Bounds) -> bool {
+        cp.obstacles + cq.obstacles >= m.travel[0]
+            && (0..7).all(|f| cp.pairs[f] + cq.pairs[f] >= m.travel[f] / 2.0)
     }
 
     /// Distance from the arm at `q` to the obstacles, the target met as
@@ -670,7 +700,7 @@ impl<'a> ArmSpace<'a> {
                     continue;
                 }
                 let bounds = self.tighter_bounds(&steps, cp, cq, reach);
-                let m = bounds[0];
+                let m = bounds.frames[0];
                 if Self::proved(cp, cq, &bounds) {
                     buf.release(ip, iq);
                     continue;
