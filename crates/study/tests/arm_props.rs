@@ -177,6 +177,51 @@ fn length_probe_is_a_lower_bound_of_the_measure() {
     );
 }
 
+/// The TCP length measure is the arc length: on motions from near home by
+/// up to 3 rad per joint (wide enough that the top pieces' half steps
+/// exceed π/3 and their midpoints take the trigonometry directly), within
+/// 3e-5 relative plus 5 µm of the chords over 20 000 equal pieces placed by
+/// the full pose's forward kinematics (which approach the arc from below;
+/// each of the measure's last pieces may fall ~1 µm short of its arc: the
+/// worst of these cases is 2.3e-5 m on a 1.13 m motion, 1.9 µm on a 19 mm
+/// one), and never above them by more than rounding.
+#[test]
+fn tcp_measure_is_the_arc_length() {
+    let w = World::new();
+    let space = w.space(8);
+    check_counting(
+        file!(),
+        64,
+        (
+            prop::array::uniform6(-0.5..0.5f64),
+            prop::array::uniform6(-1.0..1.0f64),
+            prop::sample::select(vec![0.01, 0.3, 1.0, 3.0]),
+        ),
+        |(da, dir, scale)| {
+            let a: Joints = std::array::from_fn(|j| w.home[j] + da[j]);
+            let b: Joints = std::array::from_fn(|j| a[j] + dir[j] * scale);
+            let measured = space.tcp_edge_length(&a, &b);
+            let n = 20_000;
+            let at = |k: usize| {
+                w.robot
+                    .tcp_pose(&lerp(&a, &b, k as f64 / n as f64))
+                    .translation
+                    .vector
+            };
+            let dense: f64 = (1..=n).map(|k| (at(k) - at(k - 1)).norm()).sum();
+            prop_assert!(
+                measured <= dense + 1e-12,
+                "{measured} above the dense chords {dense}"
+            );
+            prop_assert!(
+                dense - measured <= 3e-5 * dense + 5e-6,
+                "{measured} vs {dense}"
+            );
+            Ok(true)
+        },
+    );
+}
+
 /// The smallest `g` over the reports' samples of `path` (every 2 mm of arm
 /// motion by the motion bound, as `ArmSpace::min_clearance_along` places
 /// them), each measured in full.

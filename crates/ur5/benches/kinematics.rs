@@ -52,6 +52,22 @@ fn bench(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
+    // The TCP position two ways: the full pose's translation, and the
+    // position-only chain the planners measure TCP paths with.
+    g.bench_function("tcp_pose_translation", |b| {
+        b.iter(|| {
+            any.iter()
+                .map(|q| r.tcp_pose(black_box(q)).translation.x)
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("tcp_position", |b| {
+        b.iter(|| {
+            any.iter()
+                .map(|q| r.tcp_position(black_box(q)).x)
+                .sum::<f64>()
+        })
+    });
     let mut geom = ArmGeometry::default();
     for (label, qs) in [("near_home", &near), ("random", &any)] {
         g.bench_function(format!("arm_clearance_13_obstacles_{label}"), |b| {

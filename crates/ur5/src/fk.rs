@@ -73,6 +73,34 @@ impl Dh {
         t
     }
 
+    /// The point `local` (flange frame, m) in the base frame: what
+    /// `flange(q) * local` is, equal to it up to rounding (about 1e-16 m
+    /// relative), for a fraction of the arithmetic. The point is carried
+    /// from the flange back to the base, one link at a time,
+    /// v ← Rz(θ_i)·(Rx(α_i)·v + (a_i, 0, 0)) + (0, 0, d_i), which is A_i
+    /// applied to v (no rotation products are formed).
+    pub fn flange_point(&self, q: &Joints, local: &Vec3) -> Vec3 {
+        self.flange_point_sc(&q.map(f64::sin_cos), local)
+    }
+
+    /// [`Self::flange_point`] from each joint angle's (sin, cos), which the
+    /// caller keeps consistent (a planner that knows them along a motion
+    /// saves the trigonometry).
+    pub fn flange_point_sc(&self, sc: &[(f64, f64); 6], local: &Vec3) -> Vec3 {
+        let (mut x, mut y, mut z) = (local.x, local.y, local.z);
+        for i in (0..6).rev() {
+            let (s, c) = sc[i];
+            let (sa, ca) = (self.sin_alpha[i], self.cos_alpha[i]);
+            let yr = ca * y - sa * z;
+            let zr = sa * y + ca * z;
+            let xr = x + self.a[i];
+            x = c * xr - s * yr;
+            y = s * xr + c * yr;
+            z = zr + self.d[i];
+        }
+        Vec3::new(x, y, z)
+    }
+
     /// Every frame: `frames[0]` is the base (identity), `frames[6]` the flange.
     pub fn frames(&self, q: &Joints) -> [Pose; 7] {
         let mut out = [Pose::identity(); 7];

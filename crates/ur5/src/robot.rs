@@ -370,6 +370,19 @@ impl Robot {
         self.dh.flange(q) * self.tcp
     }
 
+    /// The TCP position at `q`, m: `tcp_pose(q)`'s translation up to
+    /// rounding ([`Dh::flange_point`] of the flange→TCP offset), for about
+    /// half its cost. What the planners measure TCP paths with.
+    pub fn tcp_position(&self, q: &Joints) -> Vec3 {
+        self.dh.flange_point(q, &self.tcp.translation.vector)
+    }
+
+    /// [`Robot::tcp_position`] from each joint angle's (sin, cos)
+    /// ([`Dh::flange_point_sc`]).
+    pub fn tcp_position_sc(&self, sc: &[(f64, f64); 6]) -> Vec3 {
+        self.dh.flange_point_sc(sc, &self.tcp.translation.vector)
+    }
+
     /// The TCP position at `q` and its Jacobian, by column: column j is
     /// ∂tcp/∂θ_j = z_j × (tcp − o_j), with z_j, o_j the axis and origin of
     /// DH frame j (joint j + 1 of the standard convention turns about frame

@@ -156,6 +156,18 @@ proptest! {
 
     /// FK∘IK: away from singularities, IK of FK(q) contains q (mod 2π) and
     /// every solution reproduces the pose to 1e-9 m and 1e-9 rad.
+    /// The position-only chain is the full pose's translation to rounding,
+    /// from the angles or from their (sin, cos), on both arms.
+    #[test]
+    fn tcp_position_is_the_pose_translation(q in joints()) {
+        for r in [robot("ur5e.toml"), robot("ur5.toml")] {
+            let pose = r.tcp_pose(&q).translation.vector;
+            let p = r.tcp_position(&q);
+            prop_assert!((p - pose).norm() <= 1e-14, "{} vs {}", p, pose);
+            prop_assert_eq!(r.tcp_position_sc(&q.map(f64::sin_cos)), p);
+        }
+    }
+
     #[test]
     fn ik_of_fk_contains_q(q in joints()) {
         let r = robot("ur5e.toml");

@@ -43,6 +43,7 @@
 
 use std::cell::RefCell;
 use std::collections::VecDeque;
+use std::f64::consts::FRAC_PI_3;
 
 use super::lerp;
 
@@ -731,9 +732,9 @@ impl<'a> ArmSpace<'a> {
             && path.windows(2).all(|w| self.edge_is_valid(&w[0], &w[1]))
     }
 
-    /// TCP position at `q`, m.
+    /// TCP position at `q`, m ([`Robot::tcp_position`]).
     pub fn tcp(&self, q: &Joints) -> Vec3 {
-        self.robot.tcp_pose(q).translation.vector
+        self.robot.tcp_position(q)
     }
 
     /// Length of the curve the TCP follows along `path` (straight joint-space
@@ -749,7 +750,9 @@ impl<'a> ArmSpace<'a> {
     /// Adaptive: every piece is split at least twice, then while its two
     /// halves' chords exceed its own chord by more than 1 µm (at most 12
     /// levels). The curve is smooth, so the sum converges to the arc length
-    /// from below, to about 1e-5 relative.
+    /// from below: each last piece falls at most ~1 µm short of its arc, so
+    /// the measure is within about 3e-5 relative plus 5 µm of the arc
+    /// (the test `tcp_measure_is_the_arc_length`).
     pub fn tcp_edge_length(&self, a: &Joints, b: &Joints) -> f64 {
         self.tcp_edge_length_placed(a, self.tcp(a), b, self.tcp(b))
     }
@@ -758,26 +761,76 @@ impl<'a> ArmSpace<'a> {
     /// (`pa` = [`Self::tcp`]`(a)`, `pb` = `tcp(b)`, which a simplifier keeps
     /// per waypoint): the same arithmetic, so the same value bit for bit
     /// when they are those positions, two forward kinematics fewer.
+    ///
+    /// The pieces' midpoints are placed without trigonometry: with h a
+    /// piece's half step, sin m = (sin a + sin b) / (2 cos h) and
+    /// cos m = (cos a + cos b) / (2 cos h) at its midpoint m, and the pieces
+    /// of one depth d share h = (b − a) / 2^(d+1), whose cosine follows from
+    /// the depth above by cos(h/2) = √((1 + cos h) / 2). Where a joint's
+    /// half step exceeds π/3 (so that 2 cos h < 1) the midpoint's
+    /// trigonometry is computed instead, down to the depth where none does.
+    /// Either way each midpoint's position is the forward kinematics of its
+    /// configuration to rounding (about 1e-15 m).
     pub fn tcp_edge_length_placed(&self, a: &Joints, pa: Vec3, b: &Joints, pb: Vec3) -> f64 {
-        fn piece(
-            space: &ArmSpace,
-            a: &Joints,
-            b: &Joints,
-            pa: Vec3,
-            pb: Vec3,
-            depth: usize,
-        ) -> f64 {
-            let m = lerp(a, b, 0.5);
-            let pm = space.tcp(&m);
-            let chord = (pb - pa).norm();
-            let split = (pm - pa).norm() + (pb - pm).norm();
+        const DEPTHS: usize = 13;
+        /// What every piece of one measure shares: the joints' 1/(2 cos h)
+        /// by depth, computed as the recursion first reaches each depth,
+        /// and the first depth whose half steps are all within π/3.
+        struct Halves {
+            factor: [[f64; 6]; DEPTHS],
+            cos: [f64; 6],
+            known: usize,
+            direct_until: usize,
+        }
+        impl Halves {
+            /// The factors at `depth` (≥ `direct_until`); `cos` holds the
+            /// half steps' cosines at depth `known`, the first not yet known.
+            fn at(&mut self, depth: usize) -> &[f64; 6] {
+                while self.known <= depth {
+                    self.factor[self.known] = self.cos.map(|c| 0.5 / c);
+                    self.cos = self.cos.map(|c| ((1.0 + c) / 2.0).sqrt());
+                    self.known += 1;
+                }
+                &self.factor[depth]
+            }
+        }
+        /// One end of a piece: its configuration, the (sin, cos) of each
+        /// joint there, the TCP position.
+        type End = (Joints, [(f64, f64); 6], Vec3);
+        fn piece(space: &ArmSpace, h: &mut Halves, a: &End, b: &End, depth: usize) -> f64 {
+            let q = lerp(&a.0, &b.0, 0.5);
+            let sc: [(f64, f64); 6] = if depth < h.direct_until {
+                q.map(f64::sin_cos)
+            } else {
+                let k = h.at(depth);
+                std::array::from_fn(|j| {
+                    ((a.1[j].0 + b.1[j].0) * k[j], (a.1[j].1 + b.1[j].1) * k[j])
+                })
+            };
+            let m: End = (q, sc, space.robot.tcp_position_sc(&sc));
+            let chord = (b.2 - a.2).norm();
+            let split = (m.2 - a.2).norm() + (b.2 - m.2).norm();
             if depth >= 12 || (split - chord <= 1e-6 && depth >= 2) {
                 split
             } else {
-                piece(space, a, &m, pa, pm, depth + 1) + piece(space, &m, b, pm, pb, depth + 1)
+                piece(space, h, a, &m, depth + 1) + piece(space, h, &m, b, depth + 1)
             }
         }
-        piece(self, a, b, pa, pb, 0)
+        let half: [f64; 6] = std::array::from_fn(|j| (b[j] - a[j]) / 2.0);
+        let widest = half.iter().fold(0.0f64, |m, h| m.max(h.abs()));
+        // The depth from which every half step, widest / 2^d, is within π/3.
+        let mut direct_until = 0;
+        while direct_until < DEPTHS && widest / f64::powi(2.0, direct_until as i32) > FRAC_PI_3 {
+            direct_until += 1;
+        }
+        let mut h = Halves {
+            factor: [[0.0; 6]; DEPTHS],
+            cos: half.map(|x| (x / f64::powi(2.0, direct_until as i32)).cos()),
+            known: direct_until,
+            direct_until,
+        };
+        let end = |q: &Joints, p: Vec3| -> End { (*q, q.map(f64::sin_cos), p) };
+        piece(self, &mut h, &end(a, pa), &end(b, pb), 0)
     }
 
     /// Is [`Self::tcp_edge_length`]`(a, b)` certainly above `bound`? A cheap
