@@ -102,9 +102,6 @@ pub struct Robot {
     /// The bounding sphere of the parts fixed to each frame (centre in
     /// that frame, radius), m; `None` for a frame without parts.
     spheres: [Option<(Vec3, f64)>; 7],
-    /// The largest distance from each joint's frame origin (on its axis) of
-    /// any part that moves with the joint, in any configuration, m.
-    origin_reach: [f64; 6],
 }
 
 /// The joint axes and the parts' bounding spheres of one configuration, in
@@ -313,7 +310,6 @@ impl Robot {
             },
             reach: [0.0; 6],
             spheres: [None; 7],
-            origin_reach: [0.0; 6],
         };
         robot.reach = std::array::from_fn(|j| {
             robot
@@ -321,20 +317,6 @@ impl Robot {
                 .reach_from_joint(&robot.dh.a, &robot.dh.d, &robot.dh.alpha, j)
         });
         robot.spheres = std::array::from_fn(|f| robot.collision.frame_sphere(f));
-        robot.origin_reach = std::array::from_fn(|j| {
-            // Frame g's origin is reached from frame j's by the link
-            // translations (a_i along x, d_i along z: |a_i| + |d_i| at most
-            // each), then the parts within the sphere around its centre.
-            (j + 1..7)
-                .filter_map(|g| {
-                    let (c, r) = robot.spheres[g]?;
-                    let chain: f64 = (j..g)
-                        .map(|i| robot.dh.a[i].abs() + robot.dh.d[i].abs())
-                        .sum();
-                    Some(chain + c.norm() + r)
-                })
-                .fold(0.0, f64::max)
-        });
         let sc = robot.self_clearance(&robot.home);
         if sc.distance < 0.0 {
             let (x, y) = sc.pair.expect("a pair");
@@ -461,9 +443,10 @@ impl Robot {
     /// points moving with frame `from` and later ones, given each joint's
     /// distance from the points to its origin (`origin`) and its axis
     /// (`axis`): Σ_{j≥from} |dq_j|·(2·S_j·origin_j + Σ_{k≥j} |dq_k|·axis_k),
-    /// S_j = Σ_{from≤k<j} |dq_k|. The motion validator's bound (the parts'
-    /// reach) and the TCP's ([`Robot::tcp_speed_change_bound_at`]) are both
-    /// this sum.
+    /// S_j = Σ_{from≤k<j} |dq_k|: the TCP's bound
+    /// ([`Robot::tcp_speed_change_bound_at`]). The motion validator's
+    /// ([`Robot::speed_change_bounds`]) pairs the two S_j terms into one
+    /// (see [`Robot::motion_bounds_at`]).
     fn speed_change(dq: &Joints, origin: &[f64; 6], axis: &[f64; 6], from: usize) -> f64 {
         let abs = dq.map(f64::abs);
         let mut tail = [0.0; 7];
@@ -643,10 +626,16 @@ impl Robot {
     /// joints j before g: at most |v| + |ω|·R, where the joints' motions
     /// partly cancel (which the sum of each joint's reach does not see).
     /// Along the motion the speed changes by at most A per unit s, with
-    /// A = Σ_j |dq_j|·(2·S_j·L_j + Σ_{k ≥ j} |dq_k|·ρ_k): S_j = Σ_{k<j} |dq_k|
-    /// bounds how fast axis j turns, L_j the distance from its origin of
-    /// any point that moves with it ([`Robot::origin_reach`]), ρ_k the reach
-    /// from axis k (from the derivative of Σ dq_j z_j × (x − o_j)). So the
+    /// A = Σ_j |dq_j|·(S_j·ρ_j + Σ_{k ≥ j} |dq_k|·ρ_k): S_j = Σ_{k<j} |dq_k|
+    /// bounds how fast axis j turns, ρ_k the reach from axis k. It is the
+    /// derivative of Σ dq_j z_j × r_j (r_j = x − o_j) term by term: with
+    /// ω_j = Σ_{k<j} dq_k z_k the turn of frame j, ż_j = ω_j × z_j and
+    /// ṙ_j = ω_j × r_j + Σ_{k≥j} dq_k z_k × r_k, and the first parts
+    /// (ω_j × z_j) × r_j + z_j × (ω_j × r_j) sum to ω_j × (z_j × r_j) (Jacobi's
+    /// identity), at most S_j times x's distance from axis j; the rest is at
+    /// most Σ_{k≥j} |dq_k|·ρ_k. (Bounding the two parts apart, each by
+    /// S_j·L_j with L_j the distance from the origin, gives twice the first
+    /// term and more: 5–6% more configurations in the arm studies.) So the
     /// speed is at most |v| + |ω|·R + A everywhere on the motion. Tight for
     /// the small motions a proof bisects to (A is second order in dq), and
     /// 1.1–1.3× the true travel where [`Robot::motion_bounds_from`] is
@@ -662,12 +651,19 @@ impl Robot {
     /// motion; where it alone reaches another bound, the axes' bound cannot
     /// be the smaller.
     pub fn speed_change_bounds(&self, dq: &[f64; 6]) -> [f64; 7] {
+        let abs = dq.map(f64::abs);
+        let mut tail = [0.0; 7];
+        for k in (0..6).rev() {
+            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
+        }
         std::array::from_fn(|f| {
-            if f < 6 {
-                Self::speed_change(dq, &self.origin_reach, &self.reach, f)
-            } else {
-                0.0
+            let mut turn = 0.0;
+            let mut a = 0.0;
+            for j in f..6 {
+                a += abs[j] * (turn * self.reach[j] + tail[j]);
+                turn += abs[j];
             }
+            a
         })
     }
 
@@ -702,13 +698,6 @@ impl Robot {
             out[f] = out[f].max(out[f + 1]);
         }
         out
-    }
-
-    /// The largest distance from each joint's frame origin of any part that
-    /// moves with the joint, over every configuration, m (L_j of
-    /// [`Robot::motion_bounds_at`]).
-    pub fn origin_reach(&self) -> [f64; 6] {
-        self.origin_reach
     }
 
     /// [`Robot::motion_bound_from`] relative to every frame: `out[f]` bounds

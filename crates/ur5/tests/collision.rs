@@ -593,7 +593,7 @@ proptest! {
     /// the parameter from a (and the same from b), and its whole path over
     /// the pieces is at most `travel_bound` of those and the reach sums.
     /// The path check fails with the travel bound scaled by 0.8, the speed
-    /// checks with A scaled by 0.05 (they pass at 0.25: A is loose).
+    /// checks with A scaled by 0.1 (they pass at 0.25: A is loose).
     #[test]
     fn travel_bounds_bound_every_path(a in prop::array::uniform6(-PI..PI), dir in prop::array::uniform6(-1.0..1.0f64), scale in prop::sample::select(vec![0.002, 0.02, 0.2, 1.0, 3.0])) {
         let r = robot();
