@@ -734,7 +734,8 @@ impl Robot {
 /// point's travel over the whole motion, at most the uniform
 /// min(r, va + a, vb + a) and about A·3/4 below it when the two ends' first
 /// orders agree. Never above the uniform bound; the uniform bound itself
-/// when `a` is not positive or an input is not finite.
+/// when `a` is not positive, a first-order part is negative or an input is
+/// not finite.
 pub fn travel_bound(r: f64, va: f64, vb: f64, a: f64) -> f64 {
     let uniform = r.min(va + a).min(vb + a);
     let usable = a > 0.0 && va >= 0.0 && vb >= 0.0 && uniform.is_finite();
