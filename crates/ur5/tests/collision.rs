@@ -378,7 +378,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
     /// The per-frame bounds hold: along the straight joint-space motion, no
     /// capsule end point or box corner that moves with frame f or a later one
@@ -445,7 +445,7 @@ fn moving_points(r: &Robot, q: &Joints) -> Vec<(usize, Vec3)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
     /// The axes' bounds are speed bounds over the whole motion: along the
     /// straight joint-space motion from `a` by `dq` (small steps as a
@@ -556,12 +556,12 @@ fn bad_robot_files() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(kinoplan_testkit::proptest_config(256))]
 
     /// The travel bound is the integral it states: never below the
     /// integral of min(r, va + a·s, vb + a·(1 − s)) by the midpoint rule
     /// over 4 096 pieces (the integrand is piecewise linear with at most
-    /// three kinks, so the rule is within a²/4096² of it), within 1e-6
+    /// three kinks, so the rule is within a/4096² of it), within 1e-6
     /// relative above it, and never above the uniform bound min(r, va + a,
     /// vb + a), which it is when a = 0.
     #[test]
@@ -580,7 +580,9 @@ proptest! {
             })
             .sum::<f64>()
             / n as f64;
-        let rule = a * a / (n * n) as f64 + 1e-12;
+        // The rule is exact on each linear stretch; each of the (at most
+        // three) kinks, a slope jump of at most 2a, costs at most 2a·h²/8.
+        let rule = a / (n * n) as f64 + 1e-12;
         prop_assert!(bound >= integral - rule, "{} < {}", bound, integral);
         prop_assert!(bound <= integral * (1.0 + 1e-6) + rule, "{} > {}", bound, integral);
     }
