@@ -398,7 +398,7 @@ impl Robot {
     /// [`Robot::speed_change_bounds`] covers the parts only).
     pub fn tcp_speed_change_bound(&self, dq: &Joints) -> f64 {
         let reach = self.tcp_origin_reach();
-        Self::speed_change(dq, &reach, &reach, 0)
+        Self::speed_changes(dq, &reach.map(|l| 2.0 * l), &reach)[0]
     }
 
     /// [`Robot::tcp_speed_change_bound`] for the motion by `dq` from the
@@ -424,7 +424,7 @@ impl Robot {
             origin[j] = (w.norm() + after).min(global[j]);
             after += abs[j] * global[j];
         }
-        Self::speed_change(dq, &origin, &axis, 0)
+        Self::speed_changes(dq, &origin.map(|l| 2.0 * l), &axis)[0]
     }
 
     /// The TCP's largest distance from each joint's origin, in any
@@ -439,27 +439,31 @@ impl Robot {
         reach
     }
 
-    /// The second-order sum of [`Robot::speed_change_bounds`] for the
-    /// points moving with frame `from` and later ones, given each joint's
-    /// distance from the points to its origin (`origin`) and its axis
-    /// (`axis`): Σ_{j≥from} |dq_j|·(2·S_j·origin_j + Σ_{k≥j} |dq_k|·axis_k),
-    /// S_j = Σ_{from≤k<j} |dq_k|: the TCP's bound
-    /// ([`Robot::tcp_speed_change_bound_at`]). The motion validator's
-    /// ([`Robot::speed_change_bounds`]) pairs the two S_j terms into one
-    /// (see [`Robot::motion_bounds_at`]).
-    fn speed_change(dq: &Joints, origin: &[f64; 6], axis: &[f64; 6], from: usize) -> f64 {
+    /// The second-order sums for the points moving with each frame `f` and
+    /// later ones (`out[6]` is 0), given the weight of axis j's own turn
+    /// (`turn`) and each joint's distance from the points to its axis
+    /// (`axis`): Σ_{j≥f} |dq_j|·(S_j·turn_j + Σ_{k≥j} |dq_k|·axis_k),
+    /// S_j = Σ_{f≤k<j} |dq_k|. The motion validator's
+    /// ([`Robot::speed_change_bounds`]) weighs the turn by the distance
+    /// from the axis, the two parts of the derivative paired (see
+    /// [`Robot::motion_bounds_at`]); the TCP's
+    /// ([`Robot::tcp_speed_change_bound_at`], the world's sum) by twice the
+    /// distance from the origin, the two parts bounded apart.
+    fn speed_changes(dq: &Joints, turn: &[f64; 6], axis: &[f64; 6]) -> [f64; 7] {
         let abs = dq.map(f64::abs);
         let mut tail = [0.0; 7];
         for k in (0..6).rev() {
             tail[k] = tail[k + 1] + abs[k] * axis[k];
         }
-        let mut turn = 0.0;
-        let mut a = 0.0;
-        for j in from..6 {
-            a += abs[j] * (2.0 * turn * origin[j] + tail[j]);
-            turn += abs[j];
-        }
-        a
+        std::array::from_fn(|f| {
+            let mut turned = 0.0;
+            let mut a = 0.0;
+            for j in f..6 {
+                a += abs[j] * (turned * turn[j] + tail[j]);
+                turned += abs[j];
+            }
+            a
+        })
     }
 
     /// All IK branches for a flange pose (limits applied); θ6 at a wrist
@@ -651,20 +655,7 @@ impl Robot {
     /// motion; where it alone reaches another bound, the axes' bound cannot
     /// be the smaller.
     pub fn speed_change_bounds(&self, dq: &[f64; 6]) -> [f64; 7] {
-        let abs = dq.map(f64::abs);
-        let mut tail = [0.0; 7];
-        for k in (0..6).rev() {
-            tail[k] = tail[k + 1] + abs[k] * self.reach[k];
-        }
-        std::array::from_fn(|f| {
-            let mut turn = 0.0;
-            let mut a = 0.0;
-            for j in f..6 {
-                a += abs[j] * (turn * self.reach[j] + tail[j]);
-                turn += abs[j];
-            }
-            a
-        })
+        Self::speed_changes(dq, &self.reach, &self.reach)
     }
 
     /// [`Robot::motion_bounds_at`] with its second-order part `change`
