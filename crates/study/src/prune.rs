@@ -215,9 +215,9 @@ impl MethodOutcome {
 /// What planning spent: its wall-clock time and the configurations it
 /// evaluated.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Spent {
-    ms: f64,
-    configurations: u64,
+pub(crate) struct Spent {
+    pub(crate) ms: f64,
+    pub(crate) configurations: u64,
 }
 
 impl std::ops::Add for Spent {
@@ -231,20 +231,20 @@ impl std::ops::Add for Spent {
 }
 
 /// Measures [`Spent`] from its start, on the calling thread.
-struct Meter {
+pub(crate) struct Meter {
     start: Instant,
     configurations: u64,
 }
 
 impl Meter {
-    fn start() -> Self {
+    pub(crate) fn start() -> Self {
         Self {
             start: Instant::now(),
             configurations: kinoplan_plan::arm::configurations_evaluated(),
         }
     }
 
-    fn spent(&self) -> Spent {
+    pub(crate) fn spent(&self) -> Spent {
         Spent {
             ms: self.start.elapsed().as_secs_f64() * 1e3,
             configurations: kinoplan_plan::arm::configurations_evaluated() - self.configurations,

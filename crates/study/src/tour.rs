@@ -192,7 +192,7 @@ pub fn plan_tour(
     let plan = |from: &Joints, goals: &[Joints], a: u32, b: u32| {
         let mut rng = rng_for(seed ^ (u64::from(a) << 32 | u64::from(b)), Stream::ArmTour);
         let term = cfg.termination();
-        let before = kinoplan_plan::arm::configurations_evaluated();
+        let meter = crate::prune::Meter::start();
         let path = connect(
             cfg.rrt_connect(),
             &transit_space,
@@ -210,10 +210,7 @@ pub fn plan_tour(
                 &term,
             )
         });
-        (
-            path,
-            kinoplan_plan::arm::configurations_evaluated() - before,
-        )
+        (path, meter.spent().configurations)
     };
     let mut configurations = 0;
     // A transit, timed unless its time is already known.

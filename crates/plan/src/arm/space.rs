@@ -118,6 +118,12 @@ pub fn configurations_evaluated() -> u64 {
     EVALUATED.with(|n| n.get())
 }
 
+/// Count one configuration evaluated on the calling thread (see
+/// [`configurations_evaluated`]).
+fn count_evaluation() {
+    EVALUATED.with(|n| n.set(n.get() + 1));
+}
+
 /// Bounds on how the arm's points move along a motion (parameter s ∈ [0,
 /// 1]), m: `frames[f]` bounds the speed (per unit s, so also the travel over
 /// any part, times its length) of every point that moves with frame f or a
@@ -237,7 +243,7 @@ impl Walk {
 /// Run `f` on the arm's world geometry at the DH `frames` (in the thread's
 /// scratch buffer). `f` must not start another geometry query.
 fn with_geometry<R>(robot: &Robot, frames: &[Pose; 7], f: impl FnOnce(&ArmGeometry) -> R) -> R {
-    EVALUATED.with(|n| n.set(n.get() + 1));
+    count_evaluation();
     SCRATCH.with(|s| {
         let mut g = s.borrow_mut();
         robot.collision.geometry_into(frames, &mut g);
@@ -1033,7 +1039,7 @@ impl<'a> ArmSpace<'a> {
                 angle: q[i],
             });
         }
-        EVALUATED.with(|n| n.set(n.get() + 1));
+        count_evaluation();
         let g = r.collision.geometry(&r.dh.frames(q));
         let own = r.collision.self_clearance(&g);
         if own.distance < 0.0 {
