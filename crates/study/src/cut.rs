@@ -316,10 +316,7 @@ pub fn approach_line(
     let mut last: Option<(bool, Certificate)> = None;
     for &s in &grid {
         let (_, from) = *points.last().expect("non-empty");
-        let q = match robot
-            .ik_flange(&pose.flange_pose(robot, s), from[5])
-            .nearest(&from, &robot.limits)
-        {
+        let q = match robot.ik_flange_nearest(&pose.flange_pose(robot, s), from[5], &from) {
             Some(q) if displacement(&q, &from) <= INSERTION_JOINT_JUMP => Ok(q),
             Some(_) => Err(InsertionFailure::Jump { retreat: s }),
             None => Err(InsertionFailure::NoIk { retreat: s }),

@@ -45,6 +45,28 @@ fn bench(c: &mut Criterion) {
                 .sum::<usize>()
         })
     });
+    // The solution nearest a configuration 0.05 rad away per joint (the
+    // RRT's step), from all eight branches and by branch and bound.
+    let solved: Vec<(Joints, kinoplan_ur5::Pose)> = any
+        .iter()
+        .map(|q| (std::array::from_fn(|i| q[i] + 0.05), r.flange(q)))
+        .collect();
+    g.bench_function("ik_all_then_nearest", |b| {
+        b.iter(|| {
+            solved
+                .iter()
+                .filter_map(|(near, p)| r.ik_flange(black_box(p), near[5]).nearest(near, &r.limits))
+                .count()
+        })
+    });
+    g.bench_function("ik_nearest", |b| {
+        b.iter(|| {
+            solved
+                .iter()
+                .filter_map(|(near, p)| r.ik_flange_nearest(black_box(p), near[5], near))
+                .count()
+        })
+    });
     g.bench_function("fk_flange", |b| {
         b.iter(|| {
             any.iter()

@@ -21,6 +21,11 @@
 //!    θ3 = ±acos(c3), θ2 = atan2(Py, Px) − atan2(a3·s3, a2 + a3·c3).
 //! 6. θ4 = atan2(R14(1,0), R14(0,0)) − θ2 − θ3.
 //!
+//! [`Dh::ik`] solves every branch; [`Dh::ik_nearest`] returns the one
+//! solution nearest a reference configuration (what the planners step
+//! with) by branch and bound, leaving the branches whose first joints
+//! already lie farther from the reference than a solution found.
+//!
 //! acos arguments a hair outside [−1, 1] (|x| ≤ 1 + 1e-9) are clamped; beyond
 //! that the branch has no solution and says which condition failed. Near a
 //! singularity or after a clamp, every candidate is checked by forward
@@ -146,11 +151,12 @@ impl IkSolutions {
 
 /// Euclidean joint-space distance, rad.
 pub fn displacement(a: &Joints, b: &Joints) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+    displacement_squared(a, b).sqrt()
+}
+
+/// The square of [`displacement`] (the same sum, before its square root).
+fn displacement_squared(a: &Joints, b: &Joints) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>()
 }
 
 /// `q` with each joint moved by multiples of 2π to the value within its
@@ -162,33 +168,35 @@ pub fn nearest_representative(
 ) -> Option<Joints> {
     let mut out = *q;
     for i in 0..6 {
-        let (lo, hi) = limits[i];
-        // The representative nearest to the reference, then the nearest
-        // in-limit neighbours of it.
-        let k = ((reference[i] - q[i]) / TAU).round();
-        // Within limits and nearer than π (less a margin far above the
-        // rounding here), the representative k is the nearest: every other
-        // lies at least 2π − |v − reference| > π away, so the scan below
-        // would choose it too. (`k + 0.0` is the scan's value for dk = 0
-        // bit for bit, a zero's sign included.)
-        let v = q[i] + (k + 0.0) * TAU;
-        if v >= lo && v <= hi && (v - reference[i]).abs() < PI - 1e-6 {
-            out[i] = v;
-            continue;
-        }
-        let mut best: Option<f64> = None;
-        for dk in [-1.0, 0.0, 1.0, -2.0, 2.0] {
-            let v = q[i] + (k + dk) * TAU;
-            if v >= lo
-                && v <= hi
-                && best.is_none_or(|b| (v - reference[i]).abs() < (b - reference[i]).abs())
-            {
-                best = Some(v);
-            }
-        }
-        out[i] = best?;
+        out[i] = nearest_representative_of(q[i], reference[i], limits[i])?;
     }
     Some(out)
+}
+
+/// One joint of [`nearest_representative`]: the value `v + 2πk` within
+/// `(lo, hi)` nearest to `reference`.
+fn nearest_representative_of(v: f64, reference: f64, (lo, hi): (f64, f64)) -> Option<f64> {
+    // The representative nearest to the reference, then the nearest
+    // in-limit neighbours of it.
+    let k = ((reference - v) / TAU).round();
+    // Within limits and nearer than π (less a margin far above the
+    // rounding here), the representative k is the nearest: every other
+    // lies at least 2π − |w − reference| > π away, so the scan below
+    // would choose it too. (`k + 0.0` is the scan's value for dk = 0
+    // bit for bit, a zero's sign included.)
+    let w = v + (k + 0.0) * TAU;
+    if w >= lo && w <= hi && (w - reference).abs() < PI - 1e-6 {
+        return Some(w);
+    }
+    let mut best: Option<f64> = None;
+    for dk in [-1.0, 0.0, 1.0, -2.0, 2.0] {
+        let w = v + (k + dk) * TAU;
+        if w >= lo && w <= hi && best.is_none_or(|b| (w - reference).abs() < (b - reference).abs())
+        {
+            best = Some(w);
+        }
+    }
+    best
 }
 
 /// `q` with each joint in (−π, π] if that is within limits, otherwise the
@@ -196,17 +204,21 @@ pub fn nearest_representative(
 fn canonical(q: &Joints, limits: &[(f64, f64); 6]) -> Result<Joints, BranchFailure> {
     let mut out = *q;
     for i in 0..6 {
-        let (lo, hi) = limits[i];
-        // q[i] is in (−π, π]; the next representatives are ±2π away.
-        out[i] = [q[i], q[i] - TAU, q[i] + TAU]
-            .into_iter()
-            .find(|v| *v >= lo && *v <= hi)
-            .ok_or(BranchFailure::JointLimits {
-                joint: i + 1,
-                value: q[i],
-            })?;
+        out[i] = canonical_of(i, q[i], limits[i])?;
     }
     Ok(out)
+}
+
+/// One joint (index `i`) of [`canonical`].
+fn canonical_of(i: usize, v: f64, (lo, hi): (f64, f64)) -> Result<f64, BranchFailure> {
+    // v is in (−π, π]; the next representatives are ±2π away.
+    [v, v - TAU, v + TAU]
+        .into_iter()
+        .find(|w| *w >= lo && *w <= hi)
+        .ok_or(BranchFailure::JointLimits {
+            joint: i + 1,
+            value: v,
+        })
 }
 
 /// θ6 at a wrist singularity. Joints 2, 3, 4 and 6 are then parallel, and
@@ -286,6 +298,107 @@ fn clamp_acos(x: f64) -> Option<f64> {
     }
 }
 
+/// How [`Dh::explore`] walks the eight branches: which alternative first,
+/// and whether a branch whose first joints are fixed can still matter.
+/// Joint values are given as the closed form yields them, in (−π, π], with
+/// their 0-based joint index.
+trait Explore {
+    /// Explore alternative `b` before `a` (each with the joints it fixes)?
+    fn swap(&mut self, a: &[(usize, f64)], b: &[(usize, f64)]) -> bool;
+    /// Can a branch with these joints fixed still matter?
+    fn open(&mut self, known: &[(usize, f64)]) -> bool;
+    /// Branch `index` of [`IkBranch::all`] solved (or failed).
+    fn found(&mut self, index: usize, result: Result<Joints, BranchFailure>);
+    /// The wrist is singular (θ6 taken from the preference).
+    fn singular(&mut self);
+}
+
+/// Every branch, in order: [`Dh::ik`].
+struct AllBranches(IkSolutions);
+
+impl Explore for AllBranches {
+    fn swap(&mut self, _: &[(usize, f64)], _: &[(usize, f64)]) -> bool {
+        false
+    }
+    fn open(&mut self, _: &[(usize, f64)]) -> bool {
+        true
+    }
+    fn found(&mut self, index: usize, result: Result<Joints, BranchFailure>) {
+        self.0.branches[index] = result;
+    }
+    fn singular(&mut self) {
+        self.0.wrist_singular = true;
+    }
+}
+
+/// The branch [`IkSolutions::nearest`] would choose, found by branch and
+/// bound: [`Dh::ik_nearest`].
+struct NearestBranch<'a> {
+    reference: &'a Joints,
+    limits: &'a [(f64, f64); 6],
+    /// The best so far: its squared displacement, displacement, branch
+    /// index and joints.
+    best: Option<(f64, f64, usize, Joints)>,
+}
+
+impl NearestBranch<'_> {
+    /// A lower bound of the squared displacement of every solution with
+    /// these joints fixed (+∞ when a joint has no value within its limits).
+    /// Each fixed joint's term is the one the solution's own displacement
+    /// will have: the same per-joint maps, [`canonical_of`] and
+    /// [`nearest_representative_of`].
+    fn bound(&self, known: &[(usize, f64)]) -> f64 {
+        let mut sum = 0.0;
+        for &(i, v) in known {
+            let Some(w) = canonical_of(i, v, self.limits[i])
+                .ok()
+                .and_then(|c| nearest_representative_of(c, self.reference[i], self.limits[i]))
+            else {
+                return f64::INFINITY;
+            };
+            sum += (w - self.reference[i]) * (w - self.reference[i]);
+        }
+        sum
+    }
+}
+
+impl Explore for NearestBranch<'_> {
+    fn swap(&mut self, a: &[(usize, f64)], b: &[(usize, f64)]) -> bool {
+        self.bound(b) < self.bound(a)
+    }
+    fn open(&mut self, known: &[(usize, f64)]) -> bool {
+        // A branch is closed only when its bound exceeds the best's squared
+        // displacement by a relative 1e-12: its own displacement, a sum
+        // of the same terms and more in another order (rounding ~1e-15)
+        // and its square root, is then strictly greater than the best's,
+        // so it can neither be the nearest nor tie with it.
+        self.best
+            .is_none_or(|(sum, ..)| self.bound(known) <= sum * (1.0 + 1e-12))
+    }
+    fn found(&mut self, index: usize, result: Result<Joints, BranchFailure>) {
+        let Some(q) = result
+            .ok()
+            .and_then(|q| nearest_representative(&q, self.reference, self.limits))
+        else {
+            return;
+        };
+        let sum = displacement_squared(&q, self.reference);
+        let d = sum.sqrt();
+        // The first of equal minima in branch order, as `nearest` keeps.
+        let better = self
+            .best
+            .is_none_or(|(_, bd, bi, _)| match d.total_cmp(&bd) {
+                std::cmp::Ordering::Less => true,
+                std::cmp::Ordering::Equal => index < bi,
+                std::cmp::Ordering::Greater => false,
+            });
+        if better {
+            self.best = Some((sum, d, index, q));
+        }
+    }
+    fn singular(&mut self) {}
+}
+
 impl Dh {
     /// Every IK branch for a *flange* pose `target`, filtered by `limits`.
     /// `theta6_preference` is used for θ6 at a wrist singularity.
@@ -299,6 +412,49 @@ impl Dh {
         theta6_preference: f64,
     ) -> IkSolutions {
         let (d4, d6) = (self.d[3], self.d[5]);
+        let p05 = target.translation.vector - target.rotation.matrix().column(2) * d6;
+        let radius = p05.x.hypot(p05.y);
+        let mut all = AllBranches(IkSolutions {
+            branches: [Err(BranchFailure::ShoulderUnreachable { radius, d4 }); 8],
+            wrist_singular: false,
+        });
+        self.explore(target, limits, theta6_preference, &mut all);
+        all.0
+    }
+
+    /// `self.ik(target, limits, theta6_preference).nearest(reference,
+    /// limits)`, bit for bit, without solving the branches that cannot be
+    /// the nearest: the shoulder, wrist and elbow alternatives are explored
+    /// nearest first, and a branch is left as soon as the joints it has
+    /// fixed already take it farther from `reference` than the best
+    /// solution so far (ties keep the first in branch order, as
+    /// [`IkSolutions::nearest`] does).
+    pub fn ik_nearest(
+        &self,
+        target: &Pose,
+        limits: &[(f64, f64); 6],
+        theta6_preference: f64,
+        reference: &Joints,
+    ) -> Option<Joints> {
+        let mut nearest = NearestBranch {
+            reference,
+            limits,
+            best: None,
+        };
+        self.explore(target, limits, theta6_preference, &mut nearest);
+        nearest.best.map(|(.., q)| q)
+    }
+
+    /// The closed form of the module documentation, branch by branch as
+    /// `explore` directs (a branch it closes is not solved).
+    fn explore(
+        &self,
+        target: &Pose,
+        limits: &[(f64, f64); 6],
+        theta6_preference: f64,
+        explore: &mut impl Explore,
+    ) {
+        let (d4, d6) = (self.d[3], self.d[5]);
         let (a2, a3) = (self.a[1], self.a[2]);
         let rot = target.rotation.matrix();
         let x = rot.column(0);
@@ -307,24 +463,29 @@ impl Dh {
         let p06 = target.translation.vector;
         let p05 = p06 - z * d6;
         let radius = p05.x.hypot(p05.y);
-        let mut out = IkSolutions {
-            branches: [Err(BranchFailure::ShoulderUnreachable { radius, d4 }); 8],
-            wrist_singular: false,
-        };
         let Some(phi) = (if radius > 0.0 {
             clamp_acos(d4 / radius)
         } else {
             None
         }) else {
-            return out;
+            return;
         };
         let psi = p05.y.atan2(p05.x);
         // Near the shoulder, elbow or wrist singularities, or where an acos
         // argument was clamped, every candidate is checked by FK; elsewhere the
         // closed form is exact to rounding (the property tests check it).
         let shoulder_degenerate = (d4 / radius).abs() > 1.0 - 1e-9;
-        for (si, shoulder) in [phi, -phi].into_iter().enumerate() {
-            let t1 = psi + shoulder + FRAC_PI_2;
+        let t1s = [phi, -phi].map(|shoulder| psi + shoulder + FRAC_PI_2);
+        let shoulders = if explore.swap(&[(0, wrap(t1s[0]))], &[(0, wrap(t1s[1]))]) {
+            [1, 0]
+        } else {
+            [0, 1]
+        };
+        for si in shoulders {
+            let t1 = t1s[si];
+            if !explore.open(&[(0, wrap(t1))]) {
+                continue;
+            }
             let (s1, c1) = t1.sin_cos();
             let t01_inv = self.link_sc(0, s1, c1).inverse();
             // The flange axes dotted with z1 = (s1, −c1, 0).
@@ -339,7 +500,27 @@ impl Dh {
             let n6 = (s6_plus * s6_plus + c6_plus * c6_plus).sqrt();
             let (s6_plus, c6_plus) = (s6_plus / n6, c6_plus / n6);
             let t6_plus = s6_plus.atan2(c6_plus);
-            for (wi, sign5) in [1.0, -1.0].into_iter().enumerate() {
+            let singular = s5_abs < WRIST_SINGULARITY;
+            // The joints each wrist branch fixes before its elbow is solved
+            // (θ6 only where the wrist is regular: at the singularity it
+            // comes from the search below).
+            let wrist_known = |wi: usize| -> [(usize, f64); 3] {
+                let t5 = if wi == 0 { t5_plus } else { -t5_plus };
+                let t6 = if wi == 0 { t6_plus } else { t6_plus + PI };
+                [(0, wrap(t1)), (4, wrap(t5)), (5, wrap(t6))]
+            };
+            let known_len = if singular { 2 } else { 3 };
+            let wrists = if explore.swap(&wrist_known(0)[..known_len], &wrist_known(1)[..known_len])
+            {
+                [1, 0]
+            } else {
+                [0, 1]
+            };
+            for wi in wrists {
+                if !explore.open(&wrist_known(wi)[..known_len]) {
+                    continue;
+                }
+                let sign5 = if wi == 0 { 1.0 } else { -1.0 };
                 let s5 = sign5 * s5_abs;
                 let t5 = sign5 * t5_plus;
                 let t45 = self.link_sc(4, s5 / n5, c5 / n5);
@@ -352,9 +533,8 @@ impl Dh {
                         t14,
                     )
                 };
-                let singular = s5_abs < WRIST_SINGULARITY;
                 let (t6, s6, c6) = if singular {
-                    out.wrist_singular = true;
+                    explore.singular();
                     let t6 = singular_theta6(theta6_preference, |t6| {
                         let (s, c) = t6.sin_cos();
                         elbow(s, c).0.abs()
@@ -381,13 +561,28 @@ impl Dh {
                 // The elbow branches mirror each other: θ3 → −θ3.
                 let t3_plus = s3_abs.atan2(c3);
                 let verify = singular || clamped || shoulder_degenerate || s3_abs < 1e-6;
-                for (ei, sign) in [1.0, -1.0].into_iter().enumerate() {
+                let elbow_known = |ei: usize| -> [(usize, f64); 4] {
+                    let t3 = if ei == 0 { t3_plus } else { -t3_plus };
+                    [(0, wrap(t1)), (4, wrap(t5)), (5, wrap(t6)), (2, wrap(t3))]
+                };
+                let elbows = if !c3.is_nan() && explore.swap(&elbow_known(0), &elbow_known(1)) {
+                    [1, 0]
+                } else {
+                    [0, 1]
+                };
+                for ei in elbows {
                     let idx = si * 4 + wi * 2 + ei;
                     if c3.is_nan() {
-                        out.branches[idx] =
-                            Err(BranchFailure::ElbowUnreachable { cos_theta3: c3_raw });
+                        explore.found(
+                            idx,
+                            Err(BranchFailure::ElbowUnreachable { cos_theta3: c3_raw }),
+                        );
                         continue;
                     }
+                    if !explore.open(&elbow_known(ei)) {
+                        continue;
+                    }
+                    let sign = if ei == 0 { 1.0 } else { -1.0 };
                     let s3 = sign * s3_abs;
                     let t3 = sign * t3_plus;
                     // θ2 = atan2(Py, Px) − atan2(a3·s3, a2 + a3·c3), as one atan2.
@@ -395,22 +590,24 @@ impl Dh {
                     let t2 = (k1 * p.y - k2 * p.x).atan2(k1 * p.x + k2 * p.y);
                     let t4 = t234 - t2 - t3;
                     let q = [wrap(t1), wrap(t2), wrap(t3), wrap(t4), wrap(t5), wrap(t6)];
-                    out.branches[idx] = if verify {
-                        let (dp, dr) = pose_error(&self.flange(&q), target);
-                        if dp <= VERIFY_TOLERANCE && dr <= VERIFY_TOLERANCE {
-                            canonical(&q, limits)
+                    explore.found(
+                        idx,
+                        if verify {
+                            let (dp, dr) = pose_error(&self.flange(&q), target);
+                            if dp <= VERIFY_TOLERANCE && dr <= VERIFY_TOLERANCE {
+                                canonical(&q, limits)
+                            } else {
+                                Err(BranchFailure::Numerical {
+                                    position: dp,
+                                    rotation: dr,
+                                })
+                            }
                         } else {
-                            Err(BranchFailure::Numerical {
-                                position: dp,
-                                rotation: dr,
-                            })
-                        }
-                    } else {
-                        canonical(&q, limits)
-                    };
+                            canonical(&q, limits)
+                        },
+                    );
                 }
             }
         }
-        out
     }
 }

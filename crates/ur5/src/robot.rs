@@ -477,6 +477,29 @@ impl Robot {
         self.ik_flange(&(tcp * self.tcp.inverse()), theta6_preference)
     }
 
+    /// The IK solution for a flange pose nearest to `reference`:
+    /// `self.ik_flange(flange, theta6_preference).nearest(reference,
+    /// &self.limits)` bit for bit, for less work ([`crate::fk::Dh::ik_nearest`]).
+    pub fn ik_flange_nearest(
+        &self,
+        flange: &Pose,
+        theta6_preference: f64,
+        reference: &Joints,
+    ) -> Option<Joints> {
+        self.dh
+            .ik_nearest(flange, &self.limits, theta6_preference, reference)
+    }
+
+    /// [`Self::ik_flange_nearest`] for a TCP pose.
+    pub fn ik_tcp_nearest(
+        &self,
+        tcp: &Pose,
+        theta6_preference: f64,
+        reference: &Joints,
+    ) -> Option<Joints> {
+        self.ik_flange_nearest(&(tcp * self.tcp.inverse()), theta6_preference, reference)
+    }
+
     /// The IK branch `q` lies on: the branch whose solution for `q`'s own
     /// TCP pose is `q` (up to 2π per joint); `None` at a singularity where
     /// no branch reproduces it.

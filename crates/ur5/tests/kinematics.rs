@@ -295,6 +295,50 @@ proptest! {
         }
     }
 
+    /// The branch-and-bound IK returns exactly the solution the full IK's
+    /// `nearest` chooses (bits compared), for references near the pose's own
+    /// configuration (the RRT's and the approach lines' case) and anywhere,
+    /// at and near singularities (where branches coincide and ties decide),
+    /// and with joint limits that rule branches out. It fails when a branch
+    /// is closed by a bound that is not one (the margin made negative) or
+    /// when ties keep the last branch instead of the first.
+    #[test]
+    fn ik_nearest_is_the_full_ik_nearest_bit_for_bit(
+        q in joints(),
+        eps in prop::sample::select(vec![0.0, 1e-14, 1e-10, 1e-7, 1e-4]),
+        kind in 0..4usize,
+        noise in prop::array::uniform6(-0.3..0.3f64),
+        far in prop::array::uniform6(-6.0..6.0f64),
+        near_reference: bool,
+        narrow: bool,
+        pref in -PI..PI,
+    ) {
+        let r = robot("ur5e.toml");
+        let mut q = q;
+        match kind {
+            0 => q[4] = if q[4] > 0.0 { eps } else { PI - eps },
+            1 => q[2] = eps,
+            2 => q[4] = 0.0,
+            _ => {}
+        }
+        let target = r.flange(&q);
+        let reference: Joints = if near_reference {
+            std::array::from_fn(|i| q[i] + noise[i])
+        } else {
+            far
+        };
+        // The robot's limits, or ones that leave some branches no value.
+        let limits = if narrow {
+            [(-PI, PI), (-PI, 0.5), (-2.0, 2.0), (-PI, PI), (-PI, PI), (-1.0, 4.0)]
+        } else {
+            r.limits
+        };
+        let full = r.dh.ik(&target, &limits, pref).nearest(&reference, &limits);
+        let fast = r.dh.ik_nearest(&target, &limits, pref, &reference);
+        let bits = |x: Option<Joints>| x.map(|v| v.map(f64::to_bits));
+        prop_assert_eq!(bits(fast), bits(full), "reference {:?}", reference);
+    }
+
     /// Unreachable and arbitrary poses never give NaN or a wrong solution.
     #[test]
     fn arbitrary_poses_are_safe(p in prop::array::uniform3(-1.5..1.5f64), rv in prop::array::uniform3(-3.0..3.0f64)) {

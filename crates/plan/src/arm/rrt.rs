@@ -185,10 +185,7 @@ pub fn solve<R: Rng + ?Sized>(
         let p = nodes[near].tcp + d * (settings.step.min(dist) / dist);
         let pose = Pose::from_parts(Translation3::from(p), orientation_at(&p));
         let parent_q = nodes[near].q;
-        let Some(q) = robot
-            .ik_tcp(&pose, parent_q[5])
-            .nearest(&parent_q, &robot.limits)
-        else {
+        let Some(q) = robot.ik_tcp_nearest(&pose, parent_q[5], &parent_q) else {
             continue;
         };
         let bound = robot.motion_bound(&parent_q, &q);
