@@ -173,8 +173,8 @@ pub fn nearest_representative(
     Some(out)
 }
 
-/// One joint of [`nearest_representative`]: the value `v + 2πk` within
-/// `(lo, hi)` nearest to `reference`.
+/// One joint of [`nearest_representative`]: the value `v + 2πk` in
+/// `[lo, hi]` nearest to `reference`.
 fn nearest_representative_of(v: f64, reference: f64, (lo, hi): (f64, f64)) -> Option<f64> {
     // The representative nearest to the reference, then the nearest
     // in-limit neighbours of it.
