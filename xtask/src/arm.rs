@@ -12,7 +12,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
-use kinoplan_cli::text::{blockers, unreachable_reason};
+use kinoplan_cli::text::{pose_blockers, unreachable_reason};
 use kinoplan_study::cut::{Feasibility, PoseMode};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::names::SceneNames;
@@ -150,7 +150,7 @@ pub fn accessibility_table(access: &Accessibility, scene: &Orchard, robot: &Robo
             Feasibility::Reachable => "reachable (no 60 mm pre-cut)",
         });
         let blocked = if ideal.pose.chosen.is_none() {
-            blockers(&ideal.pose.requested.checks, &names)
+            pose_blockers(&ideal.pose.requested, &names)
         } else {
             String::new()
         };

@@ -5,7 +5,7 @@ use kinoplan_geom::ObstacleId;
 use kinoplan_plan::arm::optimize::OptimizeFailure;
 use kinoplan_plan::arm::space::{Blocker, PartNames};
 use kinoplan_plan::{Budget, PlanError};
-use kinoplan_study::cut::{GoalBlock, GoalCheck, InsertionFailure};
+use kinoplan_study::cut::{GoalBlock, GoalCheck, InsertionFailure, PoseEval};
 use kinoplan_study::prune::{BranchStudy, MethodFailure, OptimizeBlock};
 use kinoplan_ur5::BranchFailure;
 use serde::{Deserialize, Serialize};
@@ -69,6 +69,32 @@ pub fn blockers(checks: &[GoalCheck], names: &dyn PartNames) -> String {
         .join("; ")
 }
 
+/// Why a cutting pose is blocked, in words: the cutter box's own obstacle
+/// when the pose alone rules every IK solution out (the box is fixed by the
+/// pose, whatever the arm does), otherwise each IK solution's blocker
+/// ([`blockers`]).
+pub fn pose_blockers(p: &PoseEval, names: &dyn PartNames) -> String {
+    let Some(c) = &p.cutter else {
+        return blockers(&p.checks, names);
+    };
+    let what = match c.obstacle {
+        ObstacleId::Shape(i) => names.obstacle(i),
+        ObstacleId::Walls => "the workspace walls".to_string(),
+    };
+    if c.distance < 0.0 {
+        format!(
+            "the cutter box, which the pose fixes whatever the arm does, reaches {:.0} mm into {what}",
+            -c.distance * 1000.0
+        )
+    } else {
+        format!(
+            "the cutter box, which the pose fixes whatever the arm does, passes {:.1} mm from {what} (needs {:.0} mm)",
+            c.distance * 1000.0,
+            c.margin * 1000.0
+        )
+    }
+}
+
 /// Why the requested cutting pose was not used (or why the branch is
 /// unreachable), in words; `None` when the requested pose was used as is.
 pub fn requested_pose_blocked(s: &BranchStudy, names: &dyn PartNames) -> Option<String> {
@@ -84,7 +110,7 @@ pub fn requested_pose_blocked(s: &BranchStudy, names: &dyn PartNames) -> Option<
     Some(if r.feasible() {
         "its insertion line does not reach the optimiser's clearance on home's IK branch".into()
     } else {
-        blockers(&r.checks, names)
+        pose_blockers(r, names)
     })
 }
 
@@ -93,7 +119,7 @@ pub fn unreachable_reason(s: &BranchStudy, names: &dyn PartNames) -> Option<Stri
     if s.reachable {
         return None;
     }
-    let ideal = blockers(&s.pose.requested.checks, names);
+    let ideal = pose_blockers(&s.pose.requested, names);
     Some(match s.pose_mode {
         kinoplan_study::cut::PoseMode::Ideal => {
             format!("no collision-free configuration reaches the ideal cutting pose: {ideal}")

@@ -29,7 +29,7 @@
 
 use std::f64::consts::PI;
 
-use kinoplan_geom::Vec3;
+use kinoplan_geom::{ObstacleId, Vec3};
 use kinoplan_plan::arm::space::Blocker;
 use kinoplan_plan::arm::{ArmSpace, Certificate};
 use kinoplan_ur5::ik::{displacement, nearest_representative};
@@ -454,12 +454,28 @@ impl Approach {
     }
 }
 
+/// The cutter box of a cutting pose too near an obstacle other than the
+/// branch being cut. The box is fixed by the pose alone, whatever the
+/// arm's configuration, so this rules out every IK solution (and every arm
+/// model): the pose itself is blocked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CutterBlock {
+    /// The obstacle.
+    pub obstacle: ObstacleId,
+    /// The box's signed distance to it, m (negative: inside it).
+    pub distance: f64,
+    /// What every part must keep from it in the cut space, m.
+    pub margin: f64,
+}
+
 /// A cutting pose evaluated: every IK solution checked, the usable ones with
 /// their approach lines.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseEval {
     /// The pose.
     pub pose: CutPose,
+    /// The cutter box's own obstacle, when the pose alone is blocked.
+    pub cutter: Option<CutterBlock>,
     /// Every IK branch and what rules it out.
     pub checks: Vec<GoalCheck>,
     /// The usable ones.
@@ -536,11 +552,33 @@ pub fn evaluate_pose(ctx: &CutContext, depth: f64, angles: PoseAngles) -> PoseEv
         });
     }
     PoseEval {
+        cutter: cutter_block(ctx, &pose),
         pose,
         checks,
         approaches,
         home_branch: robot.ik_branch_of(&ctx.home),
     }
+}
+
+/// The cutter box's own obstacle in `pose` ([`CutterBlock`]): the nearest
+/// obstacle other than the branch, when the whole box (tool body and
+/// jaws) comes nearer it than the cut space lets any part. Only a box
+/// short of that margin by more than 1 nm counts, so that the rounding of
+/// the flange pose an IK solution reproduces cannot decide.
+fn cutter_block(ctx: &CutContext, pose: &CutPose) -> Option<CutterBlock> {
+    let space = &ctx.spaces.cut;
+    let margin = space.others_margin();
+    let near =
+        space
+            .obstacles
+            .obb_clearance_below(&pose.cutter_box(ctx.robot), margin, space.target);
+    near.obstacle
+        .filter(|_| near.distance < margin - 1e-9)
+        .map(|obstacle| CutterBlock {
+            obstacle,
+            distance: near.distance,
+            margin,
+        })
 }
 
 /// What a pose must allow to be chosen.

@@ -42,6 +42,54 @@ fn the_cutter_box_itself_blocks_branch_6s_ideal_pose() {
     let p = prepare_branch(&w.scene, &w.robot, 6, &options);
     assert!(p.pose.chosen.is_none());
     assert!(p.pose.requested.checks.iter().all(|c| c.blocked.is_some()));
+    // And the pose says so: the box's own obstacle, at the box's distance.
+    let b7 = w.scene.obstacle_index(7).unwrap();
+    let c = p
+        .pose
+        .requested
+        .cutter
+        .expect("the cutter box blocks the pose");
+    assert_eq!(c.obstacle, ObstacleId::Shape(b7));
+    assert!((c.distance - d).abs() < 1e-12, "{c:?} against {d}");
+}
+
+/// Wherever the cutter box alone is said to block a pose, no IK solution of
+/// it is usable, on every branch over a scan of poses around it (so the
+/// margin the box is held to is never more than the cut space asks of
+/// every part); and the scan meets poses of both kinds.
+#[test]
+fn a_pose_the_cutter_box_blocks_has_no_usable_ik_solution() {
+    let w = World::new();
+    let (mut boxed, mut usable) = (0, 0);
+    for b in &w.scene.branches {
+        let ctx = common::context(&w, b.id);
+        for k in 0..24 {
+            for roll in [-10.0f64, 0.0, 10.0] {
+                let angles = PoseAngles {
+                    elevation: f64::to_radians(-180.0 + 15.0 * k as f64),
+                    roll: roll.to_radians(),
+                    side: Side::Away,
+                };
+                let e = evaluate_pose(&ctx, w.scene.cut_depth, angles);
+                if e.cutter.is_some() {
+                    boxed += 1;
+                    assert!(
+                        e.checks.iter().all(|c| c.blocked.is_some()),
+                        "branch {} at {:.0}°, roll {roll}°: {:?}",
+                        b.id,
+                        angles.elevation.to_degrees(),
+                        e.cutter
+                    );
+                } else if !e.approaches.is_empty() {
+                    usable += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        boxed > 50 && usable > 50,
+        "{boxed} boxed, {usable} usable poses"
+    );
 }
 
 /// Branch 2's ideal pose: the box clears branch 3 by a few millimetres, but
@@ -57,6 +105,10 @@ fn the_wrist_hits_branch_3_in_branch_2s_ideal_pose() {
     };
     let p = prepare_branch(&w.scene, &w.robot, 2, &options);
     assert!(p.pose.chosen.is_none());
+    assert_eq!(
+        p.pose.requested.cutter, None,
+        "the box alone does not block it"
+    );
     let b3 = w.scene.obstacle_index(3).unwrap();
     for c in &p.pose.requested.checks {
         match c.blocked {

@@ -324,6 +324,16 @@ impl<'a> ArmSpace<'a> {
 
     /// The smallest slack over the obstacles, capped at `cap`, with the
     /// part and obstacle that set it (`None` when above the cap).
+    /// What every part must keep from the obstacles other than the target
+    /// (from every obstacle when there is no target), m: the `need` that
+    /// [`Self::obstacle_slack`] applies to them.
+    pub fn others_margin(&self) -> f64 {
+        match self.target {
+            Some(_) => self.clearance.max(self.margin),
+            None => self.clearance,
+        }
+    }
+
     fn obstacle_slack(&self, g: &ArmGeometry, cap: f64) -> (f64, Option<(Body, ObstacleId, f64)>) {
         let c = &self.robot.collision;
         let found = |n: kinoplan_ur5::ArmClearance, need: f64| {
