@@ -322,11 +322,9 @@ impl<'a> ArmSpace<'a> {
         self.target.filter(|_| self.contact == Contact::Slot)
     }
 
-    /// The smallest slack over the obstacles, capped at `cap`, with the
-    /// part and obstacle that set it (`None` when above the cap).
     /// What every part must keep from the obstacles other than the target
     /// (from every obstacle when there is no target), m: the `need` that
-    /// [`Self::obstacle_slack`] applies to them.
+    /// the validity checker applies to them.
     pub fn others_margin(&self) -> f64 {
         match self.target {
             Some(_) => self.clearance.max(self.margin),
@@ -334,6 +332,8 @@ impl<'a> ArmSpace<'a> {
         }
     }
 
+    /// The smallest slack over the obstacles, capped at `cap`, with the
+    /// part and obstacle that set it (`None` when above the cap).
     fn obstacle_slack(&self, g: &ArmGeometry, cap: f64) -> (f64, Option<(Body, ObstacleId, f64)>) {
         let c = &self.robot.collision;
         let found = |n: kinoplan_ur5::ArmClearance, need: f64| {
