@@ -154,8 +154,6 @@ fn contains_mod_2pi(sols: &[Joints], q: &Joints) -> bool {
 proptest! {
     #![proptest_config(kinoplan_testkit::proptest_config(2000))]
 
-    /// FK∘IK: away from singularities, IK of FK(q) contains q (mod 2π) and
-    /// every solution reproduces the pose to 1e-9 m and 1e-9 rad.
     /// The position-only chain is the full pose's translation to rounding,
     /// from the angles or from their (sin, cos), on both arms.
     #[test]
@@ -168,6 +166,8 @@ proptest! {
         }
     }
 
+    /// FK∘IK: away from singularities, IK of FK(q) contains q (mod 2π) and
+    /// every solution reproduces the pose to 1e-9 m and 1e-9 rad.
     #[test]
     fn ik_of_fk_contains_q(q in joints()) {
         let r = robot("ur5e.toml");
