@@ -77,10 +77,7 @@ pub fn pose_blockers(p: &PoseEval, names: &dyn PartNames) -> String {
     let Some(c) = &p.cutter else {
         return blockers(&p.checks, names);
     };
-    let what = match c.obstacle {
-        ObstacleId::Shape(i) => names.obstacle(i),
-        ObstacleId::Walls => "the workspace walls".to_string(),
-    };
+    let what = names.obstacle_of(c.obstacle);
     if c.distance < 0.0 {
         format!(
             "the cutter box, which the pose fixes whatever the arm does, reaches {:.0} mm into {what}",
@@ -261,11 +258,7 @@ impl BlockerDoc {
                 margin,
             }) => BlockerDoc::Collision {
                 part: names.part(body),
-                obstacle: match obstacle {
-                    Some(ObstacleId::Shape(i)) => names.obstacle(i),
-                    Some(ObstacleId::Walls) => "the workspace walls".into(),
-                    None => "nothing".into(),
-                },
+                obstacle: obstacle.map_or_else(|| "nothing".into(), |o| names.obstacle_of(o)),
                 obstacle_index: match obstacle {
                     Some(ObstacleId::Shape(i)) => Some(i),
                     _ => None,

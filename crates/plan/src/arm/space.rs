@@ -365,11 +365,7 @@ impl<'a> ArmSpace<'a> {
                 }
             }
             _ => {
-                let need = if self.target.is_some() {
-                    self.margin
-                } else {
-                    self.clearance
-                };
+                let need = self.others_margin();
                 found(
                     c.clearance_among_below(
                         g,
@@ -1131,6 +1127,13 @@ pub trait PartNames {
     fn part(&self, body: Body) -> String;
     /// The obstacle's name, e.g. `branch 7` or `the trunk`.
     fn obstacle(&self, index: usize) -> String;
+    /// An obstacle's name by its id: [`Self::obstacle`], or the walls.
+    fn obstacle_of(&self, id: ObstacleId) -> String {
+        match id {
+            ObstacleId::Shape(i) => self.obstacle(i),
+            ObstacleId::Walls => "the workspace walls".to_string(),
+        }
+    }
 }
 
 impl Blocker {
@@ -1171,11 +1174,7 @@ impl std::fmt::Display for BlockerDisplay<'_> {
                 distance,
                 margin,
             } => {
-                let what = match obstacle {
-                    Some(ObstacleId::Shape(i)) => n.obstacle(i),
-                    Some(ObstacleId::Walls) => "the workspace walls".to_string(),
-                    None => "nothing".to_string(),
-                };
+                let what = obstacle.map_or_else(|| "nothing".to_string(), |o| n.obstacle_of(o));
                 let body = n.part(body);
                 if distance < 0.0 {
                     write!(
