@@ -23,7 +23,7 @@ use std::time::Instant;
 use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::optimize::{MAX_WAYPOINTS, OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
-use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
+use kinoplan_plan::arm::rrtconnect::{self, Progress, RrtConnectSettings};
 use kinoplan_plan::arm::smooth::{densify, node_elimination_measured, shortcut};
 use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
@@ -666,25 +666,35 @@ fn run_methods(
     out
 }
 
-/// The share of RRT-Connect's budget its first attempt, towards the goal
-/// nearest home alone, may use when there are several goals.
+/// The share of RRT-Connect's budget the search towards the goal nearest
+/// home alone may use when there are several goals (the all-goals search
+/// beside it has the rest).
 ///
 /// On the shipped orchard the nearest goal, when it is reached at all, is
 /// reached within 366 iterations in 40 seeds (branch 8: median 150; 1, 2
 /// and 4: at the first), and on branches 3, 9 and 11 it is never reached
-/// (it lies beyond a shoulder flip), so the first attempt spent half the
-/// budget (~16 ms) for nothing there. An eighth (500 of the default 4000)
+/// (it lies beyond a shoulder flip). An eighth (500 of the default 4000)
 /// keeps every nearest-goal path of those seeds.
 pub const NEAREST_GOAL_SHARE: f64 = 0.125;
 
+/// The random stream (of the caller's generator's seed) that the all-goals
+/// search of [`connect`] draws from; the nearest-goal search draws from the
+/// caller's generator itself.
+pub const ALL_GOALS_STREAM: u64 = 1;
+
 /// RRT-Connect from `home` to any of `goals`, as the study runs it (the
 /// `rrtconnect` method, the optimiser's last resort and the tour's
-/// transits): towards the goal nearest home alone first (a short route
-/// when there is one) for [`NEAREST_GOAL_SHARE`] of the budget, then, with
-/// fresh trees, towards all of them (a search grown towards one goal finds
-/// long, winding routes to the others). A single goal gets the whole budget
-/// in one attempt. The statistics (and a failure's) count both attempts;
-/// `restarts` is 1 when the second ran.
+/// transits): two searches side by side, an iteration of each in turn, each
+/// with its own trees and random stream: one towards the goal nearest home
+/// alone (a short route when there is one; a search grown towards all goals
+/// finds long, winding routes to the others) with [`NEAREST_GOAL_SHARE`] of
+/// the budget, one towards all of them with the rest (for where the nearest
+/// goal cannot be reached). The first path found is the result; in a round
+/// where both would find one, the nearest goal's. The all-goals search
+/// starts after the nearest-goal search's first iteration, so nothing more
+/// is spent where that iteration reaches it. A single goal gets the whole
+/// budget in one search. The statistics (and a failure's) count both
+/// searches.
 pub fn connect(
     settings: RrtConnectSettings,
     space: &ArmSpace,
@@ -711,29 +721,95 @@ pub fn connect(
         max_iterations: settings.max_iterations - first.max_iterations,
         ..settings.clone()
     };
-    let spent = match rrtconnect::solve(space, home, &[nearest], &first, rng, term) {
-        Err(PlanError::NoPath { stats, .. }) => stats,
-        done => return done,
-    };
-    let merge = |s: PlanStats| PlanStats {
-        iterations: spent.iterations + s.iterations,
-        nodes: spent.nodes + s.nodes,
-        restarts: 1,
-        elapsed: s.elapsed,
-    };
-    match rrtconnect::solve(space, home, goals, &rest, rng, term) {
-        Ok(r) => Ok(PlanResult {
-            stats: merge(r.stats),
-            ..r
-        }),
-        Err(PlanError::NoPath { budget, stats }) => Err(PlanError::NoPath {
-            budget: match budget {
-                Budget::Iterations(_) => Budget::Iterations(settings.max_iterations),
-                other => other,
-            },
-            stats: merge(stats),
-        }),
-        Err(e) => Err(e),
+    let mut all_rng = rng.clone();
+    all_rng.set_stream(ALL_GOALS_STREAM);
+    let mut near = Racer::new(rrtconnect::Search::new(space, home, &[nearest], &first)?);
+    let mut all: Option<Racer> = None;
+    loop {
+        if let Some(r) = near.step(rng, term)? {
+            return Ok(with_stats(r, &all, term));
+        }
+        if all.is_none() {
+            all = Some(Racer::new(rrtconnect::Search::new(
+                space, home, goals, &rest,
+            )?));
+        }
+        let racer = all.as_mut().expect("made above");
+        if let Some(r) = racer.step(&mut all_rng, term)? {
+            return Ok(with_stats(r, &Some(near), term));
+        }
+        if let (Some(n), Some(a)) = (near.failed, racer.failed) {
+            return Err(PlanError::NoPath {
+                budget: match a.0 {
+                    Budget::Iterations(_) => Budget::Iterations(settings.max_iterations),
+                    other => other,
+                },
+                stats: add_stats(n.1, a.1, term),
+            });
+        }
+    }
+}
+
+/// One search of [`connect`]'s race and, once it has failed, its failure.
+struct Racer<'s> {
+    search: rrtconnect::Search<'s>,
+    failed: Option<(Budget, PlanStats)>,
+}
+
+impl<'s> Racer<'s> {
+    fn new(search: rrtconnect::Search<'s>) -> Self {
+        Self {
+            search,
+            failed: None,
+        }
+    }
+
+    /// One iteration, unless the search has failed: its path if it found
+    /// one.
+    fn step(
+        &mut self,
+        rng: &mut rand_chacha::ChaCha8Rng,
+        term: &kinoplan_plan::Termination,
+    ) -> Result<Option<PlanResult<Joints>>, PlanError> {
+        if self.failed.is_some() {
+            return Ok(None);
+        }
+        match self.search.step(rng, term) {
+            Progress::Searching => Ok(None),
+            Progress::Found(r) => Ok(Some(r)),
+            Progress::Failed(PlanError::NoPath { budget, stats }) => {
+                self.failed = Some((budget, stats));
+                Ok(None)
+            }
+            Progress::Failed(e) => Err(e),
+        }
+    }
+
+    fn stats(&self, term: &kinoplan_plan::Termination) -> PlanStats {
+        self.search.stats_so_far(term)
+    }
+}
+
+/// Two searches' statistics summed, timed now.
+fn add_stats(a: PlanStats, b: PlanStats, term: &kinoplan_plan::Termination) -> PlanStats {
+    PlanStats {
+        iterations: a.iterations + b.iterations,
+        nodes: a.nodes + b.nodes,
+        restarts: 0,
+        elapsed: term.elapsed(),
+    }
+}
+
+/// The winner's result with the other search's work added (if it ran).
+fn with_stats(
+    r: PlanResult<Joints>,
+    other: &Option<Racer>,
+    term: &kinoplan_plan::Termination,
+) -> PlanResult<Joints> {
+    let other = other.as_ref().map(|o| o.stats(term)).unwrap_or_default();
+    PlanResult {
+        stats: add_stats(r.stats, other, term),
+        ..r
     }
 }
 

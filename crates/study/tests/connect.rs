@@ -1,11 +1,13 @@
-//! The study's RRT-Connect schedule (`kinoplan_study::prune::connect`): the
-//! goal nearest home alone first, for a share of the budget, then all goals.
+//! The study's RRT-Connect schedule (`kinoplan_study::prune::connect`): a
+//! search towards the goal nearest home alone and one towards all goals,
+//! side by side, the first path found the result.
 
 mod common;
 
 use common::World;
+use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::{PlanResult, Termination};
-use kinoplan_study::prune::{NEAREST_GOAL_SHARE, connect};
+use kinoplan_study::prune::{ALL_GOALS_STREAM, NEAREST_GOAL_SHARE, connect};
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
 use rand::SeedableRng;
@@ -33,49 +35,96 @@ fn nearest(goals: &[Joints], home: &Joints) -> Joints {
         .unwrap()
 }
 
-/// Branch 8's nearest pre-cut pose is reachable (within 366 iterations in
-/// 40 seeds): the path ends there, found by the first attempt.
-#[test]
-fn a_reachable_nearest_goal_is_the_one_reached() {
-    let (w, id) = (World::new(), 8);
-    let goals = w.goals(id);
-    assert!(goals.len() > 1);
-    let space = w.space(id);
-    for seed in 1..=3 {
-        let r = plan(&w, id, seed);
-        assert_eq!(
-            *r.path.last().unwrap(),
-            nearest(&goals, &w.home),
-            "seed {seed}"
-        );
-        assert_eq!(r.stats.restarts, 0, "seed {seed}");
-        assert!(space.path_is_valid(&r.path));
-    }
+/// The two searches' budgets as `connect` splits the scene's.
+fn budgets(w: &World) -> (RrtConnectSettings, RrtConnectSettings) {
+    let s = w.scene.planner.rrt_connect();
+    let share = (s.max_iterations as f64 * NEAREST_GOAL_SHARE) as usize;
+    (
+        RrtConnectSettings {
+            max_iterations: share,
+            ..s.clone()
+        },
+        RrtConnectSettings {
+            max_iterations: s.max_iterations - share,
+            ..s
+        },
+    )
 }
 
-/// Branch 3's nearest pre-cut pose lies beyond a shoulder flip the branches
-/// block: the first attempt gives up after its share of the budget and the
-/// second reaches another goal, well within the rest (the old schedule spent
-/// half the budget on the first attempt).
+/// The race is exactly its two searches run alone, each on its own stream:
+/// the nearest-goal search's path when it finds one in as many iterations
+/// as the all-goals search or fewer (it steps first in each round), else
+/// the all-goals search's; the work counted is both searches' up to that
+/// round. Branch 3's nearest goal is never reached (it lies beyond a
+/// shoulder flip the branches block), branch 8's is within the race in
+/// some seeds and not in others, branch 2's at the first iteration.
 #[test]
-fn an_unreachable_nearest_goal_holds_only_its_share() {
-    let (w, id) = (World::new(), 3);
-    let goals = w.goals(id);
-    let near = nearest(&goals, &w.home);
-    let space = w.space(id);
-    let settings = w.scene.planner.rrt_connect();
-    let share = (settings.max_iterations as f64 * NEAREST_GOAL_SHARE) as usize;
-    for seed in 1..=3 {
-        let r = plan(&w, id, seed);
-        assert_ne!(*r.path.last().unwrap(), near, "seed {seed}");
-        assert!(goals.contains(r.path.last().unwrap()));
-        assert_eq!(r.stats.restarts, 1, "seed {seed}");
-        assert!(r.stats.iterations > share, "seed {seed}: {:?}", r.stats);
-        assert!(
-            r.stats.iterations < settings.max_iterations / 2,
-            "seed {seed}: {:?}",
-            r.stats
-        );
-        assert!(space.path_is_valid(&r.path));
+fn the_race_is_its_two_searches_run_alone() {
+    let w = World::new();
+    let (first, rest) = budgets(&w);
+    let none = Termination::none();
+    let mut winners = [0usize; 2];
+    for id in [2, 3, 8] {
+        let goals = w.goals(id);
+        assert!(goals.len() > 1, "branch {id}");
+        let space = w.space(id);
+        let near = nearest(&goals, &w.home);
+        for seed in 1..=6 {
+            let rng = ChaCha8Rng::seed_from_u64(seed);
+            let alone_near =
+                rrtconnect::solve(&space, &w.home, &[near], &first, &mut rng.clone(), &none);
+            let mut all_rng = rng.clone();
+            all_rng.set_stream(ALL_GOALS_STREAM);
+            let alone_all = rrtconnect::solve(&space, &w.home, &goals, &rest, &mut all_rng, &none)
+                .expect("the all-goals search reaches a goal");
+            let m = alone_all.stats.iterations;
+            let r = plan(&w, id, seed);
+            let (path, iterations) = match alone_near {
+                Ok(a) if a.stats.iterations <= m => {
+                    winners[0] += 1;
+                    (a.path, 2 * a.stats.iterations - 1)
+                }
+                other => {
+                    winners[1] += 1;
+                    let near_ran = match other {
+                        Ok(_) => m,
+                        Err(_) => m.min(first.max_iterations),
+                    };
+                    (alone_all.path, near_ran + m)
+                }
+            };
+            assert_eq!(r.path, path, "branch {id} seed {seed}");
+            assert_eq!(r.stats.iterations, iterations, "branch {id} seed {seed}");
+            assert!(space.path_is_valid(&r.path));
+            if id == 2 {
+                assert_eq!(r.stats.iterations, 1, "seed {seed}: reached at once");
+            }
+            if id == 3 {
+                assert_ne!(*r.path.last().unwrap(), near, "seed {seed}");
+                // Found well before the nearest-goal search's share ran out
+                // (the old schedule spent all of it first).
+                assert!(r.stats.iterations < first.max_iterations, "seed {seed}");
+            }
+        }
+    }
+    assert!(winners[0] > 0 && winners[1] > 0, "{winners:?}");
+}
+
+/// A reachable nearest goal at the first iteration (branches 1, 2, 4): the
+/// path ends there and the all-goals search never runs.
+#[test]
+fn a_nearest_goal_reached_at_once_is_the_one_reached() {
+    let w = World::new();
+    for id in [1, 2, 4] {
+        let goals = w.goals(id);
+        for seed in 1..=3 {
+            let r = plan(&w, id, seed);
+            assert_eq!(
+                *r.path.last().unwrap(),
+                nearest(&goals, &w.home),
+                "branch {id} seed {seed}"
+            );
+            assert_eq!(r.stats.iterations, 1, "branch {id} seed {seed}");
+        }
     }
 }

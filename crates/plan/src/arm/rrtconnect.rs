@@ -113,42 +113,112 @@ pub fn solve<R: Rng + ?Sized>(
     rng: &mut R,
     term: &Termination,
 ) -> Result<PlanResult<Joints>, PlanError> {
-    let home_cert = space.check_query(home, goals)?;
-    let mut start = Tree::new();
-    start.add(*home, home_cert, None);
-    let mut goal = Tree::new();
-    for g in goals {
-        goal.add(*g, space.certificate(g, f64::INFINITY), None);
+    let mut search = Search::new(space, home, goals, settings)?;
+    loop {
+        match search.step(rng, term) {
+            Progress::Searching => {}
+            Progress::Found(r) => return Ok(r),
+            Progress::Failed(e) => return Err(e),
+        }
     }
-    let limits = &space.robot.limits;
-    let (mut lo, mut hi) = (*home, *home);
-    for g in goals {
+}
+
+/// What one [`Search::step`] came to.
+#[derive(Debug)]
+pub enum Progress {
+    /// No path yet; the search can go on.
+    Searching,
+    /// A path home → goal, with the search's statistics.
+    Found(PlanResult<Joints>),
+    /// The budget (iterations, or the termination's) is spent: the
+    /// failure [`solve`] reports.
+    Failed(PlanError),
+}
+
+/// An RRT-Connect search advanced one iteration at a time, so that a caller
+/// can run several side by side (each with its own random stream) and stop
+/// at the first that finds a path. [`solve`] is this search stepped until it
+/// ends; stepping it to the end gives exactly what [`solve`] gives.
+pub struct Search<'s> {
+    space: &'s ArmSpace<'s>,
+    start: Tree,
+    goal: Tree,
+    lo: Joints,
+    hi: Joints,
+    step: f64,
+    max_iterations: usize,
+    /// Whether `start` is the tree extended next.
+    forward: bool,
+    stats: PlanStats,
+}
+
+impl<'s> Search<'s> {
+    /// A search from `home` to any of `goals` (both checked as [`solve`]
+    /// checks them).
+    pub fn new(
+        space: &'s ArmSpace<'s>,
+        home: &Joints,
+        goals: &[Joints],
+        settings: &RrtConnectSettings,
+    ) -> Result<Self, PlanError> {
+        let home_cert = space.check_query(home, goals)?;
+        let mut start = Tree::new();
+        start.add(*home, home_cert, None);
+        let mut goal = Tree::new();
+        for g in goals {
+            goal.add(*g, space.certificate(g, f64::INFINITY), None);
+        }
+        let limits = &space.robot.limits;
+        let (mut lo, mut hi) = (*home, *home);
+        for g in goals {
+            for j in 0..6 {
+                lo[j] = lo[j].min(g[j]);
+                hi[j] = hi[j].max(g[j]);
+            }
+        }
         for j in 0..6 {
-            lo[j] = lo[j].min(g[j]);
-            hi[j] = hi[j].max(g[j]);
+            lo[j] = (lo[j] - settings.sample_margin).max(limits[j].0);
+            hi[j] = (hi[j] + settings.sample_margin).min(limits[j].1);
         }
+        Ok(Self {
+            space,
+            start,
+            goal,
+            lo,
+            hi,
+            step: settings.step,
+            max_iterations: settings.max_iterations,
+            forward: true,
+            stats: PlanStats::default(),
+        })
     }
-    for j in 0..6 {
-        lo[j] = (lo[j] - settings.sample_margin).max(limits[j].0);
-        hi[j] = (hi[j] + settings.sample_margin).min(limits[j].1);
+
+    /// The iterations run so far.
+    pub fn iterations(&self) -> usize {
+        self.stats.iterations
     }
-    let mut stats = PlanStats::default();
-    let mut forward = true; // `start` is the tree extended first
-    while stats.iterations < settings.max_iterations {
-        if stats.iterations % 32 == 0 && term.expired() {
-            break;
+
+    /// One iteration: extend one tree towards a sample drawn from `rng`,
+    /// then connect the other tree to the new node. Once this has returned
+    /// [`Progress::Found`] or [`Progress::Failed`] the search is over.
+    pub fn step<R: Rng + ?Sized>(&mut self, rng: &mut R, term: &Termination) -> Progress {
+        let space = self.space;
+        if self.stats.iterations >= self.max_iterations
+            || (self.stats.iterations % 32 == 0 && term.expired())
+        {
+            return Progress::Failed(self.failure(term));
         }
-        stats.iterations += 1;
-        let sample: Joints = uniform_in_joint_box(&lo, &hi, rng);
-        let (a, b) = if forward {
-            (&mut start, &mut goal)
+        self.stats.iterations += 1;
+        let sample: Joints = uniform_in_joint_box(&self.lo, &self.hi, rng);
+        let (a, b) = if self.forward {
+            (&mut self.start, &mut self.goal)
         } else {
-            (&mut goal, &mut start)
+            (&mut self.goal, &mut self.start)
         };
-        let new = match extend(space, a, &sample, settings.step) {
+        let new = match extend(space, a, &sample, self.step) {
             Step::Trapped => {
-                forward = !forward;
-                continue;
+                self.forward = !self.forward;
+                return Progress::Searching;
             }
             Step::Reached(i) | Step::Advanced(i) => i,
         };
@@ -161,36 +231,49 @@ pub fn solve<R: Rng + ?Sized>(
             if steps.is_multiple_of(32) && term.expired() {
                 break None;
             }
-            match extend(space, b, &target, settings.step) {
+            match extend(space, b, &target, self.step) {
                 Step::Reached(i) => break Some(i),
                 Step::Advanced(_) => continue,
                 Step::Trapped => break None,
             }
         };
-        if let Some(j) = joined {
-            let (s_end, g_end) = if forward { (new, j) } else { (j, new) };
-            let mut path = start.to_root(s_end);
-            path.reverse();
-            let tail = goal.to_root(g_end);
-            path.extend(tail.into_iter().skip(1));
-            stats.nodes = start.q.len() + goal.q.len();
-            stats.elapsed = term.elapsed();
-            return Ok(PlanResult {
-                cost: space.tcp_length(&path),
-                path,
-                stats,
-            });
-        }
-        forward = !forward;
+        let Some(j) = joined else {
+            self.forward = !self.forward;
+            return Progress::Searching;
+        };
+        let (s_end, g_end) = if self.forward { (new, j) } else { (j, new) };
+        let mut path = self.start.to_root(s_end);
+        path.reverse();
+        let tail = self.goal.to_root(g_end);
+        path.extend(tail.into_iter().skip(1));
+        Progress::Found(PlanResult {
+            cost: space.tcp_length(&path),
+            path,
+            stats: self.finished_stats(term),
+        })
     }
-    stats.nodes = start.q.len() + goal.q.len();
-    stats.elapsed = term.elapsed();
-    Err(PlanError::NoPath {
-        budget: if term.expired() {
-            term.budget()
-        } else {
-            Budget::Iterations(settings.max_iterations)
-        },
-        stats,
-    })
+
+    /// The statistics so far (nodes of both trees, elapsed time).
+    pub fn stats_so_far(&self, term: &Termination) -> PlanStats {
+        self.finished_stats(term)
+    }
+
+    fn finished_stats(&self, term: &Termination) -> PlanStats {
+        PlanStats {
+            nodes: self.start.q.len() + self.goal.q.len(),
+            elapsed: term.elapsed(),
+            ..self.stats
+        }
+    }
+
+    fn failure(&self, term: &Termination) -> PlanError {
+        PlanError::NoPath {
+            budget: if term.expired() {
+                term.budget()
+            } else {
+                Budget::Iterations(self.max_iterations)
+            },
+            stats: self.finished_stats(term),
+        }
+    }
 }
