@@ -204,7 +204,7 @@ impl<'s> Search<'s> {
     pub fn step<R: Rng + ?Sized>(&mut self, rng: &mut R, term: &Termination) -> Progress {
         let space = self.space;
         if self.stats.iterations >= self.max_iterations
-            || (self.stats.iterations % 32 == 0 && term.expired())
+            || (self.stats.iterations.is_multiple_of(32) && term.expired())
         {
             return Progress::Failed(self.failure(term));
         }
