@@ -639,6 +639,7 @@ fn run_methods(
         let meter = Meter::start();
         let res = connect(
             cfg.rrt_connect(),
+            GoalSchedule::Race,
             &sp.approach,
             &home,
             &goals,
@@ -682,21 +683,42 @@ pub const NEAREST_GOAL_SHARE: f64 = 0.125;
 /// caller's generator itself.
 pub const ALL_GOALS_STREAM: u64 = 1;
 
+/// How [`connect`] shares RRT-Connect's budget between the goal nearest
+/// home and all the goals, when there are several.
+///
+/// Both schedules run the same two searches (one towards the goal nearest
+/// home alone, with [`NEAREST_GOAL_SHARE`] of the budget: a short route
+/// when there is one, since a search grown towards all goals finds long,
+/// winding routes to the others; one towards all of them with the rest,
+/// for where the nearest goal cannot be reached); they differ in when the
+/// second starts, and so in which goal a path ends at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GoalSchedule {
+    /// Side by side, an iteration of each in turn, each with its own trees
+    /// and random stream (the all-goals search draws from
+    /// [`ALL_GOALS_STREAM`]); the first path found is the result, the
+    /// nearest goal's in a round where both would find one. The all-goals
+    /// search starts after the nearest-goal search's first iteration, so
+    /// nothing more is spent where that iteration reaches it. The quickest
+    /// first path: the `rrtconnect` method and the optimiser's restoration.
+    Race,
+    /// The nearest-goal search alone until it succeeds or its share is
+    /// spent, then the all-goals search with fresh trees, from the same
+    /// generator. More paths end at the nearest goal (shorter motions), at
+    /// the price of the whole share where that goal cannot be reached: the
+    /// tour's transits, whose move time is the tour's result.
+    NearestFirst,
+}
+
 /// RRT-Connect from `home` to any of `goals`, as the study runs it (the
 /// `rrtconnect` method, the optimiser's last resort and the tour's
-/// transits): two searches side by side, an iteration of each in turn, each
-/// with its own trees and random stream: one towards the goal nearest home
-/// alone (a short route when there is one; a search grown towards all goals
-/// finds long, winding routes to the others) with [`NEAREST_GOAL_SHARE`] of
-/// the budget, one towards all of them with the rest (for where the nearest
-/// goal cannot be reached). The first path found is the result; in a round
-/// where both would find one, the nearest goal's. The all-goals search
-/// starts after the nearest-goal search's first iteration, so nothing more
-/// is spent where that iteration reaches it. A single goal gets the whole
-/// budget in one search. The statistics (and a failure's) count both
-/// searches.
+/// transits), with the two searches of `schedule`. A single goal gets the
+/// whole budget in one search. The statistics (and a failure's) count both
+/// searches; `restarts` is 1 when [`GoalSchedule::NearestFirst`]'s second
+/// search ran, else 0.
 pub fn connect(
     settings: RrtConnectSettings,
+    schedule: GoalSchedule,
     space: &ArmSpace,
     home: &Joints,
     goals: &[Joints],
@@ -721,6 +743,57 @@ pub fn connect(
         max_iterations: settings.max_iterations - first.max_iterations,
         ..settings.clone()
     };
+    // A failure's budget is the whole budget, not the last search's share.
+    let whole = |budget: Budget| match budget {
+        Budget::Iterations(_) => Budget::Iterations(settings.max_iterations),
+        other => other,
+    };
+    match schedule {
+        GoalSchedule::Race => {
+            race(space, home, nearest, goals, [first, rest], rng, term).map_err(|e| match e {
+                PlanError::NoPath { budget, stats } => PlanError::NoPath {
+                    budget: whole(budget),
+                    stats,
+                },
+                e => e,
+            })
+        }
+        GoalSchedule::NearestFirst => {
+            let spent = match rrtconnect::solve(space, home, &[nearest], &first, rng, term) {
+                Err(PlanError::NoPath { stats, .. }) => stats,
+                done => return done,
+            };
+            let merge = |s: PlanStats| PlanStats {
+                restarts: 1,
+                ..add_stats(spent, s, term)
+            };
+            match rrtconnect::solve(space, home, goals, &rest, rng, term) {
+                Ok(r) => Ok(PlanResult {
+                    stats: merge(r.stats),
+                    ..r
+                }),
+                Err(PlanError::NoPath { budget, stats }) => Err(PlanError::NoPath {
+                    budget: whole(budget),
+                    stats: merge(stats),
+                }),
+                Err(e) => Err(e),
+            }
+        }
+    }
+}
+
+/// [`GoalSchedule::Race`]: the nearest-goal search (budget `first`, the
+/// caller's generator) and the all-goals search (budget `rest`, the
+/// generator's [`ALL_GOALS_STREAM`]), an iteration each in turn.
+fn race(
+    space: &ArmSpace,
+    home: &Joints,
+    nearest: Joints,
+    goals: &[Joints],
+    [first, rest]: [RrtConnectSettings; 2],
+    rng: &mut rand_chacha::ChaCha8Rng,
+    term: &kinoplan_plan::Termination,
+) -> Result<PlanResult<Joints>, PlanError> {
     let mut all_rng = rng.clone();
     all_rng.set_stream(ALL_GOALS_STREAM);
     let mut near = Racer::new(rrtconnect::Search::new(space, home, &[nearest], &first)?);
@@ -740,10 +813,7 @@ pub fn connect(
         }
         if let (Some(n), Some(a)) = (near.failed, racer.failed) {
             return Err(PlanError::NoPath {
-                budget: match a.0 {
-                    Budget::Iterations(_) => Budget::Iterations(settings.max_iterations),
-                    other => other,
-                },
+                budget: a.0,
                 stats: add_stats(n.1, a.1, term),
             });
         }
@@ -913,6 +983,7 @@ fn run_optimize(
             max_iterations: cfg.optimize_connect_iterations,
             ..cfg.rrt_connect()
         },
+        GoalSchedule::Race,
         &sp.clear,
         &home,
         &clear_goals,

@@ -20,7 +20,7 @@ use kinoplan_ur5::{Joints, Robot};
 
 use crate::cut::{Approach, PoseEval};
 use crate::orchard::Orchard;
-use crate::prune::{PreparedBranch, StudyOptions, approach_ending, connect};
+use crate::prune::{GoalSchedule, PreparedBranch, StudyOptions, approach_ending, connect};
 use crate::streams::{Stream, rng_for};
 
 /// The most cuts Held–Karp is run on (2ⁿ states).
@@ -195,6 +195,7 @@ pub fn plan_tour(
         let meter = crate::prune::Meter::start();
         let path = connect(
             cfg.rrt_connect(),
+            GoalSchedule::NearestFirst,
             &transit_space,
             from,
             goals,

@@ -1,13 +1,14 @@
-//! The study's RRT-Connect schedule (`kinoplan_study::prune::connect`): a
+//! The study's RRT-Connect schedules (`kinoplan_study::prune::connect`): a
 //! search towards the goal nearest home alone and one towards all goals,
-//! side by side, the first path found the result.
+//! side by side with the first path found the result (`Race`), or one after
+//! the other (`NearestFirst`, the tour's).
 
 mod common;
 
 use common::World;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::{PlanResult, Termination};
-use kinoplan_study::prune::{ALL_GOALS_STREAM, NEAREST_GOAL_SHARE, connect};
+use kinoplan_study::prune::{ALL_GOALS_STREAM, GoalSchedule, NEAREST_GOAL_SHARE, connect};
 use kinoplan_ur5::Joints;
 use kinoplan_ur5::ik::displacement;
 use rand::SeedableRng;
@@ -15,10 +16,11 @@ use rand_chacha::ChaCha8Rng;
 
 /// The study's RRT-Connect on branch `id`, scene settings, seeded `seed`;
 /// it must succeed.
-fn plan(w: &World, id: u32, seed: u64) -> PlanResult<Joints> {
+fn plan(w: &World, id: u32, seed: u64, schedule: GoalSchedule) -> PlanResult<Joints> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     connect(
         w.scene.planner.rrt_connect(),
+        schedule,
         &w.space(id),
         &w.home,
         &w.goals(id),
@@ -78,7 +80,7 @@ fn the_race_is_its_two_searches_run_alone() {
             let alone_all = rrtconnect::solve(&space, &w.home, &goals, &rest, &mut all_rng, &none)
                 .expect("the all-goals search reaches a goal");
             let m = alone_all.stats.iterations;
-            let r = plan(&w, id, seed);
+            let r = plan(&w, id, seed, GoalSchedule::Race);
             let (path, iterations) = match alone_near {
                 Ok(a) if a.stats.iterations <= m => {
                     winners[0] += 1;
@@ -110,21 +112,68 @@ fn the_race_is_its_two_searches_run_alone() {
     assert!(winners[0] > 0 && winners[1] > 0, "{winners:?}");
 }
 
+/// `NearestFirst` is the nearest-goal search alone, then, where it fails
+/// within its share, the all-goals search continuing the same generator:
+/// the same paths and work as the two run one after the other. Branch 3's
+/// nearest goal is never reached, so every seed spends the whole share
+/// there; branch 8's is reached in some seeds.
+#[test]
+fn nearest_first_is_its_two_searches_one_after_the_other() {
+    let w = World::new();
+    let (first, rest) = budgets(&w);
+    let none = Termination::none();
+    let mut second_ran = [0usize; 2];
+    for id in [3, 8] {
+        let goals = w.goals(id);
+        let space = w.space(id);
+        let near = nearest(&goals, &w.home);
+        for seed in 1..=6 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let (path, iterations, restarts) =
+                match rrtconnect::solve(&space, &w.home, &[near], &first, &mut rng, &none) {
+                    Ok(a) => (a.path, a.stats.iterations, 0),
+                    Err(_) => {
+                        let b = rrtconnect::solve(&space, &w.home, &goals, &rest, &mut rng, &none)
+                            .expect("the all-goals search reaches a goal");
+                        (b.path, first.max_iterations + b.stats.iterations, 1)
+                    }
+                };
+            second_ran[restarts] += 1;
+            let r = plan(&w, id, seed, GoalSchedule::NearestFirst);
+            assert_eq!(r.path, path, "branch {id} seed {seed}");
+            assert_eq!(r.stats.iterations, iterations, "branch {id} seed {seed}");
+            assert_eq!(r.stats.restarts, restarts, "branch {id} seed {seed}");
+            assert!(space.path_is_valid(&r.path));
+            if id == 3 {
+                assert_eq!(restarts, 1, "seed {seed}: branch 3's nearest goal");
+            }
+        }
+    }
+    assert!(second_ran[0] > 0 && second_ran[1] > 0, "{second_ran:?}");
+}
+
 /// A reachable nearest goal at the first iteration (branches 1, 2, 4): the
-/// path ends there and the all-goals search never runs.
+/// path ends there and the all-goals search never runs, in either
+/// schedule.
 #[test]
 fn a_nearest_goal_reached_at_once_is_the_one_reached() {
     let w = World::new();
-    for id in [1, 2, 4] {
-        let goals = w.goals(id);
-        for seed in 1..=3 {
-            let r = plan(&w, id, seed);
-            assert_eq!(
-                *r.path.last().unwrap(),
-                nearest(&goals, &w.home),
-                "branch {id} seed {seed}"
-            );
-            assert_eq!(r.stats.iterations, 1, "branch {id} seed {seed}");
+    for schedule in [GoalSchedule::Race, GoalSchedule::NearestFirst] {
+        for id in [1, 2, 4] {
+            let goals = w.goals(id);
+            for seed in 1..=3 {
+                let r = plan(&w, id, seed, schedule);
+                assert_eq!(
+                    *r.path.last().unwrap(),
+                    nearest(&goals, &w.home),
+                    "{schedule:?} branch {id} seed {seed}"
+                );
+                assert_eq!(
+                    r.stats.iterations, 1,
+                    "{schedule:?} branch {id} seed {seed}"
+                );
+                assert_eq!(r.stats.restarts, 0, "{schedule:?} branch {id} seed {seed}");
+            }
         }
     }
 }
