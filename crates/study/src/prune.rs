@@ -704,9 +704,10 @@ pub enum GoalSchedule {
     Race,
     /// The nearest-goal search alone until it succeeds or its share is
     /// spent, then the all-goals search with fresh trees, from the same
-    /// generator. More paths end at the nearest goal (shorter motions), at
-    /// the price of the whole share where that goal cannot be reached: the
-    /// tour's transits, whose move time is the tour's result.
+    /// generator: the whole share is spent first where that goal cannot be
+    /// reached. The tour's transits: over 20 seeds its move time is the same
+    /// within its spread either way, and its legs from home (the one-by-one
+    /// baseline's) fly a little quicker so.
     NearestFirst,
 }
 
