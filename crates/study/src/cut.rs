@@ -507,43 +507,33 @@ impl PoseEval {
             Feasibility::Reachable => self.feasible(),
         }
     }
-
-    /// The blocker of the first IK solution, or the most common one: what the
-    /// pose's rejection is reported by.
-    pub fn first_block(&self) -> Option<GoalBlock> {
-        self.checks.iter().find_map(|c| c.blocked)
-    }
 }
 
 /// Evaluate the cutting pose with `angles` on the context's branch.
 pub fn evaluate_pose(ctx: &CutContext, depth: f64, angles: PoseAngles) -> PoseEval {
     let pose = CutPose::new(ctx.branch, angles, depth);
     let robot = ctx.robot;
-    let ik = robot.ik_flange(&pose.flange_pose(robot, 0.0), ctx.home[5]);
     let mut checks = Vec::new();
     let mut approaches: Vec<Approach> = Vec::new();
-    for (b, res) in IkBranch::all().into_iter().zip(&ik.branches) {
+    for (b, res) in cut_configurations(ctx, &pose) {
         let (joints, blocked) = match res {
-            Err(e) => (None, Some(GoalBlock::Ik(*e))),
-            Ok(q) => {
-                let q = nearest_representative(q, &ctx.home, &robot.limits).unwrap_or(*q);
-                match ctx.spaces.cut.blocker(&q) {
-                    Some(bl) => (Some(q), Some(GoalBlock::Config(bl))),
-                    None => match approach_line(ctx, &pose, &q) {
-                        Err(e) => (Some(q), Some(GoalBlock::Insertion(e))),
-                        Ok(line) => {
-                            if !approaches.iter().any(|a| displacement(&a.cut, &q) < 1e-9) {
-                                approaches.push(Approach {
-                                    ik_branch: b,
-                                    cut: q,
-                                    line,
-                                });
-                            }
-                            (Some(q), None)
+            Err(e) => (None, Some(GoalBlock::Ik(e))),
+            Ok(q) => match ctx.spaces.cut.blocker(&q) {
+                Some(bl) => (Some(q), Some(GoalBlock::Config(bl))),
+                None => match approach_line(ctx, &pose, &q) {
+                    Err(e) => (Some(q), Some(GoalBlock::Insertion(e))),
+                    Ok(line) => {
+                        if !approaches.iter().any(|a| displacement(&a.cut, &q) < 1e-9) {
+                            approaches.push(Approach {
+                                ik_branch: b,
+                                cut: q,
+                                line,
+                            });
                         }
-                    },
-                }
-            }
+                        (Some(q), None)
+                    }
+                },
+            },
         };
         checks.push(GoalCheck {
             ik_branch: b,
@@ -557,6 +547,72 @@ pub fn evaluate_pose(ctx: &CutContext, depth: f64, angles: PoseAngles) -> PoseEv
         checks,
         approaches,
         home_branch: robot.ik_branch_of(&ctx.home),
+    }
+}
+
+/// The cut configuration of each IK branch of `pose` (each the 2π
+/// representative nearest home), in [`IkBranch::all`]'s order, as
+/// [`evaluate_pose`] checks them.
+fn cut_configurations(
+    ctx: &CutContext,
+    pose: &CutPose,
+) -> [(IkBranch, Result<Joints, BranchFailure>); 8] {
+    let robot = ctx.robot;
+    let ik = robot.ik_flange(&pose.flange_pose(robot, 0.0), ctx.home[5]);
+    let branches = IkBranch::all();
+    std::array::from_fn(|k| {
+        let q = ik.branches[k]
+            .map(|q| nearest_representative(&q, &ctx.home, &robot.limits).unwrap_or(q));
+        (branches[k], q)
+    })
+}
+
+/// Does the cutting pose with `angles` meet `level`? The same answer as
+/// [`evaluate_pose`] gives ([`PoseEval::usable_by_all`] for
+/// [`Feasibility::AllMethods`], [`PoseEval::feasible`] for
+/// [`Feasibility::Reachable`]), from only the IK
+/// solutions that decide it: for [`Feasibility::Reachable`] the solutions in
+/// order until one has a certified insertion; for
+/// [`Feasibility::AllMethods`] the solution on home's IK branch alone
+/// (whose approach line must reach the optimiser's clearance), unless an
+/// earlier solution is the same configuration (within 1e-9 rad, where
+/// [`evaluate_pose`] keeps the earlier one's approach under the earlier
+/// branch), when the whole evaluation decides. What the pose search asks of
+/// every pose it tries but the one it chooses; `approach_line` is most of a
+/// pose's cost.
+pub fn pose_meets(ctx: &CutContext, depth: f64, angles: PoseAngles, level: Feasibility) -> bool {
+    let pose = CutPose::new(ctx.branch, angles, depth);
+    let cuts = cut_configurations(ctx, &pose);
+    let line = |q: &Joints| {
+        ctx.spaces
+            .cut
+            .blocker(q)
+            .is_none()
+            .then(|| approach_line(ctx, &pose, q).ok())
+            .flatten()
+    };
+    match level {
+        Feasibility::Reachable => cuts
+            .iter()
+            .any(|(_, q)| q.as_ref().is_ok_and(|q| line(q).is_some())),
+        Feasibility::AllMethods => {
+            let Some(home) = ctx.robot.ik_branch_of(&ctx.home) else {
+                return false;
+            };
+            let Some(k) = cuts.iter().position(|(b, _)| *b == home) else {
+                return false;
+            };
+            let Ok(q) = cuts[k].1 else {
+                return false;
+            };
+            if cuts[..k]
+                .iter()
+                .any(|(_, p)| p.as_ref().is_ok_and(|p| displacement(p, &q) < 1e-9))
+            {
+                return evaluate_pose(ctx, depth, angles).meets(level);
+            }
+            line(&q).is_some_and(|l| l.clear.is_some())
+        }
     }
 }
 
@@ -596,9 +652,8 @@ pub enum Feasibility {
 pub struct Candidate {
     /// Its angles.
     pub angles: PoseAngles,
-    /// What rules it out (its first IK solution's blocker), `None` if it is
-    /// feasible.
-    pub blocked: Option<GoalBlock>,
+    /// Whether it met the level searched for when it was tried.
+    pub met: bool,
 }
 
 /// The result of a cutting-pose search.
@@ -661,15 +716,10 @@ pub fn search_pose(
     search: &crate::orchard::SearchSettings,
 ) -> PoseSearch {
     let first = evaluate_pose(ctx, depth, requested);
-    let tried = |e: &PoseEval, level: Feasibility| Candidate {
-        angles: e.pose.angles,
-        blocked: if e.meets(level) {
-            None
-        } else {
-            e.first_block()
-        },
-    };
-    let mut candidates = vec![tried(&first, Feasibility::AllMethods)];
+    let mut candidates = vec![Candidate {
+        angles: requested,
+        met: first.meets(Feasibility::AllMethods),
+    }];
     let done = |chosen: Option<(Feasibility, PoseEval)>, first: PoseEval, candidates| {
         // With every method served, all plan to the clear pre-cut pose (one
         // TCP pose): drop the IK solutions whose line does not reach it.
@@ -716,23 +766,29 @@ pub fn search_pose(
             let chosen = Some((level, first.clone()));
             return done(chosen, first, candidates);
         }
+        // Each pose tried is only decided (`pose_meets`); the chosen one is
+        // evaluated whole at the end.
+        let mut meets = |angles: PoseAngles| {
+            let met = pose_meets(ctx, depth, angles, level);
+            candidates.push(Candidate { angles, met });
+            met
+        };
         for step in 1..=levels {
             let dphi = step as f64 * search.step;
-            let mut found: Option<(f64, f64, PoseEval)> = None;
+            let mut found: Option<(f64, f64, PoseAngles)> = None;
             for &droll in &rolls {
                 for sign in [1.0, -1.0] {
-                    let e = evaluate_pose(ctx, depth, at(sign * dphi, droll));
-                    candidates.push(tried(&e, level));
-                    if !e.meets(level) {
+                    let angles = at(sign * dphi, droll);
+                    if !meets(angles) {
                         continue;
                     }
                     // Refine towards the previous level, where nothing met it.
-                    let (mut lo, mut hi, mut best) = ((step - 1) as f64 * search.step, dphi, e);
+                    let (mut lo, mut hi, mut best) =
+                        ((step - 1) as f64 * search.step, dphi, angles);
                     while hi - lo > search.tolerance {
                         let mid = 0.5 * (lo + hi);
-                        let m = evaluate_pose(ctx, depth, at(sign * mid, droll));
-                        candidates.push(tried(&m, level));
-                        if m.meets(level) {
+                        let m = at(sign * mid, droll);
+                        if meets(m) {
                             hi = mid;
                             best = m;
                         } else {
@@ -748,7 +804,9 @@ pub fn search_pose(
                     }
                 }
             }
-            if let Some((_, _, e)) = found {
+            if let Some((_, _, angles)) = found {
+                let e = evaluate_pose(ctx, depth, angles);
+                debug_assert!(e.meets(level), "pose_meets decided as the evaluation");
                 return done(Some((level, e)), first, candidates);
             }
         }
