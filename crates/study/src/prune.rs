@@ -699,8 +699,10 @@ pub enum GoalSchedule {
     /// [`ALL_GOALS_STREAM`]); the first path found is the result, the
     /// nearest goal's in a round where both would find one. The all-goals
     /// search starts after the nearest-goal search's first iteration, so
-    /// nothing more is spent where that iteration reaches it. The quickest
-    /// first path: the `rrtconnect` method and the optimiser's restoration.
+    /// nothing more is spent where that iteration reaches it. A first path
+    /// sooner where the nearest goal cannot be reached (branches 3, 9, 11
+    /// of the shipped orchard), later where it is reached after a while
+    /// (8): the `rrtconnect` method and the optimiser's restoration.
     Race,
     /// The nearest-goal search alone until it succeeds or its share is
     /// spent, then the all-goals search with fresh trees, from the same

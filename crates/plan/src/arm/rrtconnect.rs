@@ -193,11 +193,6 @@ impl<'s> Search<'s> {
         })
     }
 
-    /// The iterations run so far.
-    pub fn iterations(&self) -> usize {
-        self.stats.iterations
-    }
-
     /// One iteration: extend one tree towards a sample drawn from `rng`,
     /// then connect the other tree to the new node. Once this has returned
     /// [`Progress::Found`] or [`Progress::Failed`] the search is over.
