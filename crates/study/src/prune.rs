@@ -470,9 +470,10 @@ pub fn run_trials(
     options: &StudyOptions,
 ) -> BranchStudy {
     let ctx = context(orchard, robot, prepared.id, options);
+    let insertions = InsertionClearances::default();
     let trials = (0..trials as u64)
         .map(|k| match &prepared.pose.chosen {
-            Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k),
+            Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k, &insertions),
             None => methods
                 .iter()
                 .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, Spent::default()))
@@ -507,12 +508,41 @@ pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot
         .expect("the planners end at a pre-cut pose of some approach")
 }
 
+/// The sampled clearance along each insertion a branch's reports have
+/// measured: its methods and trials end at a few pre-cut poses, each with
+/// its one insertion, so each is measured once. A path is looked up by the
+/// bits of its configurations, so a value is the one the same measurement
+/// would give again.
+#[derive(Default)]
+struct InsertionClearances(std::cell::RefCell<Vec<(Vec<Joints>, f64)>>);
+
+impl InsertionClearances {
+    /// [`ArmSpace::min_clearance_along`] of `insertion` in `space` (always
+    /// the same cut space for one cache).
+    fn along(&self, space: &ArmSpace, insertion: &[Joints]) -> f64 {
+        let same = |p: &[Joints]| {
+            p.len() == insertion.len()
+                && p.iter()
+                    .flatten()
+                    .zip(insertion.iter().flatten())
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if let Some((_, v)) = self.0.borrow().iter().find(|(p, _)| same(p)) {
+            return *v;
+        }
+        let v = space.min_clearance_along(insertion);
+        self.0.borrow_mut().push((insertion.to_vec(), v));
+        v
+    }
+}
+
 fn run_methods(
     orchard: &Orchard,
     ctx: &CutContext,
     eval: &PoseEval,
     methods: &[Method],
     seed: u64,
+    insertions: &InsertionClearances,
 ) -> Vec<MethodOutcome> {
     let cfg = &orchard.planner;
     let sp = &ctx.spaces;
@@ -531,7 +561,7 @@ fn run_methods(
         // and to the others (the clearance space's, which differs from the
         // approach's only in what it requires).
         let (approach_clearance, to_others) = sp.approach.min_clearances_along(&to_pre_cut);
-        let min_clearance = approach_clearance.min(sp.cut.min_clearance_along(&insertion));
+        let min_clearance = approach_clearance.min(insertions.along(&sp.cut, &insertion));
         MethodOutcome {
             method: m,
             success: true,
