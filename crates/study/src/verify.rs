@@ -14,10 +14,16 @@
 //!   (+z) and the open ±x sides, never a blade face or the back;
 //! * at the cut the flange is at the cutting pose and the branch's axis spans
 //!   the jaws from −x to +x: it can only have come in through the mouth.
+//!
+//! Each state's distances are asked for only below what decides it (below 0
+//! for a penetration, below the clearance for the optimiser's): the
+//! collision model's capped queries are exact below their cap, so every
+//! verdict, and the distance a failure reports, is the uncapped query's.
 
 use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::{ArmSpace, lerp};
+use kinoplan_ur5::collision::ArmGeometry;
 use kinoplan_ur5::fk::pose_error;
 use kinoplan_ur5::{Joints, Robot};
 
@@ -45,7 +51,11 @@ pub enum Face {
 /// Where the branch's axis meets the jaw box at `q`: `None` when it misses
 /// it, else the faces through which the axis segment enters and leaves.
 pub fn axis_faces(robot: &Robot, orchard: &Orchard, id: u32, q: &Joints) -> Option<[Face; 2]> {
-    let g = robot.geometry(q);
+    axis_faces_of(&robot.geometry(q), orchard, id)
+}
+
+/// [`axis_faces`] of the arm placed as `g`.
+fn axis_faces_of(g: &ArmGeometry, orchard: &Orchard, id: u32) -> Option<[Face; 2]> {
     let jaws = g.jaws?;
     let cyl = orchard.branch(id)?.cylinder;
     let local = |p: &Vec3| jaws.rotation.transpose() * (p - jaws.center);
@@ -143,6 +153,12 @@ pub enum CheckFailure {
     },
 }
 
+/// Do two parts of the arm placed as `g` penetrate each other (a
+/// self-pair's distance below 0)?
+fn self_penetrates(robot: &Robot, g: &ArmGeometry) -> bool {
+    robot.collision.self_clearance_below(g, 0.0).distance < 0.0
+}
+
 /// Re-check `path` (home → pre-cut pose at `pre_cut_index` → cut) for
 /// branch `id` cut at `pose`; `clearance`, when given, is required from the
 /// other obstacles before the insertion (the optimiser's). Returns the
@@ -182,12 +198,14 @@ pub fn check_cut(
             if !robot.within_limits(&q) {
                 return Err(CheckFailure::Limits(index));
             }
-            if robot.self_clearance(&q).distance < 0.0 {
+            // The arm's shapes once for every question of this state.
+            let g = robot.geometry(&q);
+            if self_penetrates(robot, &g) {
                 return Err(CheckFailure::SelfCollision(index));
             }
-            let faces = axis_faces(robot, orchard, id, &q);
+            let faces = axis_faces_of(&g, orchard, id);
             let space = if inserting { &cut_space } else { &approach };
-            let distance = space.obstacle_clearance(&q, f64::INFINITY);
+            let distance = space.obstacle_clearance_of(&g, 0.0);
             if distance < 0.0 {
                 return Err(CheckFailure::Collision {
                     index,
@@ -207,7 +225,7 @@ pub fn check_cut(
                 _ => {}
             }
             if let (false, Some(required)) = (inserting, clearance) {
-                let c = approach.clearance_to_others(&q, f64::INFINITY);
+                let c = approach.clearance_to_others_of(&g, required);
                 if c < required - 1e-9 {
                     return Err(CheckFailure::Clearance {
                         index,
@@ -240,10 +258,11 @@ pub fn check_transit(
             if !robot.within_limits(&q) {
                 return Err(CheckFailure::Limits(index));
             }
-            if robot.self_clearance(&q).distance < 0.0 {
+            let g = robot.geometry(&q);
+            if self_penetrates(robot, &g) {
                 return Err(CheckFailure::SelfCollision(index));
             }
-            let distance = space.obstacle_clearance(&q, f64::INFINITY);
+            let distance = space.obstacle_clearance_of(&g, 0.0);
             if distance < 0.0 {
                 return Err(CheckFailure::Collision {
                     index,

@@ -609,6 +609,25 @@ impl<'a> ArmSpace<'a> {
         self.clearance_among(q, self.others(), cap)
     }
 
+    /// [`Self::obstacle_clearance`] of the arm placed as `g` (the shapes
+    /// [`Robot::geometry`] gives at a configuration), for a caller that
+    /// measures several things of one configuration.
+    pub fn obstacle_clearance_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
+        self.robot
+            .collision
+            .clearance_among_below(g, self.obstacles, self.everything(), cap)
+            .distance
+    }
+
+    /// [`Self::clearance_to_others`] of the arm placed as `g`, as
+    /// [`Self::obstacle_clearance_of`].
+    pub fn clearance_to_others_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
+        self.robot
+            .collision
+            .clearance_among_below(g, self.obstacles, self.others(), cap)
+            .distance
+    }
+
     fn clearance_among(&self, q: &Joints, among: Among, cap: f64) -> f64 {
         self.clearance_among_at(&self.robot.dh.frames(q), among, cap)
     }

@@ -1,0 +1,130 @@
+//! The dense re-check (`kinoplan_study::verify`) fails where it must: a
+//! planned path passes, and the same path with a state pushed into an
+//! obstacle, into the arm itself, or nearer the other branches than the
+//! optimiser's clearance fails with that reason. Its capped queries (it asks
+//! each distance only below what decides the state) are the uncapped
+//! queries below their caps.
+
+mod common;
+
+use common::World;
+use kinoplan_plan::arm::ArmSpace;
+use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials};
+use kinoplan_study::verify::{CheckFailure, check_cut};
+use kinoplan_ur5::Joints;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Branch 2's path of seed 1 by `method` (home → pre-cut → cut), its cut
+/// pose and its pre-cut index.
+fn planned(w: &World, method: Method) -> (kinoplan_study::cut::CutPose, Vec<Joints>, usize) {
+    let options = StudyOptions::defaults(&w.scene, &w.robot);
+    let p = prepare_branch(&w.scene, &w.robot, 2, &options);
+    let s = run_trials(&w.scene, &w.robot, &p, &[method], 1, 1, &options);
+    let o = s.trials[0][0].clone();
+    assert!(o.success);
+    let pose = p.pose.chosen.unwrap().pose;
+    (pose, o.path, o.pre_cut_index.unwrap())
+}
+
+/// A configuration within the limits drawn from `rng` until `pred` holds.
+fn find(w: &World, rng: &mut ChaCha8Rng, pred: impl Fn(&Joints) -> bool) -> Joints {
+    loop {
+        let q: Joints =
+            std::array::from_fn(|j| rng.random_range(w.robot.limits[j].0..w.robot.limits[j].1));
+        if pred(&q) {
+            return q;
+        }
+    }
+}
+
+#[test]
+fn a_planned_path_passes_and_a_doctored_one_fails_for_its_reason() {
+    let w = World::new();
+    let (pose, path, pre) = planned(&w, Method::Rrt);
+    let check = |p: &[Joints], pre: usize, clearance| {
+        check_cut(&w.robot, &w.scene, 2, &pose, p, pre, clearance)
+    };
+    assert!(check(&path, pre, None).unwrap() > 100);
+    let t = w.scene.obstacle_index(2);
+    let space = ArmSpace::new(&w.robot, w.scene.obstacles(), t, 0.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    // A waypoint inside an obstacle, put after home, where the motion there
+    // keeps the arm clear of itself and the branch out of the jaws: the
+    // first motion must fail on the obstacle.
+    let home = path[0];
+    let inside = find(&w, &mut rng, |q| {
+        space.obstacle_clearance(q, f64::INFINITY) < -0.01
+            && (0..=200).all(|k| {
+                let s = kinoplan_plan::arm::lerp(&home, q, k as f64 / 200.0);
+                w.robot.self_clearance(&s).distance > 0.0
+                    && kinoplan_study::verify::axis_faces(&w.robot, &w.scene, 2, &s).is_none()
+            })
+    });
+    let mut doctored = path.clone();
+    doctored.insert(1, inside);
+    match check(&doctored, pre + 1, None) {
+        Err(CheckFailure::Collision {
+            index: 0, distance, ..
+        }) => assert!(distance < 0.0, "{distance}"),
+        other => panic!("{other:?}"),
+    }
+    // A waypoint where two of the arm's parts penetrate each other, the
+    // motion there clear of the obstacles and the branch out of the jaws:
+    // the first motion must fail on the arm itself.
+    let folded = find(&w, &mut rng, |q| {
+        w.robot.self_clearance(q).distance < -0.01
+            && (0..=200).all(|k| {
+                let s = kinoplan_plan::arm::lerp(&home, q, k as f64 / 200.0);
+                space.obstacle_clearance(&s, f64::INFINITY) > 0.0
+                    && kinoplan_study::verify::axis_faces(&w.robot, &w.scene, 2, &s).is_none()
+            })
+    });
+    let mut doctored = path.clone();
+    doctored.insert(1, folded);
+    match check(&doctored, pre + 1, None) {
+        Err(CheckFailure::SelfCollision(0)) => {}
+        other => panic!("{other:?}"),
+    }
+    // The RRT keeps 5 mm, not the optimiser's 60: asked for 60 mm, its
+    // path fails, and the clearance reported is below it.
+    match check(&path, pre, Some(0.06)) {
+        Err(CheckFailure::Clearance { clearance, .. }) => assert!(clearance < 0.06),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The capped distances the re-check asks for are the uncapped ones below
+/// the cap, the cap above (random configurations, the cut space of every
+/// branch, caps 0, 5 mm and 60 mm).
+#[test]
+fn capped_queries_are_the_uncapped_below_their_cap() {
+    let w = World::new();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut below = 0;
+    for b in &w.scene.branches {
+        let space = ArmSpace::new(
+            &w.robot,
+            w.scene.obstacles(),
+            w.scene.obstacle_index(b.id),
+            0.0,
+        );
+        for _ in 0..60 {
+            let q = find(&w, &mut rng, |_| true);
+            let g = w.robot.geometry(&q);
+            let all = space.obstacle_clearance(&q, f64::INFINITY);
+            let others = space.clearance_to_others(&q, f64::INFINITY);
+            let own = w.robot.self_clearance(&q).distance;
+            for cap in [0.0, 0.005, 0.06] {
+                assert_eq!(space.obstacle_clearance_of(&g, cap), all.min(cap));
+                assert_eq!(space.clearance_to_others_of(&g, cap), others.min(cap));
+                assert_eq!(
+                    w.robot.collision.self_clearance_below(&g, cap).distance,
+                    own.min(cap)
+                );
+                below += usize::from(all < cap);
+            }
+        }
+    }
+    assert!(below > 50, "{below}");
+}
