@@ -611,7 +611,9 @@ impl<'a> ArmSpace<'a> {
 
     /// [`Self::obstacle_clearance`] of the arm placed as `g` (the shapes
     /// [`Robot::geometry`] gives at a configuration), for a caller that
-    /// measures several things of one configuration.
+    /// measures several things of one configuration. Not counted in
+    /// [`configurations_evaluated`]:
+    /// for checks of a plan, not for planning.
     pub fn obstacle_clearance_of(&self, g: &ArmGeometry, cap: f64) -> f64 {
         self.robot
             .collision
