@@ -244,16 +244,13 @@ impl<'s> Search<'s> {
         Progress::Found(PlanResult {
             cost: space.tcp_length(&path),
             path,
-            stats: self.finished_stats(term),
+            stats: self.stats_so_far(term),
         })
     }
 
-    /// The statistics so far (nodes of both trees, elapsed time).
+    /// The statistics so far (iterations, nodes of both trees, the time
+    /// `term` has measured): a finished search's are its result's.
     pub fn stats_so_far(&self, term: &Termination) -> PlanStats {
-        self.finished_stats(term)
-    }
-
-    fn finished_stats(&self, term: &Termination) -> PlanStats {
         PlanStats {
             nodes: self.start.q.len() + self.goal.q.len(),
             elapsed: term.elapsed(),
@@ -268,7 +265,7 @@ impl<'s> Search<'s> {
             } else {
                 Budget::Iterations(self.max_iterations)
             },
-            stats: self.finished_stats(term),
+            stats: self.stats_so_far(term),
         }
     }
 }
