@@ -22,7 +22,7 @@ use kinoplan_study::prune::{
     BranchStudy, Method, MethodOutcome, PreparedBranch, StudyOptions, prepare_branch, run_trials,
 };
 use kinoplan_study::stats::{mean, median, std_dev};
-use kinoplan_study::verify::check_cut;
+use kinoplan_study::verify::{States, check_cut_with};
 use kinoplan_ur5::Robot;
 
 use crate::plots::histograms;
@@ -34,7 +34,8 @@ pub struct ArmRun {
     pub study: BranchStudy,
     /// The seed.
     pub seed: u64,
-    /// Its successful paths re-checked densely by `verify::check_cut`.
+    /// Its successful paths re-checked densely by `verify::check_cut_with`
+    /// ([`States::Proved`]).
     pub rechecked: usize,
     /// What the re-check found wrong (`method: failure`); empty when sound.
     pub recheck_failures: Vec<String>,
@@ -51,7 +52,7 @@ fn recheck(scene: &Orchard, robot: &Robot, study: &BranchStudy) -> (usize, Vec<S
     for o in study.trials.iter().flatten().filter(|o| o.success) {
         let clearance = (o.method == Method::Optimize).then_some(scene.planner.clearance);
         let pre = o.pre_cut_index.unwrap_or(0);
-        if let Err(e) = check_cut(
+        if let Err(e) = check_cut_with(
             robot,
             scene,
             study.branch,
@@ -59,6 +60,7 @@ fn recheck(scene: &Orchard, robot: &Robot, study: &BranchStudy) -> (usize, Vec<S
             &o.path,
             pre,
             clearance,
+            States::Proved,
         ) {
             failures.push(format!("{}: {e}", o.method.name()));
         }
@@ -322,8 +324,8 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
         .collect();
     let _ = writeln!(
         md,
-        "\nEvery successful path ({checked}) was re-checked densely by `verify::check_cut` (a state every 1 mm of \
-         arm motion: nothing in collision, the branch never in the jaws before the insertion and only through the \
+        "\nEvery successful path ({checked}) was re-checked densely by `verify::check_cut_with` (a state every 1 mm of \
+         arm motion, each measured or decided by the last measured one, `States::Proved`: nothing in collision, the branch never in the jaws before the insertion and only through the \
          mouth during it, the optimiser's 60 mm from the other obstacles up to the pre-cut pose): {} failures.",
         failures.len()
     );

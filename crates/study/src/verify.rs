@@ -19,8 +19,13 @@
 //! for a penetration, below the clearance for the optimiser's): the
 //! collision model's capped queries are exact below their cap, so every
 //! verdict, and the distance a failure reports, is the uncapped query's.
+//! [`check_cut`] measures every state (the end-to-end tests' reference);
+//! [`check_cut_with`] and [`States::Proved`] (the Monte Carlo study's) decide
+//! the same states with the same verdicts, measuring a state only where the
+//! last measured one leaves no room.
 
 use kinoplan_geom::Vec3;
+use kinoplan_geom::shapes::{Obb, segment_box_gap};
 use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::{ArmSpace, lerp};
 use kinoplan_ur5::collision::ArmGeometry;
@@ -56,7 +61,11 @@ pub fn axis_faces(robot: &Robot, orchard: &Orchard, id: u32, q: &Joints) -> Opti
 
 /// [`axis_faces`] of the arm placed as `g`.
 fn axis_faces_of(g: &ArmGeometry, orchard: &Orchard, id: u32) -> Option<[Face; 2]> {
-    let jaws = g.jaws?;
+    axis_faces_in(&g.jaws?, orchard, id)
+}
+
+/// [`axis_faces`] of the jaw box `jaws`.
+fn axis_faces_in(jaws: &Obb, orchard: &Orchard, id: u32) -> Option<[Face; 2]> {
     let cyl = orchard.branch(id)?.cylinder;
     let local = |p: &Vec3| jaws.rotation.transpose() * (p - jaws.center);
     let (a, b) = (local(&cyl.a), local(&cyl.b));
@@ -159,10 +168,42 @@ fn self_penetrates(robot: &Robot, g: &ArmGeometry) -> bool {
     robot.collision.self_clearance_below(g, 0.0).distance < 0.0
 }
 
+/// Which states of a path a re-check measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum States {
+    /// Every state, every millimetre of arm motion: the reference the
+    /// end-to-end tests use.
+    Every,
+    /// The same states with the same verdicts, measured only where the last
+    /// measured state no longer decides them. Between two consecutive states
+    /// of a motion no point of the arm moves more than the motion's
+    /// [`Robot::motion_bound`] divided by its number of steps (the bound the
+    /// re-check's millimetre spacing rests on), so a distance to a fixed
+    /// obstacle changes by at most that per state, and one between two parts
+    /// of the arm by twice that. A state measured with every distance at
+    /// least `room` beyond what decides it (twice `room` for the arm's own
+    /// pairs) therefore decides their distances for the states after it, in
+    /// its phase (before the insertion, or in it), until their steps sum to
+    /// `room`; before the insertion the room is also at most the jaw box's
+    /// distance from the branch's axis, so the axis stays out of the jaws.
+    /// In the insertion the faces the axis crosses are found at every state.
+    /// Each decided state passes as it would measured, and the first state
+    /// that could fail is measured whole, so a failure is the one
+    /// [`States::Every`] reports. The Monte Carlo study's re-check
+    /// (`crates/study/tests/verify.rs` checks the two agree).
+    Proved,
+}
+
+/// How far beyond what decides a state the proved re-check asks its
+/// distances for, m: the most room one measurement can give the states
+/// after it (a larger cap costs more per measurement and saves more of
+/// them).
+pub const PROVED_ROOM: f64 = 0.05;
+
 /// Re-check `path` (home → pre-cut pose at `pre_cut_index` → cut) for
 /// branch `id` cut at `pose`; `clearance`, when given, is required from the
 /// other obstacles before the insertion (the optimiser's). Returns the
-/// number of states checked.
+/// number of states checked. Every state is measured ([`States::Every`]).
 pub fn check_cut(
     robot: &Robot,
     orchard: &Orchard,
@@ -172,6 +213,42 @@ pub fn check_cut(
     pre_cut_index: usize,
     clearance: Option<f64>,
 ) -> Result<usize, CheckFailure> {
+    check_cut_with(
+        robot,
+        orchard,
+        id,
+        pose,
+        path,
+        pre_cut_index,
+        clearance,
+        States::Every,
+    )
+    .map(|c| c.states)
+}
+
+/// What a passed re-check went through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Checked {
+    /// The states checked, every millimetre of arm motion.
+    pub states: usize,
+    /// Those whose distances were measured (all of them for
+    /// [`States::Every`]).
+    pub measured: usize,
+}
+
+/// [`check_cut`], measuring the states `states` says: the same verdict and
+/// the same states either way.
+#[allow(clippy::too_many_arguments)]
+pub fn check_cut_with(
+    robot: &Robot,
+    orchard: &Orchard,
+    id: u32,
+    pose: &CutPose,
+    path: &[Joints],
+    pre_cut_index: usize,
+    clearance: Option<f64>,
+    states: States,
+) -> Result<Checked, CheckFailure> {
     let t = orchard.obstacle_index(id).expect("a branch of the scene");
     let approach =
         ArmSpace::new(robot, orchard.obstacles(), Some(t), 0.0).with_contact(Contact::Obstacle);
@@ -188,24 +265,62 @@ pub fn check_cut(
     if span != Some([Face::Side, Face::Side]) {
         return Err(CheckFailure::NoSpan(span));
     }
-    let mut states = 0;
+    let axis = orchard.branch(id).map(|b| b.cylinder);
+    // How far the arm may still move with the distances of the last
+    // measured state deciding them (States::Proved), m.
+    let mut room = f64::NEG_INFINITY;
+    // Ask the distances that far beyond what decides them.
+    let extra = match states {
+        States::Every => 0.0,
+        States::Proved => PROVED_ROOM,
+    };
+    let (mut count, mut measured) = (0, 0);
     for (index, w) in path.windows(2).enumerate() {
         let inserting = index >= pre_cut_index;
-        let n = ((robot.motion_bound(&w[0], &w[1]) / CHECK_STEP).ceil() as usize).max(1);
+        let bound = robot.motion_bound(&w[0], &w[1]);
+        let n = ((bound / CHECK_STEP).ceil() as usize).max(1);
+        // The most any point moves from one state to the next (and, for the
+        // first state, from the last of the motion before: the same
+        // configuration but for rounding).
+        let step = bound / n as f64;
+        if index == pre_cut_index {
+            // Other spaces from here: the distances before say nothing.
+            room = f64::NEG_INFINITY;
+        }
         for j in 0..=n {
             let q = lerp(&w[0], &w[1], j as f64 / n as f64);
-            states += 1;
+            count += 1;
             if !robot.within_limits(&q) {
                 return Err(CheckFailure::Limits(index));
             }
+            room -= step;
+            if room >= 0.0 {
+                // The distances are decided; the faces the branch's axis
+                // crosses, in the insertion, are not (before it, the room
+                // keeps the axis out of the jaw box).
+                if inserting {
+                    let jaws = robot.collision.jaws_in(&robot.dh.frames(&q)[6]);
+                    if let Some(f) = jaws.and_then(|b| axis_faces_in(&b, orchard, id))
+                        && f.iter().any(|x| !matches!(x, Face::Side | Face::Mouth))
+                    {
+                        return Err(CheckFailure::WrongFace { index, faces: f });
+                    }
+                }
+                continue;
+            }
+            measured += 1;
             // The arm's shapes once for every question of this state.
             let g = robot.geometry(&q);
-            if self_penetrates(robot, &g) {
+            let own = robot
+                .collision
+                .self_clearance_below(&g, 2.0 * extra)
+                .distance;
+            if own < 0.0 {
                 return Err(CheckFailure::SelfCollision(index));
             }
             let faces = axis_faces_of(&g, orchard, id);
             let space = if inserting { &cut_space } else { &approach };
-            let distance = space.obstacle_clearance_of(&g, 0.0);
+            let distance = space.obstacle_clearance_of(&g, extra);
             if distance < 0.0 {
                 return Err(CheckFailure::Collision {
                     index,
@@ -224,8 +339,9 @@ pub fn check_cut(
                 }
                 _ => {}
             }
+            let mut others = f64::INFINITY;
             if let (false, Some(required)) = (inserting, clearance) {
-                let c = approach.clearance_to_others_of(&g, required);
+                let c = approach.clearance_to_others_of(&g, required + extra);
                 if c < required - 1e-9 {
                     return Err(CheckFailure::Clearance {
                         index,
@@ -233,10 +349,28 @@ pub fn check_cut(
                         required,
                     });
                 }
+                others = c - (required - 1e-9);
+            }
+            if extra > 0.0 {
+                // Before the insertion the branch's axis keeps out of the
+                // jaw box while the box moves less than their distance.
+                let jaws = match (inserting, g.jaws, axis) {
+                    (false, Some(b), Some(c)) => {
+                        let local = |p: &Vec3| b.rotation.transpose() * (p - b.center);
+                        segment_box_gap(&local(&c.a), &local(&c.b), &b.half_extents).unwrap_or(0.0)
+                    }
+                    _ => f64::INFINITY,
+                };
+                // Less a margin far beyond the rounding of the states and
+                // of the distances.
+                room = (own / 2.0).min(distance).min(others).min(jaws) - 1e-9;
             }
         }
     }
-    Ok(states)
+    Ok(Checked {
+        states: count,
+        measured,
+    })
 }
 
 /// Re-check a transit (every branch and the trunk an obstacle for every

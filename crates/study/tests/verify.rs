@@ -10,7 +10,7 @@ mod common;
 use common::World;
 use kinoplan_plan::arm::ArmSpace;
 use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials};
-use kinoplan_study::verify::{CheckFailure, check_cut};
+use kinoplan_study::verify::{CheckFailure, Checked, States, check_cut, check_cut_with};
 use kinoplan_ur5::Joints;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -96,7 +96,8 @@ fn a_planned_path_passes_and_a_doctored_one_fails_for_its_reason() {
 
 /// The capped distances the re-check asks for are the uncapped ones below
 /// the cap, the cap above (random configurations, the cut space of every
-/// branch, caps 0, 5 mm and 60 mm).
+/// branch, caps 0, 5, 50, 60, 100 and 110 mm: the every-state re-check's,
+/// and the proved one's 50 mm beyond them).
 #[test]
 fn capped_queries_are_the_uncapped_below_their_cap() {
     let w = World::new();
@@ -115,7 +116,7 @@ fn capped_queries_are_the_uncapped_below_their_cap() {
             let all = space.obstacle_clearance(&q, f64::INFINITY);
             let others = space.clearance_to_others(&q, f64::INFINITY);
             let own = w.robot.self_clearance(&q).distance;
-            for cap in [0.0, 0.005, 0.06] {
+            for cap in [0.0, 0.005, 0.05, 0.06, 0.1, 0.11] {
                 assert_eq!(space.obstacle_clearance_of(&g, cap), all.min(cap));
                 assert_eq!(space.clearance_to_others_of(&g, cap), others.min(cap));
                 assert_eq!(
@@ -127,4 +128,88 @@ fn capped_queries_are_the_uncapped_below_their_cap() {
         }
     }
     assert!(below > 50, "{below}");
+}
+
+/// The proved re-check (`States::Proved`: a state's distances measured only
+/// where the last measured state no longer decides them) is the every-state
+/// one: the same count of states and the same verdict, the same failure
+/// where there is one. On every method's path of seeds 1 and 2 to branches
+/// 2, 6 and 8, as planned, asked for 60 mm, with the insertion declared to
+/// start at its last motion (so the branch meets the cutter "before the
+/// insertion"), and with a waypoint moved at random (seeded: into obstacles
+/// and into the arm itself). It measures fewer states than there are.
+#[test]
+fn the_proved_recheck_is_the_every_state_recheck() {
+    let w = World::new();
+    let options = StudyOptions::defaults(&w.scene, &w.robot);
+    let methods = [
+        Method::Rrt,
+        Method::Smooth,
+        Method::Optimize,
+        Method::RrtConnect,
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut passed, mut kinds) = (0, std::collections::BTreeSet::new());
+    let (mut measured, mut all) = (0, 0);
+    for id in [2, 6, 8] {
+        let p = prepare_branch(&w.scene, &w.robot, id, &options);
+        let pose = p.pose.chosen.clone().unwrap().pose;
+        let s = run_trials(&w.scene, &w.robot, &p, &methods, 1, 2, &options);
+        for o in s.trials.iter().flatten().filter(|o| o.success) {
+            let pre = o.pre_cut_index.unwrap();
+            let cut = o.path.len() - 1;
+            let mut cases = vec![
+                (o.path.clone(), pre, None),
+                (o.path.clone(), pre, Some(0.06)),
+                (o.path.clone(), cut - 1, None),
+            ];
+            for _ in 0..3 {
+                let mut doctored = o.path.clone();
+                let k = rng.random_range(1..pre.max(2));
+                for x in doctored[k].iter_mut() {
+                    *x += rng.random_range(-0.4..0.4);
+                }
+                cases.push((doctored, pre, None));
+            }
+            for (path, pre, clearance) in cases {
+                let check = |states| {
+                    check_cut_with(&w.robot, &w.scene, id, &pose, &path, pre, clearance, states)
+                };
+                let every = check(States::Every);
+                let proved = check(States::Proved);
+                let states = |r: &Result<Checked, CheckFailure>| r.clone().map(|c| c.states);
+                assert_eq!(
+                    states(&proved),
+                    states(&every),
+                    "branch {id} {:?}",
+                    o.method
+                );
+                match (every, proved) {
+                    (Ok(e), Ok(p)) => {
+                        assert_eq!(e.measured, e.states);
+                        measured += p.measured;
+                        all += p.states;
+                        passed += 1;
+                    }
+                    (Ok(_), Err(e)) => panic!("{e}"),
+                    (Err(e), _) => {
+                        kinds.insert(
+                            format!("{e:?}")
+                                .split([' ', '('])
+                                .next()
+                                .unwrap()
+                                .to_string(),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    // Both verdicts, and failures of several kinds, were compared.
+    assert!(passed >= 24, "{passed}");
+    for kind in ["Collision", "Clearance", "SelfCollision"] {
+        assert!(kinds.contains(kind), "{kinds:?}");
+    }
+    eprintln!("measured {measured} of {all}");
+    assert!(4 * measured < all, "{measured} of {all}");
 }

@@ -197,12 +197,19 @@ impl CollisionModel {
                 radius: c.radius,
             });
         }
-        let [(bc, bh), (jc, jh)] = self.tool_parts();
+        let [(bc, bh), _] = self.tool_parts();
         out.tool = (bh.z > 0.0).then(|| obb_in(&frames[6], bc, bh));
-        out.jaws = (jh.z > 0.0).then(|| obb_in(&frames[6], jc, jh));
+        out.jaws = self.jaws_in(&frames[6]);
         out.blades = self
             .blade_parts()
             .map(|parts| parts.map(|(c, h)| obb_in(&frames[6], c, h)));
+    }
+
+    /// The jaw box with the flange at `flange` (the [`ArmGeometry::jaws`]
+    /// of [`Self::geometry_into`], computed alone).
+    pub fn jaws_in(&self, flange: &Pose) -> Option<Obb> {
+        let [_, (jc, jh)] = self.tool_parts();
+        (jh.z > 0.0).then(|| obb_in(flange, jc, jh))
     }
 
     /// The world shapes for the DH frames `frames`.
