@@ -115,6 +115,24 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The joint axes' speed bounds of a motion (the motion validator's
+    // second bound, from each end of every motion it proves).
+    let moves: Vec<(kinoplan_ur5::robot::Axes, Joints)> = near
+        .iter()
+        .zip(any.iter())
+        .map(|(q, p)| {
+            let dq: Joints = std::array::from_fn(|i| (p[i] - q[i]) * 0.05);
+            (r.axes_at(&r.dh.frames(q)), dq)
+        })
+        .collect();
+    g.bench_function("motion_bounds_at", |b| {
+        b.iter(|| {
+            moves
+                .iter()
+                .map(|(axes, dq)| r.motion_bounds_at(black_box(axes), dq)[0])
+                .sum::<f64>()
+        })
+    });
     g.bench_function("self_clearance", |b| {
         b.iter(|| {
             any.iter()
