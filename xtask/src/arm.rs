@@ -22,7 +22,7 @@ use kinoplan_study::prune::{
     BranchStudy, Method, MethodOutcome, PreparedBranch, StudyOptions, prepare_branch, run_trials,
 };
 use kinoplan_study::stats::{mean, median, std_dev};
-use kinoplan_study::verify::{States, check_cut_with};
+use kinoplan_study::verify::{PlannedCut, States, check_cut_with};
 use kinoplan_ur5::Robot;
 
 use crate::plots::histograms;
@@ -52,16 +52,14 @@ fn recheck(scene: &Orchard, robot: &Robot, study: &BranchStudy) -> (usize, Vec<S
     for o in study.trials.iter().flatten().filter(|o| o.success) {
         let clearance = (o.method == Method::Optimize).then_some(scene.planner.clearance);
         let pre = o.pre_cut_index.unwrap_or(0);
-        if let Err(e) = check_cut_with(
-            robot,
-            scene,
-            study.branch,
-            &eval.pose,
-            &o.path,
-            pre,
+        let cut = PlannedCut {
+            id: study.branch,
+            pose: &eval.pose,
+            path: &o.path,
+            pre_cut_index: pre,
             clearance,
-            States::Proved,
-        ) {
+        };
+        if let Err(e) = check_cut_with(robot, scene, &cut, States::Proved) {
             failures.push(format!("{}: {e}", o.method.name()));
         }
         checked += 1;

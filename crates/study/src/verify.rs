@@ -213,17 +213,30 @@ pub fn check_cut(
     pre_cut_index: usize,
     clearance: Option<f64>,
 ) -> Result<usize, CheckFailure> {
-    check_cut_with(
-        robot,
-        orchard,
+    let cut = PlannedCut {
         id,
         pose,
         path,
         pre_cut_index,
         clearance,
-        States::Every,
-    )
-    .map(|c| c.states)
+    };
+    check_cut_with(robot, orchard, &cut, States::Every).map(|c| c.states)
+}
+
+/// A planned cut, as [`check_cut`] takes it apart.
+#[derive(Debug, Clone, Copy)]
+pub struct PlannedCut<'a> {
+    /// The branch.
+    pub id: u32,
+    /// Its cutting pose.
+    pub pose: &'a CutPose,
+    /// The path home → pre-cut pose → cut.
+    pub path: &'a [Joints],
+    /// The index of the pre-cut pose in `path`.
+    pub pre_cut_index: usize,
+    /// The clearance required from the other obstacles before the
+    /// insertion (the optimiser's), m, if any.
+    pub clearance: Option<f64>,
 }
 
 /// What a passed re-check went through.
@@ -236,19 +249,21 @@ pub struct Checked {
     pub measured: usize,
 }
 
-/// [`check_cut`], measuring the states `states` says: the same verdict and
-/// the same states either way.
-#[allow(clippy::too_many_arguments)]
+/// [`check_cut`] of `cut`, measuring the states `states` says: the same
+/// verdict and the same states either way.
 pub fn check_cut_with(
     robot: &Robot,
     orchard: &Orchard,
-    id: u32,
-    pose: &CutPose,
-    path: &[Joints],
-    pre_cut_index: usize,
-    clearance: Option<f64>,
+    cut: &PlannedCut,
     states: States,
 ) -> Result<Checked, CheckFailure> {
+    let &PlannedCut {
+        id,
+        pose,
+        path,
+        pre_cut_index,
+        clearance,
+    } = cut;
     let t = orchard.obstacle_index(id).expect("a branch of the scene");
     let approach =
         ArmSpace::new(robot, orchard.obstacles(), Some(t), 0.0).with_contact(Contact::Obstacle);

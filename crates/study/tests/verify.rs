@@ -10,7 +10,9 @@ mod common;
 use common::World;
 use kinoplan_plan::arm::ArmSpace;
 use kinoplan_study::prune::{Method, StudyOptions, prepare_branch, run_trials};
-use kinoplan_study::verify::{CheckFailure, Checked, States, check_cut, check_cut_with};
+use kinoplan_study::verify::{
+    CheckFailure, Checked, PlannedCut, States, check_cut, check_cut_with,
+};
 use kinoplan_ur5::Joints;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -172,9 +174,14 @@ fn the_proved_recheck_is_the_every_state_recheck() {
                 cases.push((doctored, pre, None));
             }
             for (path, pre, clearance) in cases {
-                let check = |states| {
-                    check_cut_with(&w.robot, &w.scene, id, &pose, &path, pre, clearance, states)
+                let cut = PlannedCut {
+                    id,
+                    pose: &pose,
+                    path: &path,
+                    pre_cut_index: pre,
+                    clearance,
                 };
+                let check = |states| check_cut_with(&w.robot, &w.scene, &cut, states);
                 let every = check(States::Every);
                 let proved = check(States::Proved);
                 let states = |r: &Result<Checked, CheckFailure>| r.clone().map(|c| c.states);
