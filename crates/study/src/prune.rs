@@ -413,6 +413,9 @@ pub struct PreparedBranch {
     pub pose: PoseSearch,
     /// Its time, ms.
     pub pose_time_ms: f64,
+    /// The clearance along each insertion its trials' reports have
+    /// measured, shared by every trial of the branch (on any thread).
+    insertions: InsertionClearances,
 }
 
 /// Choose the cutting pose of branch `id`.
@@ -435,6 +438,7 @@ pub fn prepare_branch(
         id,
         pose,
         pose_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+        insertions: InsertionClearances::default(),
     }
 }
 
@@ -459,7 +463,9 @@ fn context<'a>(
     }
 }
 
-/// Run `trials` trials of `methods` from `seed` on a prepared branch.
+/// Run `trials` trials of `methods` from `seed` on a prepared branch
+/// (prepared by [`prepare_branch`] with the same orchard, robot and options:
+/// its pose, and the measurements its trials share, are theirs).
 pub fn run_trials(
     orchard: &Orchard,
     robot: &Robot,
@@ -470,10 +476,9 @@ pub fn run_trials(
     options: &StudyOptions,
 ) -> BranchStudy {
     let ctx = context(orchard, robot, prepared.id, options);
-    let insertions = InsertionClearances::default();
     let trials = (0..trials as u64)
         .map(|k| match &prepared.pose.chosen {
-            Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k, &insertions),
+            Some(eval) => run_methods(orchard, &ctx, eval, methods, seed + k, &prepared.insertions),
             None => methods
                 .iter()
                 .map(|&m| MethodOutcome::failed(m, MethodFailure::Unreachable, Spent::default()))
@@ -510,11 +515,14 @@ pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot
 
 /// The sampled clearance along each insertion a branch's reports have
 /// measured: its methods and trials end at a few pre-cut poses, each with
-/// its one insertion, so each is measured once. A path is looked up by the
-/// bits of its configurations, so a value is the one the same measurement
-/// would give again.
+/// its one insertion, so each is measured once for all the branch's trials
+/// (the study runs them one by one, on several threads). A path is looked
+/// up by the bits of its configurations, so a value is the one the same
+/// measurement would give again, whichever trial or thread measured it
+/// first. A cache, not part of the branch's value: clones share nothing,
+/// and every two compare equal.
 #[derive(Default)]
-struct InsertionClearances(std::cell::RefCell<Vec<(Vec<Joints>, f64)>>);
+struct InsertionClearances(std::sync::Mutex<Vec<(Vec<Joints>, f64)>>);
 
 impl InsertionClearances {
     /// [`ArmSpace::min_clearance_along`] of `insertion` in `space` (always
@@ -527,12 +535,39 @@ impl InsertionClearances {
                     .zip(insertion.iter().flatten())
                     .all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        if let Some((_, v)) = self.0.borrow().iter().find(|(p, _)| same(p)) {
-            return *v;
+        let known = |cache: &Self| {
+            let seen = cache.0.lock().unwrap_or_else(|e| e.into_inner());
+            seen.iter().find(|(p, _)| same(p)).map(|(_, v)| *v)
+        };
+        if let Some(v) = known(self) {
+            return v;
         }
+        // Measured without the lock (another thread may measure the same
+        // insertion meanwhile: the same value, kept once).
         let v = space.min_clearance_along(insertion);
-        self.0.borrow_mut().push((insertion.to_vec(), v));
+        let mut seen = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if !seen.iter().any(|(p, _)| same(p)) {
+            seen.push((insertion.to_vec(), v));
+        }
         v
+    }
+}
+
+impl Clone for InsertionClearances {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl PartialEq for InsertionClearances {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for InsertionClearances {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("InsertionClearances")
     }
 }
 
