@@ -322,8 +322,9 @@ pub fn summary(runs: &[ArmRun], scene: &Orchard, robot: &Robot) -> String {
         .collect();
     let _ = writeln!(
         md,
-        "\nEvery successful path ({checked}) was re-checked densely by `verify::check_cut_with` (a state every 1 mm of \
-         arm motion, each measured or decided by the last measured one, `States::Proved`: nothing in collision, the branch never in the jaws before the insertion and only through the \
+        "\nEvery successful path ({checked}) was re-checked densely by `verify::check_cut_with` (a state \
+         every 1 mm of arm motion, each measured or decided by the last measured one, `States::Proved`: \
+         nothing in collision, the branch never in the jaws before the insertion and only through the \
          mouth during it, the optimiser's 60 mm from the other obstacles up to the pre-cut pose): {} failures.",
         failures.len()
     );

@@ -519,7 +519,7 @@ pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot
 /// (the study runs them one by one, on several threads). A path is looked
 /// up by the bits of its configurations, so a value is the one the same
 /// measurement would give again, whichever trial or thread measured it
-/// first. A cache, not part of the branch's value: clones share nothing,
+/// first. A cache, not part of the branch's value: a clone starts empty,
 /// and every two compare equal.
 #[derive(Default)]
 struct InsertionClearances(std::sync::Mutex<Vec<(Vec<Joints>, f64)>>);
