@@ -518,21 +518,18 @@ pub fn evaluate_pose(ctx: &CutContext, depth: f64, angles: PoseAngles) -> PoseEv
     for (b, res) in cut_configurations(ctx, &pose) {
         let (joints, blocked) = match res {
             Err(e) => (None, Some(GoalBlock::Ik(e))),
-            Ok(q) => match ctx.spaces.cut.blocker(&q) {
-                Some(bl) => (Some(q), Some(GoalBlock::Config(bl))),
-                None => match approach_line(ctx, &pose, &q) {
-                    Err(e) => (Some(q), Some(GoalBlock::Insertion(e))),
-                    Ok(line) => {
-                        if !approaches.iter().any(|a| displacement(&a.cut, &q) < 1e-9) {
-                            approaches.push(Approach {
-                                ik_branch: b,
-                                cut: q,
-                                line,
-                            });
-                        }
-                        (Some(q), None)
+            Ok(q) => match usable_line(ctx, &pose, &q) {
+                Err(block) => (Some(q), Some(block)),
+                Ok(line) => {
+                    if !approaches.iter().any(|a| displacement(&a.cut, &q) < 1e-9) {
+                        approaches.push(Approach {
+                            ik_branch: b,
+                            cut: q,
+                            line,
+                        });
                     }
-                },
+                    (Some(q), None)
+                }
             },
         };
         checks.push(GoalCheck {
@@ -547,6 +544,16 @@ pub fn evaluate_pose(ctx: &CutContext, depth: f64, angles: PoseAngles) -> PoseEv
         checks,
         approaches,
         home_branch: robot.ik_branch_of(&ctx.home),
+    }
+}
+
+/// The approach line of the cut configuration `q` of `pose`, if `q` is
+/// valid in the cut space and its insertion is certified; else what rules
+/// it out.
+fn usable_line(ctx: &CutContext, pose: &CutPose, q: &Joints) -> Result<ApproachLine, GoalBlock> {
+    match ctx.spaces.cut.blocker(q) {
+        Some(bl) => Err(GoalBlock::Config(bl)),
+        None => approach_line(ctx, pose, q).map_err(GoalBlock::Insertion),
     }
 }
 
@@ -583,14 +590,7 @@ fn cut_configurations(
 pub fn pose_meets(ctx: &CutContext, depth: f64, angles: PoseAngles, level: Feasibility) -> bool {
     let pose = CutPose::new(ctx.branch, angles, depth);
     let cuts = cut_configurations(ctx, &pose);
-    let line = |q: &Joints| {
-        ctx.spaces
-            .cut
-            .blocker(q)
-            .is_none()
-            .then(|| approach_line(ctx, &pose, q).ok())
-            .flatten()
-    };
+    let line = |q: &Joints| usable_line(ctx, &pose, q).ok();
     match level {
         Feasibility::Reachable => cuts
             .iter()

@@ -535,18 +535,17 @@ impl InsertionClearances {
                     .zip(insertion.iter().flatten())
                     .all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        let known = |cache: &Self| {
-            let seen = cache.0.lock().unwrap_or_else(|e| e.into_inner());
-            seen.iter().find(|(p, _)| same(p)).map(|(_, v)| *v)
-        };
-        if let Some(v) = known(self) {
+        let lock = || self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let known =
+            |seen: &[(Vec<Joints>, f64)]| seen.iter().find(|(p, _)| same(p)).map(|(_, v)| *v);
+        if let Some(v) = known(&lock()) {
             return v;
         }
         // Measured without the lock (another thread may measure the same
         // insertion meanwhile: the same value, kept once).
         let v = space.min_clearance_along(insertion);
-        let mut seen = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if !seen.iter().any(|(p, _)| same(p)) {
+        let mut seen = lock();
+        if known(&seen).is_none() {
             seen.push((insertion.to_vec(), v));
         }
         v

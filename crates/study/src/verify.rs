@@ -64,11 +64,23 @@ fn axis_faces_of(g: &ArmGeometry, orchard: &Orchard, id: u32) -> Option<[Face; 2
     axis_faces_in(&g.jaws?, orchard, id)
 }
 
-/// [`axis_faces`] of the jaw box `jaws`.
-fn axis_faces_in(jaws: &Obb, orchard: &Orchard, id: u32) -> Option<[Face; 2]> {
+/// The ends of branch `id`'s axis in the coordinates of the jaw box
+/// `jaws` (its centre the origin, its edges along the axes).
+fn axis_in(jaws: &Obb, orchard: &Orchard, id: u32) -> Option<(Vec3, Vec3)> {
     let cyl = orchard.branch(id)?.cylinder;
     let local = |p: &Vec3| jaws.rotation.transpose() * (p - jaws.center);
-    let (a, b) = (local(&cyl.a), local(&cyl.b));
+    Some((local(&cyl.a), local(&cyl.b)))
+}
+
+/// Does the branch's axis, meeting the jaws through `faces`, come in
+/// other than through the mouth and the open sides?
+fn wrong_faces(faces: &[Face; 2]) -> bool {
+    faces.iter().any(|x| !matches!(x, Face::Side | Face::Mouth))
+}
+
+/// [`axis_faces`] of the jaw box `jaws`.
+fn axis_faces_in(jaws: &Obb, orchard: &Orchard, id: u32) -> Option<[Face; 2]> {
+    let (a, b) = axis_in(jaws, orchard, id)?;
     let h = jaws.half_extents;
     let d = b - a;
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
@@ -280,7 +292,6 @@ pub fn check_cut_with(
     if span != Some([Face::Side, Face::Side]) {
         return Err(CheckFailure::NoSpan(span));
     }
-    let axis = orchard.branch(id).map(|b| b.cylinder);
     // How far the arm may still move with the distances of the last
     // measured state deciding them (States::Proved), m.
     let mut room = f64::NEG_INFINITY;
@@ -316,7 +327,7 @@ pub fn check_cut_with(
                 if inserting {
                     let jaws = robot.collision.jaws_in(&robot.dh.frames(&q)[6]);
                     if let Some(f) = jaws.and_then(|b| axis_faces_in(&b, orchard, id))
-                        && f.iter().any(|x| !matches!(x, Face::Side | Face::Mouth))
+                        && wrong_faces(&f)
                     {
                         return Err(CheckFailure::WrongFace { index, faces: f });
                     }
@@ -349,7 +360,7 @@ pub fn check_cut_with(
             }
             match (inserting, faces) {
                 (false, Some(_)) => return Err(CheckFailure::InJawsEarly(index)),
-                (true, Some(f)) if f.iter().any(|x| !matches!(x, Face::Side | Face::Mouth)) => {
+                (true, Some(f)) if wrong_faces(&f) => {
                     return Err(CheckFailure::WrongFace { index, faces: f });
                 }
                 _ => {}
@@ -369,12 +380,11 @@ pub fn check_cut_with(
             if extra > 0.0 {
                 // Before the insertion the branch's axis keeps out of the
                 // jaw box while the box moves less than their distance.
-                let jaws = match (inserting, g.jaws, axis) {
-                    (false, Some(b), Some(c)) => {
-                        let local = |p: &Vec3| b.rotation.transpose() * (p - b.center);
-                        segment_box_gap(&local(&c.a), &local(&c.b), &b.half_extents).unwrap_or(0.0)
-                    }
-                    _ => f64::INFINITY,
+                let jaws = match g.jaws.filter(|_| !inserting) {
+                    Some(b) => axis_in(&b, orchard, id).map_or(f64::INFINITY, |(a, c)| {
+                        segment_box_gap(&a, &c, &b.half_extents).unwrap_or(0.0)
+                    }),
+                    None => f64::INFINITY,
                 };
                 // Less a margin far beyond the rounding of the states and
                 // of the distances.
