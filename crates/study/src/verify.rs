@@ -11,9 +11,15 @@
 //!   other branches and the trunk;
 //! * during the insertion the blades, the tool body and the links keep clear
 //!   of the branch, and its axis meets the jaw box only through the mouth
-//!   (+z) and the open ±x sides, never a blade face or the back;
-//! * at the cut the flange is at the cutting pose and the branch's axis spans
-//!   the jaws from −x to +x: it can only have come in through the mouth.
+//!   (+z) and the open ±x sides (or ends inside the box), never a blade face
+//!   or the back;
+//! * at the cut the flange is at the cutting pose and the branch's axis
+//!   crosses the slot through its open ±x sides: from −x to +x, or through
+//!   one side to the branch's end inside the slot (a stub shorter than the
+//!   jaws are wide beyond the cut point, which the shears cut as well).
+//!   Since the axis never met the jaw box before the insertion and met it
+//!   only through the mouth and the sides during it, it can only have come
+//!   in through the mouth.
 //!
 //! Each state's distances are asked for only below what decides it (below 0
 //! for a penetration, below the clearance for the optimiser's): the
@@ -49,7 +55,7 @@ pub enum Face {
     Mouth,
     /// −z: the back, against the tool body.
     Back,
-    /// The axis ends inside the box.
+    /// The axis ends inside the box (the branch's end lies in it).
     Inside,
 }
 
@@ -73,9 +79,22 @@ fn axis_in(jaws: &Obb, orchard: &Orchard, id: u32) -> Option<(Vec3, Vec3)> {
 }
 
 /// Does the branch's axis, meeting the jaws through `faces`, come in
-/// other than through the mouth and the open sides?
+/// other than through the mouth and the open sides (an end inside the box
+/// crosses no face)?
 fn wrong_faces(faces: &[Face; 2]) -> bool {
-    faces.iter().any(|x| !matches!(x, Face::Side | Face::Mouth))
+    faces
+        .iter()
+        .any(|x| !matches!(x, Face::Side | Face::Mouth | Face::Inside))
+}
+
+/// Does the branch's axis, meeting the jaws through `faces` at the cut,
+/// cross the slot: through both open sides, or through one to the branch's
+/// end inside the box?
+fn spans_the_slot(faces: Option<[Face; 2]>) -> bool {
+    matches!(
+        faces,
+        Some([Face::Side, Face::Side] | [Face::Side, Face::Inside] | [Face::Inside, Face::Side])
+    )
 }
 
 /// [`axis_faces`] of the jaw box `jaws`.
@@ -132,7 +151,8 @@ pub enum CheckFailure {
         /// Rotation error, rad.
         rotation: f64,
     },
-    /// At the cut the branch does not span the jaws.
+    /// At the cut the branch's axis does not cross the slot (through both
+    /// open sides, or one to its end inside the box).
     #[error("at the cut the branch's axis meets the jaws through {0:?}")]
     NoSpan(Option<[Face; 2]>),
     /// A state outside the limits.
@@ -289,7 +309,7 @@ pub fn check_cut_with(
         return Err(CheckFailure::NotAtCut { position, rotation });
     }
     let span = axis_faces(robot, orchard, id, &path[cut]);
-    if span != Some([Face::Side, Face::Side]) {
+    if !spans_the_slot(span) {
         return Err(CheckFailure::NoSpan(span));
     }
     // How far the arm may still move with the distances of the last

@@ -220,3 +220,68 @@ fn the_proved_recheck_is_the_every_state_recheck() {
     eprintln!("measured {measured} of {all}");
     assert!(4 * measured < all, "{measured} of {all}");
 }
+
+/// A stub: the shipped tree with the trunk's foot moved 246 mm aside (so
+/// that branch 2's start no longer lies in the trunk) and the target 22 mm
+/// beyond that start, so that at the cut the branch's end lies between the
+/// jaws. Found by the perturbed-orchard tour test on another seed: the
+/// planners cut it (the shears cut a stub as well) and every method's path,
+/// and the tour's leg, pass the dense re-check, whose axis at the cut
+/// crosses one open side of the slot and ends inside it.
+#[test]
+fn a_stub_whose_end_lies_in_the_jaws_is_cut_and_passes_the_recheck() {
+    use kinoplan_study::orchard::Orchard;
+    use kinoplan_study::tour::plan_tour;
+    use kinoplan_study::verify::{Face, axis_faces};
+    let w = World::new();
+    let text = std::fs::read_to_string(kinoplan_testkit::config("orchard.toml"))
+        .unwrap()
+        .replace(
+            "start_mm = [-352.0, 406.0, 500.0]",
+            "start_mm = [-105.6, 406.0, 500.0]",
+        )
+        .replace("target_offset_mm = 50.0", "target_offset_mm = 22.0");
+    let scene = Orchard::from_toml_str("stub.toml", &text).unwrap();
+    // The target: 22 mm from the branch's start, which the trunk left.
+    let b = scene.branch(2).unwrap();
+    assert!(((b.target - b.cylinder.a).norm() - 0.022).abs() < 1e-12);
+    let options = StudyOptions::defaults(&scene, &w.robot);
+    let p = prepare_branch(&scene, &w.robot, 2, &options);
+    let pose = p.pose.chosen.clone().expect("a cutting pose").pose;
+    let s = run_trials(&scene, &w.robot, &p, &Method::ALL, 1, 1, &options);
+    let mut cut = None;
+    for o in s.trials.iter().flatten().filter(|o| o.success) {
+        let clearance = (o.method == Method::Optimize).then_some(scene.planner.clearance);
+        let pre = o.pre_cut_index.unwrap();
+        let checked = check_cut(&w.robot, &scene, 2, &pose, &o.path, pre, clearance);
+        assert!(checked.is_ok(), "{}: {checked:?}", o.method.name());
+        cut = o.path.last().copied();
+    }
+    let faces = axis_faces(
+        &w.robot,
+        &scene,
+        2,
+        &cut.expect("some method cuts the stub"),
+    );
+    assert!(
+        matches!(
+            faces,
+            Some([Face::Inside, Face::Side] | [Face::Side, Face::Inside])
+        ),
+        "{faces:?}"
+    );
+    let tour = plan_tour(&scene, &w.robot, &[p], 1, &options, 1).unwrap();
+    let (leg, c) = (&tour.legs[0], &tour.cuts[0]);
+    let mut path = leg.path.clone();
+    path.extend(c.insertion.iter().skip(1));
+    let checked = check_cut(
+        &w.robot,
+        &scene,
+        2,
+        &c.pose.pose,
+        &path,
+        leg.path.len() - 1,
+        None,
+    );
+    assert!(checked.is_ok(), "the tour's leg: {checked:?}");
+}
