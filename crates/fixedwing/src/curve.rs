@@ -20,7 +20,10 @@
 //! climbs or dives (a pure pull-up needs c·R_min), when its tangent length
 //! fits the legs (two neighbouring fillets share a leg; where their tangents
 //! do not both fit, the leg is split in proportion to their needs and the
-//! radius shrinks to what fits). The discrete model allows this: a polyline
+//! radius shrinks to what fits; so does the corner where the start's arc
+//! rejoins the polyline when no waypoint the arc reaches leaves room for
+//! that corner's fillet in the line before it: the first it reaches is
+//! joined). The discrete model allows this: a polyline
 //! turning θ_max = r_s/R_min at every r_s step is a polygon whose inscribed
 //! circle has radius (r_s/2)/tan(θ_max/2), about 0.9% below R_min for the
 //! paper's airframe. Every arc's radius and turn-rate ratio are reported,

@@ -148,12 +148,30 @@ fn thinned_paths_and_their_curves_are_safe() {
         }
         prop_assert!((at - s.goal).norm() < 1e-6);
         prop_assert!(c.min_clearance >= safety - 1e-9);
-        // Arcs are R_min wherever their tangents fit; never far below.
-        prop_assert!(
-            c.min_radius >= 0.5 * s.vehicle.min_turn_radius,
-            "{}",
-            c.min_radius
-        );
+        // Arcs are R_min wherever their tangents fit; never far below, but
+        // where the start's arc rejoins the polyline: a polyline that turns
+        // at the limit for several steps from the start lies inside an
+        // R_min arc's circle, so the arc reaches only a later waypoint, and
+        // when no waypoint it reaches has room for its own fillet (the
+        // straight way on to the next blocked) the first it reaches is
+        // joined with what room there is (0.44 R_min on a case another seed
+        // found, kept in the regressions file). The curve reports it.
+        let r_min = s.vehicle.min_turn_radius;
+        let joined = c.corners.iter().find(|k| k.index > 0 && !k.passed_by_start);
+        for k in &c.corners {
+            if k.radius.is_some_and(|r| r < 0.5 * r_min) {
+                prop_assert!(
+                    c.corners[0].radius.is_some()
+                        && joined.map(|j| j.index) == Some(k.index)
+                        && k.turn_rate_ratio.is_some_and(|x| x > 1.0)
+                        && !c.rates_ok(),
+                    "corner {} radius {:?} (R_min {r_min}): {:?}",
+                    k.index,
+                    k.radius,
+                    c.corners
+                );
+            }
+        }
         Ok(())
     });
     assert!(exercised >= 48, "only {exercised} of 64 exercised");
