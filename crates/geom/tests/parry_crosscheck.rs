@@ -280,10 +280,29 @@ proptest! {
         let (pp, pq) = (pose_of(&c1, &r1), pose_of(&c2, &r2));
         let (bp, bq) = (ps::Cuboid::new(pv(&h1)), ps::Cuboid::new(pv(&h2)));
         check_against(ours, parry_distance(&pp, &bp, &pq, &bq), parry_intersects(&pp, &bp, &pq, &bq), 1e-6)?;
-        // Penetration depth agrees with parry's contact depth.
+        // Penetration depth: minus the largest separation of the boxes'
+        // extents over all directions, which one of the 15 axes attains, so
+        // no direction may separate them more than `ours`: not parry's
+        // contact normal, nor any of 800 spread over the sphere. (Parry's
+        // contact depth itself is not the reference: on a case another seed
+        // found, kept in the regressions file, it reports 0.95 mm less
+        // overlap than every direction allows; a search over directions
+        // gives ours to 1e-8.)
         if ours < -1e-6 {
+            let t = c2 - c1;
+            let extent = |b: &Obb, n: &Vec3| b.rotation.tr_mul(n).abs().dot(&b.half_extents);
+            let sep = |n: &Vec3| t.dot(n).abs() - extent(&p, n) - extent(&q, n);
             let c = query::contact(&pp, &bp, &pq, &bq, 10.0).unwrap().unwrap();
-            prop_assert!((ours - c.dist).abs() < 1e-6, "ours {ours} parry {}", c.dist);
+            let normal = Vec3::new(c.normal1.x, c.normal1.y, c.normal1.z);
+            prop_assert!(sep(&normal) <= ours + 1e-9, "parry's normal separates by {}, ours {ours}", sep(&normal));
+            for k in 0..800 {
+                // A Fibonacci lattice on the sphere.
+                let z = 1.0 - (2 * k + 1) as f64 / 800.0;
+                let phi = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                let r = (1.0 - z * z).sqrt();
+                let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                prop_assert!(sep(&n) <= ours + 1e-9, "direction {n:?} separates by {}, ours {ours}", sep(&n));
+            }
         }
     }
 
