@@ -423,7 +423,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(400))]
+        #![proptest_config(kinoplan_testkit::proptest_config(400))]
 
         /// The solution satisfies the KKT conditions, which for a strictly
         /// convex program characterise the unique minimiser: primal and dual

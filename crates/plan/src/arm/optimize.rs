@@ -972,7 +972,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(kinoplan_testkit::proptest_config(64))]
 
         /// A row `implied_within` a box holds at every corner of the box
         /// (where a linear function takes its smallest value), and a row it
