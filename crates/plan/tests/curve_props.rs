@@ -197,9 +197,15 @@ fn fitted_fillets_keep_the_path_flyable() {
             f.curve.kept().all(|k| was.contains(&k.index)),
             "a new kept corner"
         );
+        // Within the rates as the curve judges them (`rates_ok`: the
+        // start's arc is found to 1e-9 of its radius, so its ratio may be
+        // 1 + 4e-10, as on a case another seed found, kept in the
+        // regressions file), or no worse than before.
         prop_assert!(
-            f.curve.max_turn_rate_ratio() <= plain.max_turn_rate_ratio().max(1.0) + 1e-12,
-            "an arc pushed beyond the turn rates"
+            f.curve.max_turn_rate_ratio() <= plain.max_turn_rate_ratio().max(1.0 + 1e-9) + 1e-12,
+            "an arc pushed beyond the turn rates: {} against {}",
+            f.curve.max_turn_rate_ratio(),
+            plain.max_turn_rate_ratio()
         );
         for m in &f.moved {
             prop_assert!(m.distance > 0.0 && m.distance <= fit.max_shift);
