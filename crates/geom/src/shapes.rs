@@ -469,6 +469,7 @@ pub fn segment_box_gap_at(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<(f64, f64)> {
     insertion_sort_by(&mut ts[1..n - 1], |a, b| a < b);
     let mut best = f64::INFINITY;
     let mut best_t = 0.0;
+    let mut best_terms = 0.0;
     for w in ts[..n].windows(2) {
         let (t0, t1) = (w[0], w[1]);
         let tm = 0.5 * (t0 + t1);
@@ -504,9 +505,22 @@ pub fn segment_box_gap_at(a: &Vec3, b: &Vec3, h: &Vec3) -> Option<(f64, f64)> {
         if v < best {
             best = v;
             best_t = t;
+            // What rounding may cost the expanded quadratic: ε per term.
+            best_terms = (qa * t * t).abs() + (qb * t).abs() + qc;
         }
     }
-    Some((best.max(0.0).sqrt(), best_t))
+    // The expanded quadratic cancels near contact: its error in v is some
+    // ε·(|A t²| + |B t| + C), so in the distance that over 2√v, up to √ε of
+    // the box's size at a touch (some 50 nm for metre-sized coordinates).
+    // Where that bound exceeds 1e-13 m, the distance is measured at the
+    // point found instead, from its excess over each slab (only rounding).
+    let d_v = best.max(0.0).sqrt();
+    if 4.0 * f64::EPSILON * best_terms <= 2e-13 * d_v {
+        return Some((d_v, best_t));
+    }
+    let p = a + d * best_t;
+    let excess = Vec3::from_fn(|i, _| (p[i].abs() - h[i]).max(0.0));
+    Some((excess.norm(), best_t))
 }
 
 /// A solid oriented box: `center`, the rotation whose columns are the box axes
@@ -939,7 +953,17 @@ impl Support for CylinderAxis {
     fn support_point(&self, d: &Vec3) -> Vec3 {
         let (u, half) = (self.u, self.h * 0.5);
         let du = d.dot(&u);
-        let perp = d - u * du;
+        // The part of d across the axis, orthogonalised twice: for a d
+        // (nearly) along the axis, one subtraction leaves a rounding residue
+        // of ε|d| in any direction, along the axis too, and normalised to
+        // the radius that residue would put the point up to a radius off the
+        // cap's plane, outside the cylinder (a GJK iterate along a branch's
+        // axis met one 15 mm off, and stopped 1.8 mm short of the distance).
+        // The second pass leaves ε of the residue's own length along the
+        // axis; the point is then on the cap's rim, a support point in every
+        // direction this close to the axis.
+        let mut perp = d - u * du;
+        perp -= u * perp.dot(&u);
         let pn = perp.norm();
         let rim = if pn > 1e-300 {
             perp * (self.radius / pn)
@@ -1009,6 +1033,34 @@ mod tests {
         assert!((c.point_distance(&Vec3::new(4.0, 0.0, 6.0)) - 5.0).abs() < 1e-15);
         assert!((c.point_distance(&Vec3::new(0.0, 0.0, 0.5)) + 0.5).abs() < 1e-15);
         assert!((c.point_distance(&Vec3::new(0.8, 0.0, 1.0)) + 0.2).abs() < 1e-15);
+    }
+
+    /// For directions along the axis to rounding, the support point is on
+    /// the cylinder (it lay up to a radius off the cap's plane when the
+    /// rounding residue across the axis was normalised to the radius).
+    #[test]
+    fn cylinder_support_along_its_axis_is_on_the_cylinder() {
+        use crate::gjk::Support;
+        let c = Cylinder {
+            a: Vec3::new(-0.9091251060667428, 1.0423550985969314, 0.7175798756624308),
+            b: Vec3::new(0.6380571721360189, 2.61178546791224, 0.8274117714598487),
+            radius: 0.6197920170204876,
+        };
+        let u = (c.b - c.a).normalize();
+        for k in 0..400 {
+            let f = k as f64;
+            let tilt = Vec3::new((f * 1.7).sin(), (f * 2.3).cos(), (f * 0.7).sin()) * 1e-17 * f;
+            for s in [-0.47, 1.3, -2.0e3] {
+                let d = u * s + tilt;
+                let p = c.support_point(&d);
+                assert!(
+                    c.point_distance(&p).abs() < 1e-12,
+                    "{k}: {}",
+                    c.point_distance(&p)
+                );
+                assert!((p.dot(&d) - c.support_value(&d)).abs() < 1e-12 * s.abs().max(1.0));
+            }
+        }
     }
 
     #[test]
