@@ -250,19 +250,20 @@ fn a_stub_whose_end_lies_in_the_jaws_is_cut_and_passes_the_recheck() {
     let pose = p.pose.chosen.clone().expect("a cutting pose").pose;
     let s = run_trials(&scene, &w.robot, &p, &Method::ALL, 1, 1, &options);
     let mut cut = None;
-    for o in s.trials.iter().flatten().filter(|o| o.success) {
+    let cut_by: Vec<_> = s.trials.iter().flatten().filter(|o| o.success).collect();
+    assert_eq!(
+        cut_by.len(),
+        Method::ALL.len(),
+        "every method cuts the stub"
+    );
+    for o in cut_by {
         let clearance = (o.method == Method::Optimize).then_some(scene.planner.clearance);
         let pre = o.pre_cut_index.unwrap();
         let checked = check_cut(&w.robot, &scene, 2, &pose, &o.path, pre, clearance);
         assert!(checked.is_ok(), "{}: {checked:?}", o.method.name());
         cut = o.path.last().copied();
     }
-    let faces = axis_faces(
-        &w.robot,
-        &scene,
-        2,
-        &cut.expect("some method cuts the stub"),
-    );
+    let faces = axis_faces(&w.robot, &scene, 2, &cut.expect("a cut"));
     assert!(
         matches!(
             faces,
