@@ -26,8 +26,9 @@
 //! with) by branch and bound, leaving the branches whose first joints
 //! already lie farther from the reference than a solution found.
 //!
-//! acos arguments a hair outside [−1, 1] (|x| ≤ 1 + 1e-9) are clamped; beyond
-//! that the branch has no solution and says which condition failed. Near a
+//! acos arguments a hair outside [−1, 1] (|x| ≤ 1 + 1e-9, the elbow's
+//! cos θ3 ≤ 1 + 1e-6: [`ELBOW_TOLERANCE`]) are clamped; beyond that the
+//! branch has no solution and says which condition failed. Near a
 //! singularity or after a clamp, every candidate is checked by forward
 //! kinematics (to 1e-7) before it is returned; elsewhere the closed form is
 //! exact to rounding.
@@ -41,6 +42,14 @@ use crate::fk::{Dh, Pose, pose_error};
 pub const ACOS_TOLERANCE: f64 = 1e-9;
 /// |sin θ5| below this is a wrist singularity.
 pub const WRIST_SINGULARITY: f64 = 1e-12;
+/// Tolerance for clamping the elbow's cos θ3 into [−1, 1]: wider than
+/// [`ACOS_TOLERANCE`] because near a wrist singularity (|sin θ5| ~ 1e-10,
+/// above [`WRIST_SINGULARITY`]) θ6 comes from a ratio of tiny numbers and
+/// carries ~1e-6 rad of rounding into the wrist's back-computation, so a
+/// straight elbow's cos θ3 lands up to ~5e-7 beyond 1 (a reachable pose
+/// then had no solution). A clamped solution is checked by forward
+/// kinematics, so the wider clamp returns nothing FK does not confirm.
+pub const ELBOW_TOLERANCE: f64 = 1e-6;
 /// A solution whose forward kinematics misses the target by more than this
 /// (m or rad) is discarded as a numerical failure.
 pub const VERIFY_TOLERANCE: f64 = 1e-7;
@@ -552,7 +561,7 @@ impl Dh {
                 let r14 = t14.rotation.matrix();
                 let t234 = r14[(1, 0)].atan2(r14[(0, 0)]);
                 let clamped = c3.abs() > 1.0;
-                let c3 = if c3.abs() <= 1.0 + ACOS_TOLERANCE {
+                let c3 = if c3.abs() <= 1.0 + ELBOW_TOLERANCE {
                     c3.clamp(-1.0, 1.0)
                 } else {
                     f64::NAN
