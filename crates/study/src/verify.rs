@@ -320,98 +320,92 @@ pub fn check_cut_with(
         States::Every => 0.0,
         States::Proved => PROVED_ROOM,
     };
-    let (mut count, mut measured) = (0, 0);
-    for (index, w) in path.windows(2).enumerate() {
+    let mut measured = 0;
+    let count = walk_states(robot, path, |s| {
+        let State {
+            index,
+            first,
+            step,
+            q,
+        } = s;
         let inserting = index >= pre_cut_index;
-        let bound = robot.motion_bound(&w[0], &w[1]);
-        let n = ((bound / CHECK_STEP).ceil() as usize).max(1);
-        // The most any point moves from one state to the next (and, for the
-        // first state, from the last of the motion before: the same
-        // configuration but for rounding).
-        let step = bound / n as f64;
-        if index == pre_cut_index {
+        if index == pre_cut_index && first {
             // Other spaces from here: the distances before say nothing.
             room = f64::NEG_INFINITY;
         }
-        for j in 0..=n {
-            let q = lerp(&w[0], &w[1], j as f64 / n as f64);
-            count += 1;
-            if !robot.within_limits(&q) {
-                return Err(CheckFailure::Limits(index));
-            }
-            room -= step;
-            if room >= 0.0 {
-                // The distances are decided; the faces the branch's axis
-                // crosses, in the insertion, are not (before it, the room
-                // keeps the axis out of the jaw box).
-                if inserting {
-                    let jaws = robot.collision.jaws_in(&robot.dh.frames(&q)[6]);
-                    if let Some(f) = jaws.and_then(|b| axis_faces_in(&b, orchard, id))
-                        && wrong_faces(&f)
-                    {
-                        return Err(CheckFailure::WrongFace { index, faces: f });
-                    }
-                }
-                continue;
-            }
-            measured += 1;
-            // The arm's shapes once for every question of this state.
-            let g = robot.geometry(&q);
-            let own = robot
-                .collision
-                .self_clearance_below(&g, 2.0 * extra)
-                .distance;
-            if own < 0.0 {
-                return Err(CheckFailure::SelfCollision(index));
-            }
-            let faces = axis_faces_of(&g, orchard, id);
-            let space = if inserting { &cut_space } else { &approach };
-            let distance = space.obstacle_clearance_of(&g, extra);
-            if distance < 0.0 {
-                return Err(CheckFailure::Collision {
-                    index,
-                    distance,
-                    phase: if inserting {
-                        "in the insertion"
-                    } else {
-                        "before the insertion"
-                    },
-                });
-            }
-            match (inserting, faces) {
-                (false, Some(_)) => return Err(CheckFailure::InJawsEarly(index)),
-                (true, Some(f)) if wrong_faces(&f) => {
+        room -= step;
+        if room >= 0.0 {
+            // The distances are decided; the faces the branch's axis
+            // crosses, in the insertion, are not (before it, the room
+            // keeps the axis out of the jaw box).
+            if inserting {
+                let jaws = robot.collision.jaws_in(&robot.dh.frames(q)[6]);
+                if let Some(f) = jaws.and_then(|b| axis_faces_in(&b, orchard, id))
+                    && wrong_faces(&f)
+                {
                     return Err(CheckFailure::WrongFace { index, faces: f });
                 }
-                _ => {}
             }
-            let mut others = f64::INFINITY;
-            if let (false, Some(required)) = (inserting, clearance) {
-                let c = approach.clearance_to_others_of(&g, required + extra);
-                if c < required - 1e-9 {
-                    return Err(CheckFailure::Clearance {
-                        index,
-                        clearance: c,
-                        required,
-                    });
-                }
-                others = c - (required - 1e-9);
-            }
-            if extra > 0.0 {
-                // Before the insertion the branch's axis keeps out of the
-                // jaw box while the box moves less than their distance.
-                let jaws = match g.jaws.filter(|_| !inserting) {
-                    Some(b) => axis_in(&b, orchard, id).map_or(f64::INFINITY, |(a, c)| {
-                        segment_box_gap(&a, &c, &b.half_extents).unwrap_or(0.0)
-                    }),
-                    None => f64::INFINITY,
-                };
-                // Less a margin far beyond the rounding of the states and
-                // of the distances.
-                room = (own / 2.0).min(distance).min(others).min(jaws) - 1e-9;
-            }
+            return Ok(());
         }
-    }
+        measured += 1;
+        // The arm's shapes once for every question of this state.
+        let g = robot.geometry(q);
+        let own = robot
+            .collision
+            .self_clearance_below(&g, 2.0 * extra)
+            .distance;
+        if own < 0.0 {
+            return Err(CheckFailure::SelfCollision(index));
+        }
+        let faces = axis_faces_of(&g, orchard, id);
+        let space = if inserting { &cut_space } else { &approach };
+        let distance = space.obstacle_clearance_of(&g, extra);
+        if distance < 0.0 {
+            return Err(CheckFailure::Collision {
+                index,
+                distance,
+                phase: if inserting {
+                    "in the insertion"
+                } else {
+                    "before the insertion"
+                },
+            });
+        }
+        match (inserting, faces) {
+            (false, Some(_)) => return Err(CheckFailure::InJawsEarly(index)),
+            (true, Some(f)) if wrong_faces(&f) => {
+                return Err(CheckFailure::WrongFace { index, faces: f });
+            }
+            _ => {}
+        }
+        let mut others = f64::INFINITY;
+        if let (false, Some(required)) = (inserting, clearance) {
+            let c = approach.clearance_to_others_of(&g, required + extra);
+            if c < required - 1e-9 {
+                return Err(CheckFailure::Clearance {
+                    index,
+                    clearance: c,
+                    required,
+                });
+            }
+            others = c - (required - 1e-9);
+        }
+        if extra > 0.0 {
+            // Before the insertion the branch's axis keeps out of the
+            // jaw box while the box moves less than their distance.
+            let jaws = match g.jaws.filter(|_| !inserting) {
+                Some(b) => axis_in(&b, orchard, id).map_or(f64::INFINITY, |(a, c)| {
+                    segment_box_gap(&a, &c, &b.half_extents).unwrap_or(0.0)
+                }),
+                None => f64::INFINITY,
+            };
+            // Less a margin far beyond the rounding of the states and
+            // of the distances.
+            room = (own / 2.0).min(distance).min(others).min(jaws) - 1e-9;
+        }
+        Ok(())
+    })?;
     Ok(Checked {
         states: count,
         measured,
@@ -428,28 +422,66 @@ pub fn check_transit(
     path: &[Joints],
 ) -> Result<usize, CheckFailure> {
     let space = ArmSpace::new(robot, orchard.obstacles(), None, 0.0);
-    let mut states = 0;
+    walk_states(robot, path, |State { index, q, .. }| {
+        let g = robot.geometry(q);
+        if self_penetrates(robot, &g) {
+            return Err(CheckFailure::SelfCollision(index));
+        }
+        let distance = space.obstacle_clearance_of(&g, 0.0);
+        if distance < 0.0 {
+            return Err(CheckFailure::Collision {
+                index,
+                distance,
+                phase: "in a transit",
+            });
+        }
+        Ok(())
+    })
+}
+
+/// One state of a re-check's walk over a path ([`walk_states`]).
+struct State<'q> {
+    /// The motion it lies on (`path[index] → path[index + 1]`).
+    index: usize,
+    /// Is it the motion's first state (its start)?
+    first: bool,
+    /// The most any point of the arm moves from the state before it, m
+    /// (for a motion's first state, from the last of the motion before:
+    /// the same configuration but for rounding).
+    step: f64,
+    /// The configuration.
+    q: &'q Joints,
+}
+
+/// Walk the states of `path` a re-check measures: every motion from its
+/// start to its end in equal joint steps in which no point of the arm moves
+/// more than [`CHECK_STEP`] (its [`Robot::motion_bound`] divided evenly),
+/// both ends included. Each state is checked against the joint limits, then
+/// given to `visit`; the first error ends the walk. Returns the number of
+/// states walked.
+fn walk_states(
+    robot: &Robot,
+    path: &[Joints],
+    mut visit: impl FnMut(State) -> Result<(), CheckFailure>,
+) -> Result<usize, CheckFailure> {
+    let mut count = 0;
     for (index, w) in path.windows(2).enumerate() {
-        let n = ((robot.motion_bound(&w[0], &w[1]) / CHECK_STEP).ceil() as usize).max(1);
+        let bound = robot.motion_bound(&w[0], &w[1]);
+        let n = ((bound / CHECK_STEP).ceil() as usize).max(1);
+        let step = bound / n as f64;
         for j in 0..=n {
             let q = lerp(&w[0], &w[1], j as f64 / n as f64);
-            states += 1;
+            count += 1;
             if !robot.within_limits(&q) {
                 return Err(CheckFailure::Limits(index));
             }
-            let g = robot.geometry(&q);
-            if self_penetrates(robot, &g) {
-                return Err(CheckFailure::SelfCollision(index));
-            }
-            let distance = space.obstacle_clearance_of(&g, 0.0);
-            if distance < 0.0 {
-                return Err(CheckFailure::Collision {
-                    index,
-                    distance,
-                    phase: "in a transit",
-                });
-            }
+            visit(State {
+                index,
+                first: j == 0,
+                step,
+                q: &q,
+            })?;
         }
     }
-    Ok(states)
+    Ok(count)
 }
