@@ -9,6 +9,7 @@ use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
+use kinoplan_plan::{Budget, PlanError};
 use kinoplan_study::fw::{FwPlanner, run};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::median;
@@ -20,6 +21,8 @@ struct Row {
     ok: [bool; 2],
     ms: [f64; 2],
     why: [String; 2],
+    /// Ended by the wall-clock limit (a safety net, not a count).
+    timed_out: [bool; 2],
 }
 
 /// FPP settings the command line overrides.
@@ -70,6 +73,7 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
             ok: [false; 2],
             ms: [f64::NAN; 2],
             why: [String::new(), String::new()],
+            timed_out: [false; 2],
         };
         for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
             let t = std::time::Instant::now();
@@ -81,7 +85,16 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                         row.why[k] = format!("NOT FLYABLE: {}", report.violations[0]);
                     }
                 }
-                Err(e) => row.why[k] = e.to_string(),
+                Err(e) => {
+                    row.timed_out[k] = matches!(
+                        e,
+                        PlanError::NoPath {
+                            budget: Budget::Time(_),
+                            ..
+                        }
+                    );
+                    row.why[k] = e.to_string();
+                }
             }
             row.ms[k] = t.elapsed().as_secs_f64() * 1e3;
         }
@@ -130,6 +143,30 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                 .collect();
         }
     }
+    // The budgets are counts; the wall-clock limit is a safety net, and a
+    // run it ends could end otherwise on another machine or under load.
+    let timed: Vec<Vec<u64>> = (0..2)
+        .map(|k| {
+            rows.iter()
+                .filter(|r| r.timed_out[k])
+                .map(|r| r.index)
+                .collect()
+        })
+        .collect();
+    let list = |t: &[u64]| {
+        if t.is_empty() {
+            return "0".to_string();
+        }
+        let shown: Vec<String> = t.iter().take(20).map(u64::to_string).collect();
+        let more = if t.len() > 20 { ", …" } else { "" };
+        format!("{} ({}{more})", t.len(), shown.join(", "))
+    };
+    let _ = writeln!(
+        md,
+        "\nEnded by the wall-clock limit, not a count (such a run may end otherwise on another machine or under load): FPP {}, RRT* {}.",
+        list(&timed[0]),
+        list(&timed[1]),
+    );
     if !only_rrt.is_empty() {
         md += "\nScenarios RRT* solves and FPP does not (replay: `stress::scenario(i)`):\n\n";
         for (i, why) in only_rrt.iter().take(40) {
