@@ -93,9 +93,8 @@ enum Cmd {
         #[arg(long, default_value_t = 0)]
         first: u64,
         /// Worker threads (0 or absent: one per core). The results are the same
-        /// for any number but for the runs the wall-clock limit ends (the
-        /// report names them); the measured times are taken while the threads
-        /// share the machine.
+        /// for any number (the planners run on count budgets only); the
+        /// measured times are taken while the threads share the machine.
         #[arg(long)]
         jobs: Option<usize>,
         /// Override `fpp.resample_closed` (0: FPP as before its restarts

@@ -3,13 +3,14 @@
 //!
 //! Scenario `i` is `stress::scenario(i)`; each planner runs once with seed 1
 //! (`--seed` picks another)
-//! at its default budget, and every path found goes through the validator.
+//! at its default count budgets, without the wall-clock limit (a safety net
+//! that would make the counts depend on the machine and its load), and
+//! every path found goes through the validator.
 
 use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
-use kinoplan_plan::{Budget, PlanError};
 use kinoplan_study::fw::{FwPlanner, run};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::median;
@@ -21,8 +22,6 @@ struct Row {
     ok: [bool; 2],
     ms: [f64; 2],
     why: [String; 2],
-    /// Ended by the wall-clock limit (a safety net, not a count).
-    timed_out: [bool; 2],
 }
 
 /// FPP settings the command line overrides.
@@ -61,6 +60,11 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
     let indices: Vec<u64> = (first..first + n).collect();
     let rows: Vec<Row> = map_in_order(&indices, threads, |&index| {
         let (family, mut f) = scenario(index);
+        // Count budgets only: a run the wall-clock safety net ended could
+        // end otherwise on another machine, under load or with other
+        // `--jobs`, and the report's counts would move with it.
+        f.fpp.time_limit_s = None;
+        f.rrtstar.time_limit_s = None;
         if let Some(k) = over.resample {
             f.fpp.resample_closed = k;
         }
@@ -73,7 +77,6 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
             ok: [false; 2],
             ms: [f64::NAN; 2],
             why: [String::new(), String::new()],
-            timed_out: [false; 2],
         };
         for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
             let t = std::time::Instant::now();
@@ -85,23 +88,14 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                         row.why[k] = format!("NOT FLYABLE: {}", report.violations[0]);
                     }
                 }
-                Err(e) => {
-                    row.timed_out[k] = matches!(
-                        e,
-                        PlanError::NoPath {
-                            budget: Budget::Time(_),
-                            ..
-                        }
-                    );
-                    row.why[k] = e.to_string();
-                }
+                Err(e) => row.why[k] = e.to_string(),
             }
             row.ms[k] = t.elapsed().as_secs_f64() * 1e3;
         }
         row
     });
     let mut md = format!(
-        "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed {}, default budgets; {:.1} s wall.\n\n\
+        "# FPP against RRT* on {n} stress scenarios\n\nCommand: `cargo xtask stress --scenarios {n} --first {first}{}`; seed {}, default count budgets, no wall-clock limit (the same counts on any machine); {:.1} s wall.\n\n\
          | family | scenarios | FPP | RRT* | RRT* only | FPP only | neither | FPP median ms | RRT* median ms |\n|---|---|---|---|---|---|---|---|---|\n",
         over.flags(),
         over.seed.unwrap_or(1),
@@ -143,30 +137,6 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                 .collect();
         }
     }
-    // The budgets are counts; the wall-clock limit is a safety net, and a
-    // run it ends could end otherwise on another machine or under load.
-    let timed: Vec<Vec<u64>> = (0..2)
-        .map(|k| {
-            rows.iter()
-                .filter(|r| r.timed_out[k])
-                .map(|r| r.index)
-                .collect()
-        })
-        .collect();
-    let list = |t: &[u64]| {
-        if t.is_empty() {
-            return "0".to_string();
-        }
-        let shown: Vec<String> = t.iter().take(20).map(u64::to_string).collect();
-        let more = if t.len() > 20 { ", …" } else { "" };
-        format!("{} ({}{more})", t.len(), shown.join(", "))
-    };
-    let _ = writeln!(
-        md,
-        "\nEnded by the wall-clock limit, not a count (such a run may end otherwise on another machine or under load): FPP {}, RRT* {}.",
-        list(&timed[0]),
-        list(&timed[1]),
-    );
     if !only_rrt.is_empty() {
         md += "\nScenarios RRT* solves and FPP does not (replay: `stress::scenario(i)`):\n\n";
         for (i, why) in only_rrt.iter().take(40) {
