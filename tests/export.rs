@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use kinoplan_plan::arm::trajectory::TimedPath;
+use kinoplan_testkit::ScratchDir;
 use kinoplan_ur5::{JOINT_NAMES, Robot};
 use serde_json::Value;
 
@@ -58,11 +59,8 @@ fn timed(v: &Value) -> TimedPath {
     }
 }
 
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kinoplan-export-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("export-{tag}"))
 }
 
 #[test]
@@ -91,7 +89,6 @@ fn the_document_trajectory_is_the_joint_path_timed() {
             serde_json::from_value(m["trajectory"]["joint_names"].clone()).unwrap();
         assert_eq!(names, JOINT_NAMES);
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -152,7 +149,6 @@ fn urscript_has_one_movej_per_motion_and_the_documents_timing() {
             .collect();
         assert!(got.iter().zip(q).all(|(a, b)| (a - b).abs() <= 5e-7), "{l}");
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -231,7 +227,6 @@ fn csv_rows_follow_the_cubic_within_the_speed_limits() {
             .zip(&home)
             .all(|(a, b)| (a - b).abs() < 1e-9)
     );
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// A `trajectory_msgs/JointTrajectory` YAML read line by line:
@@ -357,7 +352,6 @@ fn the_ros_trajectory_reads_back() {
     ]));
     let back: Value = serde_json::from_str(&json).unwrap();
     assert_eq!(back, v["trajectory"]);
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -387,7 +381,6 @@ fn export_needs_a_choice_when_the_document_has_several() {
         "csv",
     ]);
     assert_eq!(o.status.code(), Some(2));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// A document written before the methods reported their work (no
@@ -421,5 +414,4 @@ fn a_document_without_the_work_counts_still_exports() {
     let body = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
     assert_eq!(body(&old), body(&new));
     assert!(body(&new).contains("movej"));
-    std::fs::remove_dir_all(&d).unwrap();
 }

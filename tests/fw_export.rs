@@ -10,6 +10,7 @@ use std::process::{Command, Output};
 
 use kinoplan_fixedwing::Vec3;
 use kinoplan_fixedwing::geodetic::{Geodetic, geodetic_to_enu};
+use kinoplan_testkit::ScratchDir;
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -67,11 +68,8 @@ fn export(doc: &Path, format: &str) -> String {
     ok(export_output(doc, format))
 }
 
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kinoplan-fwx-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("fwx-{tag}"))
 }
 
 /// Every `(lat, lon, height)` back to local metres, by this crate and by
@@ -197,7 +195,6 @@ fn qgc_plan_and_wpl_missions_fly_the_plan() {
         pts.push([lat, lon, h]);
     }
     back_to_local(&pts, &w, "mavlink-wpl");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -239,7 +236,6 @@ fn geojson_and_kml_draw_the_plan_on_the_map() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let pts: Vec<[f64; 3]> = serde_json::from_slice(&o.stdout).unwrap();
     back_to_local(&pts, &w, "kml");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -275,7 +271,6 @@ fn csv_rows_are_the_waypoints_with_their_headings_and_clearances() {
         );
     }
     back_to_local(&geo, &w, "csv");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -326,13 +321,12 @@ fn geodetic_formats_need_an_origin_and_a_flyable_path() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("not flyable"));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// `planfw plan --config configs/scenario1.toml <args> --curve` into a
 /// scratch directory named after `tag`, its document checked by `planfw
-/// check`: the document's path, the summary and the document.
-fn curve_plan(tag: &str, args: &[&str]) -> (PathBuf, String, Value) {
+/// check`: the directory (removed when dropped), the document's path, the summary and the document.
+fn curve_plan(tag: &str, args: &[&str]) -> (ScratchDir, PathBuf, String, Value) {
     let dir = scratch(tag);
     let doc = dir.join("plan.json");
     let path = doc.to_str().unwrap();
@@ -348,7 +342,7 @@ fn curve_plan(tag: &str, args: &[&str]) -> (PathBuf, String, Value) {
         path,
     ]));
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
-    (doc, summary, v)
+    (dir, doc, summary, v)
 }
 
 /// `planfw plan --thin --curve`: the thinned waypoints pass `planfw check`;
@@ -360,7 +354,7 @@ fn curve_plan(tag: &str, args: &[&str]) -> (PathBuf, String, Value) {
 /// curve is spaced as asked.
 #[test]
 fn thinned_plan_and_its_flyable_curve() {
-    let (doc, summary, v) = curve_plan("curve", &["--thin", "2"]);
+    let (_dir, doc, summary, v) = curve_plan("curve", &["--thin", "2"]);
     assert!(summary.contains("thinning (≤ 2 m): "), "{summary}");
     let n = v["waypoints"].as_array().unwrap().len();
     let thin = &v["thin"];
@@ -556,7 +550,6 @@ fn geojson_and_kml_parse_with_their_crates() {
         .collect();
     back_to_local(&pts, &w, "kml (kml crate)");
     assert_eq!(kpolys, rings);
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Scenario 1, seed 11, shortcut and thinned: the start's own turn (an arc
@@ -567,7 +560,7 @@ fn geojson_and_kml_parse_with_their_crates() {
 /// document checks, and the mission export has nothing to warn of.
 #[test]
 fn a_start_turn_that_grazes_is_fitted_too() {
-    let (doc, summary, v) =
+    let (_dir, doc, summary, v) =
         curve_plan("start-turn", &["--seed", "11", "--simplify", "--thin", "2"]);
     assert!(summary.contains("0 corners kept"), "{summary}");
     assert!(

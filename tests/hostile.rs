@@ -6,6 +6,7 @@ use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+use kinoplan_testkit::ScratchDir;
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -24,11 +25,8 @@ fn planarm() -> Command {
     c
 }
 
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kinoplan-hostile-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("hostile-{tag}"))
 }
 
 fn stderr(o: &Output) -> String {
@@ -51,6 +49,7 @@ fn closed_pipe() -> Stdio {
 
 #[test]
 fn a_closed_pipe_ends_every_program_quietly() {
+    let d = scratch("pipe");
     let runs: Vec<(&str, Command)> = vec![
         ("planarm ik", {
             let mut c = planarm();
@@ -68,7 +67,6 @@ fn a_closed_pipe_ends_every_program_quietly() {
             c
         }),
         ("planfw check", {
-            let d = scratch("pipe");
             let doc = d.join("p.json");
             let o = planfw()
                 .args(["plan", "--config", "configs/scenario1.toml", "--output"])
@@ -150,7 +148,6 @@ fn a_link_given_as_output_stays_a_link() {
     );
     let doc: Value = serde_json::from_str(&std::fs::read_to_string(&target).unwrap()).unwrap();
     assert_eq!(doc["schema"], "kinoplan.fixedwing.plan/1");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -187,7 +184,6 @@ fn an_unwritable_figure_leaves_no_document_behind() {
         0,
         "no temporary file left"
     );
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -251,7 +247,7 @@ fn devices_fifos_and_huge_files_are_refused_without_reading_them() {
     for (input, needle) in [
         (PathBuf::from("/dev/zero"), "not a regular file"),
         (fifo.clone(), "not a regular file"),
-        (d.clone(), "a directory"),
+        (d.to_path_buf(), "a directory"),
         (huge.clone(), "128 MiB"),
     ] {
         let t = std::time::Instant::now();
@@ -272,7 +268,6 @@ fn devices_fifos_and_huge_files_are_refused_without_reading_them() {
         .output()
         .unwrap();
     one_line_error(&o, "not a regular file");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// The scenario with `heading` and its plan document (`None` when rejected).
@@ -292,7 +287,6 @@ fn plan_with_heading(tag: &str, heading: &str) -> (Output, Option<Value>) {
         .status
         .success()
         .then(|| serde_json::from_slice(&o.stdout).unwrap());
-    std::fs::remove_dir_all(&d).unwrap();
     (o, doc)
 }
 

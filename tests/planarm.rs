@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use kinoplan_testkit::ScratchDir;
 use kinoplan_ur5::fk::{from_rotation_vector, pose_error};
 use kinoplan_ur5::{Robot, Vec3};
 use serde_json::Value;
@@ -306,22 +307,22 @@ fn prune_is_deterministic_apart_from_timing() {
     assert_eq!(prune("0"), one);
 }
 
-/// The shipped scene with `from` replaced by `to`, written to a temporary
-/// file named after `tag`.
-fn edited_scene(tag: &str, from: &str, to: &str) -> PathBuf {
+/// The shipped scene with `from` replaced by `to`, written to a file named
+/// after `tag` in a scratch directory: the directory (removed when dropped)
+/// and the file's path.
+fn edited_scene(tag: &str, from: &str, to: &str) -> (ScratchDir, PathBuf) {
     let text = std::fs::read_to_string(config("orchard.toml")).unwrap();
     assert!(text.contains(from), "{tag}: {from:?}");
-    let dir = std::env::temp_dir().join(format!("kinoplan-planarm-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new(&format!("planarm-{tag}"));
     let scene = dir.join(format!("{tag}.toml"));
     std::fs::write(&scene, text.replace(from, to)).unwrap();
-    scene
+    (dir, scene)
 }
 
 #[test]
 fn a_swallowed_target_is_unreachable_with_a_reason() {
     // Branch 7 made 300 mm thick: branch 8's cut now lies inside it.
-    let scene = edited_scene(
+    let (_dir, scene) = edited_scene(
         "swallow",
         "id = 7\ndiameter_mm = 17.0",
         "id = 7\ndiameter_mm = 300.0",
@@ -344,7 +345,7 @@ fn a_swallowed_target_is_unreachable_with_a_reason() {
 /// method reports the time limit, and the run exits 1.
 #[test]
 fn a_tiny_time_limit_ends_every_method_with_its_reason() {
-    let scene = edited_scene("limit", "time_limit_s = 10.0 ", "time_limit_s = 0.000001 ");
+    let (_dir, scene) = edited_scene("limit", "time_limit_s = 10.0 ", "time_limit_s = 0.000001 ");
     let o = run(planarm()
         .args([
             "prune",
@@ -413,7 +414,8 @@ fn bad_prune_input_is_one_line_exit_2() {
             "planner.turbo",
         ),
     ] {
-        let scene = edited_scene(tag, from, to).display().to_string();
+        let (_dir, scene) = edited_scene(tag, from, to);
+        let scene = scene.display().to_string();
         expect_bad(&["prune", "--branches", "8", "--scene", &scene], key);
     }
 }
@@ -601,8 +603,7 @@ fn a_tours_transits_do_not_depend_on_the_other_branches() {
 
 #[test]
 fn tour_writes_its_document_and_figure() {
-    let dir = std::env::temp_dir().join(format!("kinoplan-tour-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("tour");
     let (json, svg) = (dir.join("tour.json"), dir.join("tour.svg"));
     let o = run(planarm()
         .args(["tour", "--branches", "8,3", "--output"])
@@ -624,7 +625,6 @@ fn tour_writes_its_document_and_figure() {
         );
         assert!(figure.contains(&label), "the figure labels {label}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -698,8 +698,7 @@ fn fk_prints_urs_pose_form_and_ik_near_returns_that_configuration() {
 
 #[test]
 fn without_a_configs_directory_the_built_in_copies_are_used_and_said() {
-    let elsewhere = std::env::temp_dir().join(format!("kinoplan-elsewhere-{}", std::process::id()));
-    std::fs::create_dir_all(&elsewhere).unwrap();
+    let elsewhere = ScratchDir::new("elsewhere");
     let fk = |dir: &std::path::Path| {
         Command::new(env!("CARGO_BIN_EXE_planarm"))
             .current_dir(dir)
@@ -716,5 +715,4 @@ fn without_a_configs_directory_the_built_in_copies_are_used_and_said() {
         "the built-in robot is the shipped one"
     );
     assert!(at_root.stderr.is_empty());
-    std::fs::remove_dir_all(&elsewhere).unwrap();
 }

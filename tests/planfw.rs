@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use kinoplan_testkit::ScratchDir;
 use serde_json::Value;
 
 fn planfw() -> Command {
@@ -17,11 +18,8 @@ fn config(name: &str) -> PathBuf {
     root().join("configs").join(name)
 }
 
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kinoplan-planfw-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn tmpdir(tag: &str) -> ScratchDir {
+    ScratchDir::new(&format!("planfw-{tag}"))
 }
 
 fn run(cmd: &mut Command) -> Output {
@@ -369,15 +367,13 @@ fn expect_bad(tag: &str, text: Option<&str>, key: &str) {
 
 #[test]
 fn bad_input_is_one_line_exit_2() {
+    let d = tmpdir("good");
+    let good_file = d.join("good.toml");
+    std::fs::write(&good_file, good()).unwrap();
     assert!(
-        run(planfw().args(["plan", "--config"]).arg({
-            let d = tmpdir("good");
-            let p = d.join("good.toml");
-            std::fs::write(&p, good()).unwrap();
-            p
-        }))
-        .status
-        .success()
+        run(planfw().args(["plan", "--config"]).arg(&good_file))
+            .status
+            .success()
     );
     expect_bad("empty", Some(""), "file is empty");
     expect_bad("syntax", Some("name = \"t\"\n[workspace\n"), "line 2");
@@ -573,5 +569,4 @@ fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
     .unwrap();
     let o = check(&edited, &full);
     assert!(stderr(&o).contains("a different version"), "{}", stderr(&o));
-    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -3,10 +3,14 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn out_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kinoplan-xtask-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+use kinoplan_testkit::ScratchDir;
+
+/// A scratch directory (removed when dropped) and the path in it, not yet
+/// existing, of the output directory a study is to write.
+fn out_dir(tag: &str) -> (ScratchDir, PathBuf) {
+    let d = ScratchDir::new(&format!("xtask-{tag}"));
+    let out = d.join("out");
+    (d, out)
 }
 
 fn study(jobs: &str, out: &Path) {
@@ -56,7 +60,7 @@ fn without_timing(csv: &str) -> Vec<Vec<String>> {
 
 #[test]
 fn fixedwing_study_writes_outputs_and_is_deterministic() {
-    let (a, b) = (out_dir("j1"), out_dir("j2"));
+    let ((_da, a), (_db, b)) = (out_dir("j1"), out_dir("j2"));
     study("1", &a);
     study("2", &b);
     for d in [&a, &b] {
@@ -120,6 +124,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
 
 #[test]
 fn bad_arguments_exit_2() {
+    let (_d, bad) = out_dir("bad");
     let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args([
             "montecarlo",
@@ -131,7 +136,7 @@ fn bad_arguments_exit_2() {
             "dijkstra",
             "--out",
         ])
-        .arg(out_dir("bad"))
+        .arg(&bad)
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -140,7 +145,7 @@ fn bad_arguments_exit_2() {
 
 #[test]
 fn arm_study_writes_table_4_for_every_branch() {
-    let d = out_dir("arm");
+    let (_d, d) = out_dir("arm");
     let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args([
             "montecarlo",
@@ -190,12 +195,12 @@ fn arm_study_writes_table_4_for_every_branch() {
 /// again. Above the cap it is a one-line error, exit 2, before any output.
 #[test]
 fn jobs_zero_is_one_per_core_and_too_many_is_refused() {
-    let (one, all) = (out_dir("jobs1"), out_dir("jobs0"));
+    let ((_d1, one), (_d0, all)) = (out_dir("jobs1"), out_dir("jobs0"));
     study("1", &one);
     study("0", &all);
     let read = |d: &Path| without_timing(&std::fs::read_to_string(d.join("runs.csv")).unwrap());
     assert_eq!(read(&one), read(&all));
-    let none = out_dir("jobs-too-many");
+    let (_dn, none) = out_dir("jobs-too-many");
     for cmd in [
         vec![
             "montecarlo",

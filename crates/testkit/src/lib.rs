@@ -17,7 +17,8 @@
 //! ```
 
 use std::cell::Cell;
-use std::path::PathBuf;
+use std::ops::Deref;
+use std::path::{Path, PathBuf};
 
 use proptest::strategy::Strategy;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
@@ -75,4 +76,82 @@ pub fn configs_dir() -> PathBuf {
 /// The path of a shipped configuration file, e.g. `config("ur5e.toml")`.
 pub fn config(name: &str) -> PathBuf {
     configs_dir().join(name)
+}
+
+/// A scratch directory for a test: `kinoplan-NAME-PID` in the system's
+/// temporary directory, created empty, and removed with everything in it
+/// when dropped, so that test runs leave nothing behind. A test that fails
+/// (panics) keeps its directory for inspection and says where it is. Use
+/// it as a [`Path`] (it dereferences to one); keep it alive as long as the
+/// files in it are needed.
+#[derive(Debug)]
+pub struct ScratchDir {
+    path: PathBuf,
+}
+
+impl ScratchDir {
+    /// A fresh, empty directory named after `name` and this process.
+    ///
+    /// # Panics
+    ///
+    /// When the directory cannot be created.
+    pub fn new(name: &str) -> Self {
+        let path = std::env::temp_dir().join(format!("kinoplan-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        Self { path }
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Deref for ScratchDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl AsRef<Path> for ScratchDir {
+    fn as_ref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept for inspection: {}", self.path.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.path);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scratch_dir_is_fresh_and_gone_when_dropped() {
+        let path = {
+            let d = ScratchDir::new("testkit-self");
+            assert!(d.is_dir());
+            assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "fresh");
+            std::fs::write(d.join("a.txt"), "x").unwrap();
+            std::fs::create_dir(d.join("sub")).unwrap();
+            std::fs::write(d.join("sub/b.txt"), "y").unwrap();
+            // A second one of the same name starts empty again.
+            let again = ScratchDir::new("testkit-self");
+            assert_eq!(std::fs::read_dir(&again).unwrap().count(), 0);
+            std::fs::write(again.join("c.txt"), "z").unwrap();
+            again.path().to_path_buf()
+        };
+        assert!(!path.exists(), "{} left behind", path.display());
+    }
 }
