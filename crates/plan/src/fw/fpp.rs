@@ -48,9 +48,10 @@
 //!   the merge grid through finer resolutions, each finer attempt bounded by
 //!   the nodes of all attempts before it.
 //!
-//! On 1 000 generated stress scenarios (`cargo xtask stress`) FPP then solves
-//! every scenario RRT* solves (11 it did not with neither, 4 with the
-//! resampling and only the two level extremes).
+//! On the first 3 000 generated stress scenarios (`cargo xtask stress`) FPP
+//! then solves every scenario RRT* solves (on the first 1 000: 11 it did not
+//! with neither, 4 with the resampling and only the two level extremes); on
+//! the next 1 000, run later, all but 3 (see the README).
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet};
