@@ -4,6 +4,7 @@
 //! and exactly one line on standard error: `PROGRAM: error: FILE: ` and the
 //! expected `key: problem` of `tests/bad_inputs/EXPECTED.tsv`.
 
+use kinoplan_testkit::ScratchDir;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -16,8 +17,7 @@ fn every_bad_input_gets_its_one_line_error() {
     let root = root();
     let corpus = root.join("tests/bad_inputs");
     let table = std::fs::read_to_string(corpus.join("EXPECTED.tsv")).unwrap();
-    let out_dir = std::env::temp_dir().join(format!("kinoplan-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let out_dir = ScratchDir::new("bad");
     let output = out_dir.join("out.json");
     let mut listed = Vec::new();
     let mut failures = Vec::new();
@@ -88,7 +88,6 @@ fn every_bad_input_gets_its_one_line_error() {
             let _ = std::fs::remove_file(&output);
         }
     }
-    std::fs::remove_dir_all(&out_dir).unwrap();
     // Every file of the corpus is listed, and the corpus is large.
     let mut present = Vec::new();
     for kind in ["scenario", "plan", "orchard", "robot"] {

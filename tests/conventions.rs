@@ -1,6 +1,7 @@
 //! Command-line conventions of both programs: shell completions, manual
 //! pages, `-q/--quiet` and `-v/--verbose`.
 
+use kinoplan_testkit::ScratchDir;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -55,8 +56,7 @@ fn completions_and_manual_pages() {
 
 #[test]
 fn quiet_and_verbose() {
-    let dir = std::env::temp_dir().join(format!("kinoplan-conv-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("conv");
     let doc = dir.join("plan.json");
     // -q: no summary, the document still written.
     let o = run(
@@ -151,5 +151,4 @@ fn quiet_and_verbose() {
         "{}",
         text(&o.stderr)
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use kinoplan_testkit::ScratchDir;
 use resvg::tiny_skia::Pixmap;
 use resvg::usvg;
 
@@ -120,8 +121,7 @@ radius = 50.0
 
 #[test]
 fn planfw_top_view_draws_true_footprints_and_a_legend() {
-    let dir = std::env::temp_dir().join(format!("kinoplan-fig-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = ScratchDir::new("fig");
     let scene = dir.join("shapes.toml");
     std::fs::write(&scene, SCENE).unwrap();
     let svg = svg_of(
@@ -206,7 +206,6 @@ fn planfw_top_view_draws_true_footprints_and_a_legend() {
         (stadium - want).abs() < 0.05,
         "capsule fills {stadium}, want {want}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

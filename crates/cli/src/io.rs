@@ -259,11 +259,8 @@ pub fn emit_outputs(
 mod tests {
     use super::*;
 
-    fn dir(tag: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("kinoplan-io-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    fn dir(tag: &str) -> kinoplan_testkit::ScratchDir {
+        kinoplan_testkit::ScratchDir::new(&format!("io-{tag}"))
     }
 
     #[test]
@@ -281,7 +278,6 @@ mod tests {
                 .is_symlink()
         );
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
@@ -308,13 +304,12 @@ mod tests {
             0,
             "no temporary left"
         );
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn unwritable_places_are_refused_early() {
         let d = dir("early");
-        assert!(check_writable(&Some(d.clone()), "--output").is_err());
+        assert!(check_writable(&Some(d.to_path_buf()), "--output").is_err());
         assert!(check_writable(&Some(d.join("no/such/x.json")), "--output").is_err());
         if Path::new("/proc").is_dir() {
             assert!(check_writable(&Some(PathBuf::from("/proc/x.svg")), "--svg").is_err());
@@ -322,6 +317,5 @@ mod tests {
         assert!(check_writable(&Some(PathBuf::from("-")), "--output").is_ok());
         assert!(check_writable(&Some(PathBuf::from("/dev/null")), "--output").is_ok());
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
-        std::fs::remove_dir_all(&d).unwrap();
     }
 }
