@@ -214,7 +214,7 @@ pub fn csv(runs: &[ArmRun]) -> String {
         for m in &r.study.trials[0] {
             let _ = writeln!(
                 out,
-                "arm,branch {},{},{},{},{},{},{},,,{},,,,,{},{}",
+                "arm,branch {},{},{},{},{},{},{},,,{},,,,,{},{},,,,,,,",
                 r.study.branch,
                 m.method.name(),
                 r.seed,

@@ -3,7 +3,11 @@
 //! For each scenario and planner, run `i` plans with seed `i` through
 //! `kinoplan_study::fw::run`, the same entry point as `planfw plan`, so
 //! `planfw plan --config FILE --planner P --seed i` replays it exactly. Every
-//! path, raw and shortcut, goes through the validator.
+//! path, raw and shortcut, goes through the validator. Each shortcut path is
+//! then flown as `planfw plan --simplify --thin 2 --curve` flies it
+//! (`kinoplan_study::fw::fly`: thinned within [`CURVE_THIN_M`], the corners
+//! whose fillets would not clear moved, circular fillets), and the curve's
+//! turn rates, radii, kept corners and certified clearance are reported.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -11,7 +15,7 @@ use std::path::Path;
 use anyhow::Result;
 use indicatif::ProgressBar;
 use kinoplan_fixedwing::validate;
-use kinoplan_study::fw::{FwPlanner, FwScenario, run};
+use kinoplan_study::fw::{FwPlanner, FwScenario, fly, run};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::{mean, median, variance};
 
@@ -49,8 +53,35 @@ pub struct FwRow {
     pub shortcut_length_m: f64,
     /// Shortcutting time, ms.
     pub shortcut_time_ms: f64,
-    /// Why not, when no path was found.
+    /// The curve flown through the shortcut path, when a path was found
+    /// and every stage's path passed the validator.
+    pub curve: Option<CurveRow>,
+    /// Why not, when no path was found (or a stage's path was rejected).
     pub reason: String,
+}
+
+/// The thinning tolerance, m, of the curve each run flies (the README's
+/// `planfw plan --simplify --thin 2 --curve`).
+pub const CURVE_THIN_M: f64 = 2.0;
+
+/// The flyable curve of one run's shortcut path
+/// (`kinoplan_fixedwing::curve::Curve`'s figures).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveRow {
+    /// Length, m.
+    pub length_m: f64,
+    /// Does every arc keep within the yaw and pitch rates (to 1e-9)?
+    pub rates_ok: bool,
+    /// Largest turn-rate ratio over the arcs (≤ 1 within the rates).
+    pub max_turn_rate_ratio: f64,
+    /// Smallest arc radius, m.
+    pub min_radius_m: f64,
+    /// Corners kept as polyline corners (a fillet would not clear).
+    pub kept_corners: usize,
+    /// Waypoints moved so that their fillets clear.
+    pub moved_waypoints: usize,
+    /// Certified minimum clearance over the curve, m.
+    pub min_clearance_m: f64,
 }
 
 /// The CSV header shared by both suites; a row leaves the other suite's
@@ -58,7 +89,9 @@ pub struct FwRow {
 /// `valid` is "flyable" or "collision-free"; the timing columns are
 /// `plan_time_ms` and `shortcut_time_ms`; `configurations` (arm) is the
 /// planning's work, deterministic (see the prune document's field).
-pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations";
+/// The `curve_*` columns (fixed wing) are the curve flown through the shortcut
+/// path ([`CurveRow`]).
+pub const CSV_HEADER: &str = "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations,curve_length_m,curve_rates_ok,curve_max_turn_rate_ratio,curve_min_radius_m,curve_kept_corners,curve_moved_waypoints,curve_min_clearance_m";
 
 fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
     let s = &file.scenario;
@@ -77,6 +110,7 @@ fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
         max_pitch_step_deg: f64::NAN,
         shortcut_length_m: f64::NAN,
         shortcut_time_ms: f64::NAN,
+        curve: None,
         reason: String::new(),
     };
     match run(file, planner, seed, true) {
@@ -96,6 +130,27 @@ fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
             row.max_pitch_step_deg = rep.max_pitch_step().to_degrees();
             row.shortcut_length_m = srep.length;
             row.shortcut_time_ms = short.elapsed.as_secs_f64() * 1e3;
+            if row.flyable {
+                match fly(s, short.path, srep, Some(CURVE_THIN_M), true) {
+                    Ok(flown) => {
+                        let f = flown.fitted.expect("the curve was requested");
+                        let c = &f.curve;
+                        row.curve = Some(CurveRow {
+                            length_m: c.length,
+                            rates_ok: c.rates_ok(),
+                            max_turn_rate_ratio: c.max_turn_rate_ratio(),
+                            min_radius_m: c.min_radius,
+                            kept_corners: c.kept().count(),
+                            moved_waypoints: f.moved.len(),
+                            min_clearance_m: c.min_clearance,
+                        });
+                    }
+                    Err(e) => {
+                        row.flyable = false;
+                        row.reason = e.to_string();
+                    }
+                }
+            }
         }
         Err(e) => {
             if let kinoplan_plan::PlanError::NoPath { stats, .. } = &e {
@@ -138,7 +193,7 @@ pub fn csv(rows: &[FwRow]) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "fixedwing,{},{},{},{},{},{},{},{},{},{},{},{},{},{},,",
+            "fixedwing,{},{},{},{},{},{},{},{},{},{},{},{},{},{},,,{}",
             r.scenario,
             r.planner.name(),
             r.seed,
@@ -153,6 +208,16 @@ pub fn csv(rows: &[FwRow]) -> String {
             csv_num(r.max_pitch_step_deg),
             csv_num(r.shortcut_length_m),
             csv_num(r.shortcut_time_ms),
+            r.curve.map_or(",,,,,,".to_string(), |c| format!(
+                "{},{},{},{},{},{},{}",
+                csv_num(c.length_m),
+                c.rates_ok,
+                csv_num(c.max_turn_rate_ratio),
+                csv_num(c.min_radius_m),
+                c.kept_corners,
+                c.moved_waypoints,
+                csv_num(c.min_clearance_m),
+            )),
         );
     }
     out
@@ -229,7 +294,51 @@ pub fn summary(rows: &[FwRow], scenarios: &[FwScenario], planners: &[FwPlanner])
             }
         }
         md.push('\n');
+        md.push_str(&curve_table(rows, &s.name, planners));
     }
+    md
+}
+
+/// The curves flown through a scenario's shortcut paths, per planner: how
+/// many keep within the turn rates, their largest turn-rate ratio (median
+/// and largest over the runs), smallest radius, kept corners, moved
+/// waypoints, certified clearance and mean length.
+fn curve_table(rows: &[FwRow], scenario: &str, planners: &[FwPlanner]) -> String {
+    let mut md = format!(
+        "The curve flown through each shortcut path (`planfw plan --simplify --thin {CURVE_THIN_M} --curve --seed i`):\n\n"
+    );
+    md.push_str("| planner | curves | within the rates | turn-rate ratio, median | turn-rate ratio, max | smallest radius (m) | corners kept | waypoints moved | min certified clearance (m) | mean length (m) |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    for &p in planners {
+        let curves: Vec<&CurveRow> = rows
+            .iter()
+            .filter(|r| r.scenario == scenario && r.planner == p)
+            .filter_map(|r| r.curve.as_ref())
+            .collect();
+        let ratios: Vec<f64> = curves.iter().map(|c| c.max_turn_rate_ratio).collect();
+        let fold = |f: fn(&CurveRow) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
+            curves.iter().map(|c| f(c)).fold(init, pick)
+        };
+        let lengths: Vec<f64> = curves.iter().map(|c| c.length_m).collect();
+        let _ = writeln!(
+            md,
+            "| {} + shortcut | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            p.name(),
+            curves.len(),
+            curves.iter().filter(|c| c.rates_ok).count(),
+            cell(median(&ratios), 3),
+            cell(
+                fold(|c| c.max_turn_rate_ratio, f64::NEG_INFINITY, f64::max),
+                3
+            ),
+            cell(fold(|c| c.min_radius_m, f64::INFINITY, f64::min), 2),
+            curves.iter().map(|c| c.kept_corners).sum::<usize>(),
+            curves.iter().map(|c| c.moved_waypoints).sum::<usize>(),
+            cell(fold(|c| c.min_clearance_m, f64::INFINITY, f64::min), 3),
+            cell(mean(&lengths), 1),
+        );
+    }
+    md.push('\n');
     md
 }
 

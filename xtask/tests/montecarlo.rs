@@ -66,6 +66,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
     for d in [&a, &b] {
         let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
         for needle in [
+            "The curve flown through each shortcut path",
             "scenario1",
             "scenario2",
             "| fpp |",
@@ -91,7 +92,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
-        "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations"
+        "suite,case,method,seed,success,valid,plan_time_ms,length_m,nodes,reruns,min_clearance_m,max_yaw_step_deg,max_pitch_step_deg,shortcut_length_m,shortcut_time_ms,move_time_s,configurations,curve_length_m,curve_rates_ok,curve_max_turn_rate_ratio,curve_min_radius_m,curve_kept_corners,curve_moved_waypoints,curve_min_clearance_m"
     );
     let rows = without_timing(&csv);
     assert_eq!(
@@ -100,7 +101,7 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
         "two scenarios, two planners, five seeds"
     );
     for r in &rows {
-        assert_eq!(r.len(), 17);
+        assert_eq!(r.len(), 24);
         assert_eq!(r[0], "fixedwing");
         assert_eq!(r[4], "true", "every run found a path: {r:?}");
         assert_eq!(r[5], "true", "every path is flyable: {r:?}");
@@ -110,6 +111,17 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
         assert!(
             r[10].parse::<f64>().unwrap() >= 10.0,
             "clearance ≥ safety radius: {r:?}"
+        );
+        // The curve flown through the shortcut path: certified clear of the
+        // safety radius, within the rates exactly when its largest ratio
+        // is (to the curve's 1e-9), about as long as the path it rounds.
+        let num = |i: usize| r[i].parse::<f64>().unwrap();
+        assert!(num(23) >= 10.0 - 1e-9, "curve clearance: {r:?}");
+        assert_eq!(r[18] == "true", num(19) <= 1.0 + 1e-9, "{r:?}");
+        assert!(num(20) > 0.0 && num(19) > 0.0, "{r:?}");
+        assert!(
+            (num(17) - short).abs() < 0.01 * short,
+            "curve length: {r:?}"
         );
     }
     let seeds: Vec<&str> = rows.iter().take(5).map(|r| r[3].as_str()).collect();
@@ -173,6 +185,7 @@ fn arm_study_writes_table_4_for_every_branch() {
     assert_eq!(rows.len(), 12 * 4 * 2, "12 branches, 4 methods, 2 seeds");
     for r in &rows {
         assert_eq!(r[0], "arm");
+        assert_eq!(r.len(), 24, "the shared header's columns: {r:?}");
         if r[4] == "true" {
             let len: f64 = r[7].parse().unwrap();
             assert!(len > 0.0 && r[15].parse::<f64>().unwrap() > 2.0, "{r:?}");

@@ -26,7 +26,11 @@
 //! joined). The discrete model allows this: a polyline
 //! turning θ_max = r_s/R_min at every r_s step is a polygon whose inscribed
 //! circle has radius (r_s/2)/tan(θ_max/2), about 0.9% below R_min for the
-//! paper's airframe. Every arc's radius and turn-rate ratio are reported,
+//! paper's airframe. A run of steps that each yaw θ_max and pitch φ_max at
+//! once (the model's limits are a box) asks more of a planar arc, whose
+//! rates are uneven along it as its plane tilts: on RRT*'s paths, which
+//! clip to that corner of the box, ratios up to 1.18 (the fixed-wing Monte
+//! Carlo study reports how often). Every arc's radius and turn-rate ratio are reported,
 //! with the bank angle the tightest needs; the curve says whether all keep
 //! within the rates ([`Curve::rates_ok`]).
 //!

@@ -9,10 +9,14 @@ use std::time::{Duration, Instant};
 use kinoplan_config::{
     Checker, ConfigError, parse_table, read_text, split_array_tables, take_table,
 };
-use kinoplan_fixedwing::{Scenario, Vec3, Vehicle};
+use kinoplan_fixedwing::curve::CurveSettings;
+use kinoplan_fixedwing::{PathReport, Scenario, Vec3, Vehicle, Violation, validate};
+use kinoplan_plan::fw::fit::{FitSettings, Fitted, fit_fillets};
 use kinoplan_plan::fw::fpp::{self, FppSettings, Merge};
 use kinoplan_plan::fw::rrtstar::{self, RrtStarSettings};
 use kinoplan_plan::fw::shortcut::{self, ShortcutSettings};
+use kinoplan_plan::fw::space::FwSpace;
+use kinoplan_plan::fw::thin::{ThinSettings, Thinned, thin};
 use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
 use kinoplan_plan::{PlanError, PlanResult, Termination};
 use serde::Deserialize;
@@ -383,6 +387,113 @@ pub fn run(
         }
     });
     Ok(FwOutcome { plan, simplified })
+}
+
+/// A stage of [`fly`] returned a path the validator rejects: a defect of
+/// that stage (each keeps its input's flyability by construction), never of
+/// the input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("internal error: {stage} produced a path the validator rejects: {violation}")]
+pub struct Rejected {
+    /// The stage: "thinning" or "fitting the fillets".
+    pub stage: &'static str,
+    /// The validator's first objection.
+    pub violation: Violation,
+}
+
+/// What thinning made of a path in [`fly`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThinnedFrom {
+    /// The tolerance, m.
+    pub tolerance: f64,
+    /// Thinning's result.
+    pub thinned: Thinned,
+    /// Waypoints before thinning.
+    pub waypoints_before: usize,
+    /// Length before thinning, m.
+    pub length_before: f64,
+}
+
+/// What [`fly`] made of a flyable path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flown {
+    /// What thinning did, when a tolerance was given.
+    pub thinned: Option<ThinnedFrom>,
+    /// The curve and the polyline whose corners were moved for it (when
+    /// the curve was asked for).
+    pub fitted: Option<Fitted>,
+    /// The final polyline: the input, thinned, then with the moved corners.
+    pub path: Vec<Vec3>,
+    /// The validator's report of `path`.
+    pub report: PathReport,
+}
+
+/// The polyline and curve `planfw plan --thin TOL --curve` reports for the
+/// flyable `path` (whose validator report is `report`): thinned within
+/// `thin` m when given ([`kinoplan_plan::fw::thin`]), then, when `curve` is
+/// set, the corners whose fillets would not clear moved and the curve
+/// through the result ([`fit_fillets`], default settings). Every changed
+/// polyline goes through the validator again; the Monte Carlo study's
+/// curves are made here too, so a run's curve is the one `planfw plan
+/// --simplify --thin 2 --curve --seed i` gives.
+pub fn fly(
+    s: &Scenario,
+    path: Vec<Vec3>,
+    report: PathReport,
+    thin_tolerance: Option<f64>,
+    curve: bool,
+) -> Result<Flown, Rejected> {
+    let rejected = |stage, report: &PathReport| {
+        report.violations.first().map(|v| Rejected {
+            stage,
+            violation: v.clone(),
+        })
+    };
+    let (path, report, thinned) = match thin_tolerance {
+        None => (path, report, None),
+        Some(tolerance) => {
+            let t = thin(&FwSpace::new(s), &path, &ThinSettings { tolerance });
+            let again = validate(s, &t.path);
+            if let Some(e) = rejected("thinning", &again) {
+                return Err(e);
+            }
+            let from = ThinnedFrom {
+                tolerance,
+                waypoints_before: path.len(),
+                length_before: report.length,
+                thinned: t.clone(),
+            };
+            (t.path, again, Some(from))
+        }
+    };
+    if !curve {
+        return Ok(Flown {
+            thinned,
+            fitted: None,
+            path,
+            report,
+        });
+    }
+    let settings = FitSettings {
+        curve: CurveSettings::default(),
+        ..Default::default()
+    };
+    let fitted = fit_fillets(s, &path, &settings);
+    let report = if fitted.moved.is_empty() {
+        report
+    } else {
+        let again = validate(s, &fitted.path);
+        if let Some(e) = rejected("fitting the fillets", &again) {
+            return Err(e);
+        }
+        again
+    };
+    Ok(Flown {
+        thinned,
+        path: fitted.path.clone(),
+        fitted: Some(fitted),
+        report,
+    })
 }
 
 #[cfg(test)]

@@ -231,46 +231,18 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             if let Some(sd) = &mut doc.simplify {
                 sd.length_after_m = report.length;
             }
-            let (path, report) = match a.thin {
-                None => (path, report),
-                Some(tolerance) => {
-                    let space = kinoplan_plan::fw::space::FwSpace::new(s);
-                    let settings = kinoplan_plan::fw::thin::ThinSettings { tolerance };
-                    let t = kinoplan_plan::fw::thin::thin(&space, &path, &settings);
-                    let thinned = validate(s, &t.path);
-                    if let Some(v) = thinned.violations.first() {
-                        bail!(
-                            "internal error: thinning produced a path the validator rejects: {v}"
-                        );
-                    }
-                    doc.thin = Some(ThinDoc {
-                        tolerance_m: tolerance,
-                        max_deviation_m: t.max_deviation,
-                        waypoints_before: path.len(),
-                        length_before_m: report.length,
-                    });
-                    (t.path, thinned)
-                }
-            };
-            // The curve, after moving the corners whose fillets would not
-            // clear (the moved path validated again).
-            let (path, report, curve) = if a.curve {
-                let settings = kinoplan_plan::fw::fit::FitSettings {
-                    curve: CurveSettings::default(),
-                    ..Default::default()
-                };
-                let fitted = kinoplan_plan::fw::fit::fit_fillets(s, &path, &settings);
-                let report = if fitted.moved.is_empty() {
-                    report
-                } else {
-                    let again = validate(s, &fitted.path);
-                    if let Some(v) = again.violations.first() {
-                        bail!(
-                            "internal error: fitting the fillets produced a path the validator rejects: {v}"
-                        );
-                    }
-                    again
-                };
+            // Thinning, then the curve after moving the corners whose
+            // fillets would not clear (each changed path validated again).
+            let flown = fw::fly(s, path, report, a.thin, a.curve)?;
+            if let Some(t) = &flown.thinned {
+                doc.thin = Some(ThinDoc {
+                    tolerance_m: t.tolerance,
+                    max_deviation_m: t.thinned.max_deviation,
+                    waypoints_before: t.waypoints_before,
+                    length_before_m: t.length_before,
+                });
+            }
+            if let Some(fitted) = &flown.fitted {
                 let mut cd = CurveDoc::new(&fitted.curve, s, fitted.path.len());
                 cd.moved_corners = fitted
                     .moved
@@ -278,10 +250,9 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
                     .map(|m| MovedCornerDoc::of(m, s))
                     .collect();
                 doc.curve = Some(cd);
-                (fitted.path, report, Some(fitted.curve))
-            } else {
-                (path, report, None)
-            };
+            }
+            let (path, report) = (flown.path, flown.report);
+            let curve = flown.fitted.map(|f| f.curve);
             doc.success = true;
             doc.plan_time_ms = r.stats.elapsed.as_secs_f64() * 1e3;
             doc.iterations = r.stats.iterations;
