@@ -29,7 +29,7 @@
 //! paper's airframe. A run of steps that each yaw θ_max and pitch φ_max at
 //! once (the model's limits are a box) asks more of a planar arc, whose
 //! rates are uneven along it as its plane tilts: on RRT*'s paths, which
-//! clip to that corner of the box, ratios up to 1.18 (the fixed-wing Monte
+//! clip to that corner of the box, ratios up to 1.14 (the fixed-wing Monte
 //! Carlo study reports how often). Every arc's radius and turn-rate ratio are reported,
 //! with the bank angle the tightest needs; the curve says whether all keep
 //! within the rates ([`Curve::rates_ok`]).
@@ -283,21 +283,50 @@ fn arc_max_pitch(arc: &Arc3) -> f64 {
 
 /// The turn rates along `arc` against the vehicle's, as one ratio (≤ 1:
 /// within both): the larger of the yaw rate over 1/R_min and the pitch rate
-/// over 1/(c·R_min), per metre flown.
+/// over 1/(c·R_min), per metre flown, each the largest along the arc,
+/// exactly.
 ///
-/// With the tangent t = (cos θ cos ψ, cos θ sin ψ, sin θ), |dt/dl| = 1/R
-/// splits into θ' and ψ' cos θ, so |ψ'| ≤ 1/(R cos θ); and
-/// θ' = (dt_z/dl)/cos θ with dt_z/dl = −(u_z cos s + v_z sin s)/R, whose
-/// largest magnitude over the sweep is exact ([`max_sinusoid`]). Both use
-/// the largest |pitch| on the arc for cos θ: a bound, attained at the arc's
-/// steepest point. The discrete model's limits per step r_s are the same
-/// rates: θ_max / r_s = 1/R_min, φ_max / r_s = 1/(c·R_min).
+/// With the tangent t = (cos θ cos ψ, cos θ sin ψ, sin θ) and s the arc's
+/// angle, z(s) = sin θ = v_z cos s − u_z sin s and its derivative
+/// w(s) = −(u_z cos s + v_z sin s) satisfy z² + w² = ρ² = u_z² + v_z²
+/// = 1 − n_z² (n = u × v, the plane's normal). |dt/dl| = 1/R splits into
+/// θ' = w / (R cos θ) and ψ' cos θ, so
+///
+/// * R ψ' = |n_z| / cos² θ = |n_z| / (1 − z²), largest where |z| is, at the
+///   arc's steepest point;
+/// * R θ' = |w| / cos θ = √((ρ² − z²) / (1 − z²)), which falls as z² grows
+///   (ρ ≤ 1), so largest where |z| is smallest (0 where the arc levels).
+///
+/// Both extremes of the sinusoid z over the sweep are exact
+/// ([`max_sinusoid`]), so is the ratio; it scales as 1/R. A level arc has
+/// ratio R_min/R, a pull-up in a vertical plane c·R_min/R. The discrete
+/// model's limits per step r_s are the same rates: θ_max / r_s = 1/R_min,
+/// φ_max / r_s = 1/(c·R_min).
 pub fn turn_rate_ratio(arc: &Arc3, v: &crate::Vehicle) -> f64 {
-    let cos_pitch = arc_max_pitch(arc).cos();
-    let a =
-        max_sinusoid(-arc.u.z, -arc.v.z, arc.sweep).max(max_sinusoid(arc.u.z, arc.v.z, arc.sweep));
-    let yaw = v.min_turn_radius / (arc.radius * cos_pitch);
-    let pitch = v.vertical_turn_divisor * v.min_turn_radius * a / (arc.radius * cos_pitch);
+    let (a, b) = (arc.v.z, -arc.u.z);
+    let z_hi = max_sinusoid(a, b, arc.sweep).clamp(-1.0, 1.0);
+    let z_lo = (-max_sinusoid(-a, -b, arc.sweep)).clamp(-1.0, 1.0);
+    let steepest = z_hi.abs().max(z_lo.abs());
+    let flattest = if z_lo > 0.0 {
+        z_lo
+    } else if z_hi < 0.0 {
+        -z_hi
+    } else {
+        0.0
+    };
+    let n_z = (arc.u.x * arc.v.y - arc.u.y * arc.v.x).abs();
+    let rho2 = (a * a + b * b).min(1.0);
+    let r_min = v.min_turn_radius;
+    let (cos2_steep, cos2_flat) = (1.0 - steepest * steepest, 1.0 - flattest * flattest);
+    if cos2_steep <= 0.0 || cos2_flat <= 0.0 {
+        // A vertical tangent: the heading's yaw is undefined there.
+        return f64::INFINITY;
+    }
+    let yaw = r_min * n_z / (arc.radius * cos2_steep);
+    let pitch = v.vertical_turn_divisor
+        * r_min
+        * ((rho2 - flattest * flattest).max(0.0) / cos2_flat).sqrt()
+        / arc.radius;
     yaw.max(pitch)
 }
 
@@ -745,7 +774,8 @@ mod tests {
         assert!(validate(&s, &path).flyable());
         let c = fillet(&s, &path, &CurveSettings::default());
         assert_g1(&c, &s);
-        let want = s.vehicle.vertical_turn_divisor * 45.0 / phi.cos();
+        // In a vertical plane the pitch turns at exactly 1/R per metre.
+        let want = s.vehicle.vertical_turn_divisor * 45.0;
         let r = c.corners[1].radius.unwrap();
         assert!((r - want).abs() < 1e-9, "{r} vs {want}");
         assert!((c.max_turn_rate_ratio() - 1.0).abs() < 1e-9);

@@ -80,16 +80,19 @@ fn thinned_paths_and_their_curves_are_safe() {
                 }
                 Piece::Arc { arc, clearance, .. } => {
                     prop_assert!(arc.radius > 0.0);
-                    // The turn-rate ratio bounds the yaw and pitch rates
-                    // measured by finite differences along the arc.
+                    // The turn-rate ratio is the largest of the yaw and
+                    // pitch rates measured by finite differences along the
+                    // arc: it bounds every one and is attained (to the
+                    // differences' resolution, sweep/2000 of the arc).
                     let ratio = turn_rate_ratio(&arc, &s.vehicle);
                     let v = &s.vehicle;
                     let (yaw_limit, pitch_limit) = (
                         1.0 / v.min_turn_radius,
                         1.0 / (v.vertical_turn_divisor * v.min_turn_radius),
                     );
-                    let k = 400;
+                    let k = 2000;
                     let ds = arc.sweep / k as f64;
+                    let mut largest = 0.0f64;
                     for j in 0..k {
                         let (a, b) = (arc.tangent(j as f64 * ds), arc.tangent((j + 1) as f64 * ds));
                         let (ya, pa) = yaw_pitch(&a);
@@ -104,6 +107,15 @@ fn thinned_paths_and_their_curves_are_safe() {
                         prop_assert!(
                             pitch_rate <= ratio * pitch_limit * (1.0 + 1e-3) + 1e-9,
                             "pitch rate {pitch_rate} vs ratio {ratio}"
+                        );
+                        largest = largest
+                            .max(yaw_rate / yaw_limit)
+                            .max(pitch_rate / pitch_limit);
+                    }
+                    if arc.sweep > 1e-3 {
+                        prop_assert!(
+                            largest >= ratio * (1.0 - 5e-3),
+                            "ratio {ratio} not attained: rates up to {largest}"
                         );
                     }
                     (
