@@ -16,7 +16,7 @@ use kinoplan_plan::fw::fpp::{self, FppSettings, Merge};
 use kinoplan_plan::fw::rrtstar::{self, RrtStarSettings};
 use kinoplan_plan::fw::shortcut::{self, ShortcutSettings};
 use kinoplan_plan::fw::space::FwSpace;
-use kinoplan_plan::fw::thin::{ThinSettings, Thinned, thin};
+use kinoplan_plan::fw::thin::{ThinSettings, thin};
 use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
 use kinoplan_plan::{PlanError, PlanResult, Termination};
 use serde::Deserialize;
@@ -406,8 +406,9 @@ pub struct Rejected {
 pub struct ThinnedFrom {
     /// The tolerance, m.
     pub tolerance: f64,
-    /// Thinning's result.
-    pub thinned: Thinned,
+    /// Largest distance, m, from a removed waypoint to its replacing
+    /// segment ([`kinoplan_plan::fw::thin::Thinned::max_deviation`]).
+    pub max_deviation: f64,
     /// Waypoints before thinning.
     pub waypoints_before: usize,
     /// Length before thinning, m.
@@ -430,7 +431,7 @@ pub struct Flown {
 
 /// The polyline and curve `planfw plan --thin TOL --curve` reports for the
 /// flyable `path` (whose validator report is `report`): thinned within
-/// `thin` m when given ([`kinoplan_plan::fw::thin`]), then, when `curve` is
+/// `thin_tolerance` m when given ([`kinoplan_plan::fw::thin`]), then, when `curve` is
 /// set, the corners whose fillets would not clear moved and the curve
 /// through the result ([`fit_fillets`], default settings). Every changed
 /// polyline goes through the validator again; the Monte Carlo study's
@@ -461,7 +462,7 @@ pub fn fly(
                 tolerance,
                 waypoints_before: path.len(),
                 length_before: report.length,
-                thinned: t.clone(),
+                max_deviation: t.max_deviation,
             };
             (t.path, again, Some(from))
         }

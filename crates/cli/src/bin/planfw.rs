@@ -237,7 +237,7 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
             if let Some(t) = &flown.thinned {
                 doc.thin = Some(ThinDoc {
                     tolerance_m: t.tolerance,
-                    max_deviation_m: t.thinned.max_deviation,
+                    max_deviation_m: t.max_deviation,
                     waypoints_before: t.waypoints_before,
                     length_before_m: t.length_before,
                 });
