@@ -2,7 +2,8 @@
 //!
 //! * [`fw`]: the fixed-wing scenario file with its planner tables
 //!   ([`fw::FwScenario`]), the planners by name, and [`fw::run`], the one
-//!   entry point of `planfw plan` and the Monte Carlo study;
+//!   entry point of `planfw plan` and the Monte Carlo study, and
+//!   [`fw::fly`], the thinning and the flyable curve both make of a path;
 //! * [`orchard`]: the pruning scene file (tree, targets, cutting pose,
 //!   planner settings converted to SI once);
 //! * [`prune`]: the per-branch pruning study ([`prune::study_branch`]), the
