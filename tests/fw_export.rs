@@ -589,3 +589,62 @@ fn a_start_turn_that_grazes_is_fitted_too() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("warning"), "{err}");
 }
+
+/// RRT*'s scenario 1 path of seed 42, shortcut and thinned, turns at both
+/// the yaw and the pitch limit on four 15 m steps in a row (corners 12–15):
+/// circular fillets there need 1.140 times the turn rates. The curve says
+/// so (`rates_ok` false, each arc's ratio), `planfw plan` marks it beyond
+/// the limits, and the mission export warns with the corners and the
+/// figures; FPP's plan of the same seed keeps within the rates and the
+/// export is silent.
+#[test]
+fn a_curve_beyond_the_turn_rates_is_reported_and_warned_of() {
+    let (_dir, doc, summary, v) = curve_plan(
+        "beyond-rates",
+        &[
+            "--planner",
+            "rrtstar",
+            "--seed",
+            "42",
+            "--simplify",
+            "--thin",
+            "2",
+        ],
+    );
+    assert!(
+        summary.contains("turn rates 1.140 of the limits (beyond them)"),
+        "{summary}"
+    );
+    let c = &v["curve"];
+    assert_eq!(c["rates_ok"], Value::Bool(false), "{c}");
+    let ratio = c["max_turn_rate_ratio"].as_f64().unwrap();
+    assert!((ratio - 1.1397).abs() < 1e-3, "{ratio}");
+    let beyond: Vec<u64> = c["pieces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["kind"] == "arc" && p["turn_rate_ratio"].as_f64().unwrap() > 1.1)
+        .map(|p| p["corner"].as_u64().unwrap())
+        .collect();
+    assert_eq!(beyond, [12, 13, 14, 15]);
+    let o = export_output(&doc, "mavlink-wpl");
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("need up to 1.140 times the vehicle's turn rates")
+            && err.contains("12, 13, 14, 15"),
+        "{err}"
+    );
+    let (_dir, doc, summary, _) = curve_plan(
+        "within-rates",
+        &["--seed", "42", "--simplify", "--thin", "2"],
+    );
+    assert!(
+        summary.contains("turn rates 1.000 of the limits"),
+        "{summary}"
+    );
+    let o = export_output(&doc, "mavlink-wpl");
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("warning"), "{err}");
+}

@@ -180,6 +180,26 @@ pub fn render(
                 ),
             );
         }
+        // An arc beyond the turn rates is flown wider than the curve, off
+        // its certified clearance: say so too.
+        if !c.rates_ok() {
+            let beyond: Vec<String> = c
+                .corners
+                .iter()
+                .filter(|k| k.turn_rate_ratio.is_some_and(|x| x > 1.0 + 1e-9))
+                .map(|k| k.index.to_string())
+                .collect();
+            crate::log::warn(
+                "planfw",
+                &format!(
+                    "warning: the curve's arcs at corner(s) {} need up to {:.3} times the vehicle's turn rates (radius down to {:.2} m, bank {:.2}°): their legs are too short for circular fillets within the rates, so an aircraft held to them flies wider than the curve and its certified clearance",
+                    beyond.join(", "),
+                    c.max_turn_rate_ratio(),
+                    c.min_radius,
+                    c.max_bank.to_degrees()
+                ),
+            );
+        }
     }
     let acceptance = curve
         .as_ref()
