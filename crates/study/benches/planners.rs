@@ -7,11 +7,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use kinoplan_fixedwing::validate;
 use kinoplan_plan::Termination;
 use kinoplan_plan::fw::fpp;
 use kinoplan_plan::fw::rrtstar;
 use kinoplan_plan::fw::shortcut::{ShortcutSettings, shortcut};
-use kinoplan_study::fw::FwScenario;
+use kinoplan_study::fw::{FwScenario, fly};
 use kinoplan_testkit::config;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -68,6 +69,35 @@ fn bench(c: &mut Criterion) {
                     &Termination::none(),
                 )
                 .len()
+            })
+        });
+        // The flyable curve of a shortcut FPP path as `planfw plan
+        // --simplify --thin 2 --curve` makes it (thinning, fitting the
+        // grazing corners, the fillets with their certified clearances),
+        // from the same 20 paths shortcut once.
+        let short: Vec<_> = paths
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
+                let q = shortcut(
+                    s,
+                    p,
+                    &ShortcutSettings::default(),
+                    &mut rng,
+                    &Termination::none(),
+                );
+                let report = validate(s, &q);
+                (q, report)
+            })
+            .collect();
+        let mut k = 0usize;
+        g.bench_function("curve_of_shortcut_fpp_path", |b| {
+            b.iter(|| {
+                k = (k + 1) % short.len();
+                let (q, report) = &short[k];
+                fly(black_box(s), q.clone(), report.clone(), Some(2.0), true)
+                    .map(|f| f.fitted.map(|f| f.curve.length))
             })
         });
         g.finish();
