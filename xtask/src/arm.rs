@@ -105,21 +105,21 @@ pub fn accessibility(
     Accessibility { branches }
 }
 
-/// Run every branch of the scene with seeds 1..=runs, on `threads` threads
+/// Run every branch of the scene with the seeds `seeds`, on `threads` threads
 /// (an unreachable branch costs nothing more, whatever the seed).
 pub fn study(
     scene: &Orchard,
     robot: &Robot,
     access: &Accessibility,
     options: &StudyOptions,
-    runs: u64,
+    seeds: std::ops::RangeInclusive<u64>,
     threads: usize,
     progress: &ProgressBar,
 ) -> Vec<ArmRun> {
     let jobs: Vec<(&PreparedBranch, u64)> = access
         .branches
         .iter()
-        .flat_map(|(_, searched)| (1..=runs).map(move |s| (searched, s)))
+        .flat_map(|(_, searched)| seeds.clone().map(move |s| (searched, s)))
         .collect();
     map_in_order(&jobs, threads, |&(prepared, seed)| {
         let study = run_trials(scene, robot, prepared, &Method::ALL, 1, seed, options);

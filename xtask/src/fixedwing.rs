@@ -164,22 +164,21 @@ fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
     row
 }
 
-/// Run every (scenario, planner, seed 1..=runs) on `threads` threads.
+/// Run every (scenario, planner, seed in `seeds`) on `threads` threads.
 /// Rows come back sorted by scenario order, planner order, then seed.
 pub fn study(
     scenarios: &[FwScenario],
     planners: &[FwPlanner],
-    runs: u64,
+    seeds: std::ops::RangeInclusive<u64>,
     threads: usize,
     progress: &ProgressBar,
 ) -> Vec<FwRow> {
-    let jobs: Vec<(usize, FwPlanner, u64)> = (0..scenarios.len())
-        .flat_map(|i| {
-            planners
-                .iter()
-                .flat_map(move |&p| (1..=runs).map(move |seed| (i, p, seed)))
-        })
-        .collect();
+    let mut jobs: Vec<(usize, FwPlanner, u64)> = Vec::new();
+    for i in 0..scenarios.len() {
+        for &p in planners {
+            jobs.extend(seeds.clone().map(|seed| (i, p, seed)));
+        }
+    }
     map_in_order(&jobs, threads, |&(i, p, seed)| {
         let row = one(&scenarios[i], p, seed);
         progress.inc(1);

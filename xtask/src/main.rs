@@ -1,7 +1,7 @@
 //! `cargo xtask`: kinoplan's batch studies.
 //!
 //! ```text
-//! cargo xtask montecarlo --runs 100 [--suite fixedwing|arm|all] [--scenario FILE]...
+//! cargo xtask montecarlo --runs 100 [--first-seed S] [--suite fixedwing|arm|all] [--scenario FILE]...
 //!                        [--planners fpp,rrtstar] [--jobs N] [--out DIR]
 //!                        [--scene ORCHARD.toml] [--robot ROBOT.toml]
 //! cargo xtask peers --scenario FILE [--runs N] [--time-limit S]
@@ -45,9 +45,13 @@ enum Suite {
 enum Cmd {
     /// Seeded Monte Carlo runs: summary.md, runs.csv and SVG plots in --out.
     Montecarlo {
-        /// Runs per scenario and planner (seeds 1..=N).
+        /// Runs per scenario and planner (seeds S..=S+N-1, S the first seed).
         #[arg(long, default_value_t = 100)]
         runs: u64,
+        /// The first run's seed (the runs' seeds follow it): other seeds
+        /// than the shipped study's 1..=N, as a held-out check.
+        #[arg(long, default_value_t = 1)]
+        first_seed: u64,
         /// Which study.
         #[arg(long, value_enum, default_value = "all")]
         suite: Suite,
@@ -160,6 +164,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Montecarlo {
             runs,
+            first_seed,
             suite,
             scenario,
             planners,
@@ -167,7 +172,9 @@ fn run(cli: Cli) -> Result<()> {
             out,
             scene,
             robot,
-        } => montecarlo(runs, suite, scenario, planners, jobs, out, scene, robot),
+        } => montecarlo(
+            runs, first_seed, suite, scenario, planners, jobs, out, scene, robot,
+        ),
         Cmd::Peers {
             scenario,
             runs,
@@ -248,6 +255,7 @@ pub fn worker_threads(jobs: Option<usize>) -> Result<usize> {
 #[allow(clippy::too_many_arguments)]
 fn montecarlo(
     runs: u64,
+    first_seed: u64,
     suite: Suite,
     scenario: Vec<PathBuf>,
     planners: Vec<String>,
@@ -259,12 +267,16 @@ fn montecarlo(
     if runs == 0 {
         bail!("--runs must be at least 1");
     }
+    let Some(last_seed) = first_seed.checked_add(runs - 1) else {
+        bail!("--first-seed {first_seed} with --runs {runs}: the last seed is beyond 2^64 - 1");
+    };
+    let seeds = first_seed..=last_seed;
     let jobs = worker_threads(jobs)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let command = std::env::args().skip(1).collect::<Vec<_>>().join(" ");
     let mut recheck_failures = 0;
     let mut md = format!(
-        "# Monte Carlo study\n\nCommand: `cargo xtask {command}`  \nRuns: seeds 1–{runs} per scenario and planner, {jobs} worker thread(s). \
+        "# Monte Carlo study\n\nCommand: `cargo xtask {command}`  \nRuns: seeds {first_seed}–{last_seed} per scenario and planner, {jobs} worker thread(s). \
          Any run is replayed by the matching `planfw`/`planarm` command with `--seed`.\n\n"
     );
     let mut csv = String::from(fixedwing::CSV_HEADER) + "\n";
@@ -295,7 +307,7 @@ fn montecarlo(
         let total = scenarios.len() as u64 * planners.len() as u64 * runs;
         let pb = progress(total, "fixed-wing");
         let t = Instant::now();
-        let rows = fixedwing::study(&scenarios, &planners, runs, jobs, &pb);
+        let rows = fixedwing::study(&scenarios, &planners, seeds.clone(), jobs, &pb);
         pb.finish_and_clear();
         let wall = t.elapsed();
         md += "## Fixed-wing planners (the FPP paper's Tables 1 and 2)\n\n";
@@ -355,7 +367,7 @@ fn montecarlo(
         let total = scene.branches.len() as u64 * runs;
         let pb = progress(total, "arm");
         let t = Instant::now();
-        let rows = arm::study(&scene, &robot, &access, &options, runs, jobs, &pb);
+        let rows = arm::study(&scene, &robot, &access, &options, seeds.clone(), jobs, &pb);
         pb.finish_and_clear();
         let wall = t.elapsed();
         md += "## UR5e pruning (the pruning paper's Table 4, every branch)\n\n";

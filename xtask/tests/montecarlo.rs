@@ -132,6 +132,25 @@ fn fixedwing_study_writes_outputs_and_is_deterministic() {
         without_timing(&csv_b),
         "--jobs 1 and --jobs 2 give the same runs"
     );
+    // --first-seed 4 --runs 2 runs seeds 4 and 5: the same runs as those
+    // seeds of the study above.
+    let (_dc, c) = out_dir("first-seed");
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["montecarlo", "--runs", "2", "--first-seed", "4"])
+        .args(["--suite", "fixedwing", "--out"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shifted = without_timing(&std::fs::read_to_string(c.join("runs.csv")).unwrap());
+    let want: Vec<Vec<String>> = rows
+        .iter()
+        .filter(|r| r[3] == "4" || r[3] == "5")
+        .cloned()
+        .collect();
+    assert_eq!(shifted, want);
+    let summary = std::fs::read_to_string(c.join("summary.md")).unwrap();
+    assert!(summary.contains("seeds 4–5"), "{summary}");
 }
 
 #[test]
@@ -153,6 +172,20 @@ fn bad_arguments_exit_2() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown planner \"dijkstra\""));
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args([
+            "montecarlo",
+            "--runs",
+            "2",
+            "--first-seed",
+            &u64::MAX.to_string(),
+        ])
+        .args(["--suite", "fixedwing", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the last seed is beyond"));
 }
 
 #[test]
