@@ -648,3 +648,33 @@ fn a_curve_beyond_the_turn_rates_is_reported_and_warned_of() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("warning"), "{err}");
 }
+
+/// Scenario 1, seed 5091 (held out: beyond the shipped study's seeds),
+/// shortcut and thinned: the polyline climbs slightly into waypoint 3, the
+/// first the start's arc reaches. The start used to join it because an
+/// R_min fillet would fit in the line before it, but a climbing corner
+/// needs more than R_min (there, 124 m): its fillet got 65 m and needed
+/// 1.92 times the turn rates. The start now joins the first waypoint with
+/// room for the fillet its plane requires (waypoint 4), whose arc keeps
+/// within the rates.
+#[test]
+fn the_start_joins_where_the_rejoining_fillet_keeps_the_rates() {
+    let (_dir, _doc, _summary, v) = curve_plan(
+        "start-rejoin",
+        &["--seed", "5091", "--simplify", "--thin", "2"],
+    );
+    let c = &v["curve"];
+    let joined = c["start_joins_waypoint"].as_u64().unwrap();
+    assert_eq!(joined, 4, "{c}");
+    let arc = c["pieces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["kind"] == "arc" && p["corner"].as_u64() == Some(joined))
+        .expect("the rejoining corner has a fillet");
+    assert!(
+        arc["turn_rate_ratio"].as_f64().unwrap() <= 1.0 + 1e-9,
+        "{arc}"
+    );
+    assert!(c["max_turn_rate_ratio"].as_f64().unwrap() < 1.02, "{c}");
+}

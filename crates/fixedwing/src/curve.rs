@@ -8,7 +8,8 @@
 //! corner (α the corner's 3D turn angle), and the start's heading change by
 //! an arc of R_min from the start tangent to its heading, followed by a
 //! straight line to a waypoint (a Dubins "CS" start). That waypoint is the
-//! first one whose own fillet then fits in the line (usually waypoint 1; a
+//! first one whose own fillet, at the radius its plane requires, then fits
+//! in the line (usually waypoint 1; a
 //! polyline that turns θ_max at once at the start, as the discrete model
 //! allows, is sharper than an R_min arc, which reaches only half that chord
 //! angle in one step, and is joined a few waypoints later).
@@ -336,6 +337,19 @@ fn required_radius(arc: &Arc3, v: &crate::Vehicle) -> f64 {
     arc.radius * turn_rate_ratio(arc, v)
 }
 
+/// The tangent length the fillet of the corner at `p` (from unit direction
+/// `din` into `dout`, turning `turn` radians) needs at the radius its plane
+/// requires: R_min for a level turn, more where the arc climbs or dives (the
+/// pitch rate is c times tighter).
+fn tangent_need(p: &Vec3, din: &Vec3, dout: &Vec3, turn: f64, v: &crate::Vehicle) -> f64 {
+    let r_min = v.min_turn_radius;
+    let half = (turn / 2.0).tan();
+    match corner_arc(p, din, dout, turn, half) {
+        Some(unit_arc) if turn > STRAIGHT => required_radius(&unit_arc, v).max(r_min) * half,
+        _ => r_min * half,
+    }
+}
+
 /// Below this turn angle (radians) a corner needs no fillet.
 const STRAIGHT: f64 = 1e-9;
 
@@ -375,7 +389,10 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
     };
     if turn0 > STRAIGHT {
         // Candidates in order: the first waypoint whose rejoining corner
-        // also fits an R_min fillet in the line before it; failing that, the
+        // also fits its fillet in the line before it, at the radius the
+        // corner's plane requires (more than R_min where it climbs or
+        // dives: held to R_min, a climbing corner was joined with room for
+        // half its radius, 1.92 times the rates); failing that, the
         // first one reachable at all. When none is, the reason is the first
         // reachable one's (the start's own line; the later candidates skip
         // more of the polyline).
@@ -428,7 +445,8 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
             let fits = k + 1 == n || {
                 let d_in = unit(&(waypoints[k] - q)).unwrap_or(dk);
                 let d_out = unit(&(waypoints[k + 1] - waypoints[k])).unwrap_or(dk);
-                r_min * (angle(&d_in, &d_out) / 2.0).tan() <= (waypoints[k] - q).norm()
+                let turn = angle(&d_in, &d_out);
+                tangent_need(&waypoints[k], &d_in, &d_out, turn, v) <= (waypoints[k] - q).norm()
             };
             if fits {
                 chosen = Some((k, arc, c_arc.distance));
@@ -490,16 +508,7 @@ pub fn fillet(scenario: &Scenario, waypoints: &[Vec3], settings: &CurveSettings)
     // Each corner's tangent need at the radius its plane requires (R_min,
     // more where the arc climbs or dives: the pitch rate is c times tighter).
     let need: Vec<f64> = (1..n.saturating_sub(1))
-        .map(|i| {
-            let turn = turns[i - 1];
-            let half = (turn / 2.0).tan();
-            match corner_arc(&pts[i], &dirs[i - 1], &dirs[i], turn, half) {
-                Some(unit_arc) if turn > STRAIGHT => {
-                    required_radius(&unit_arc, v).max(r_min) * half
-                }
-                _ => r_min * half,
-            }
-        })
+        .map(|i| tangent_need(&pts[i], &dirs[i - 1], &dirs[i], turns[i - 1], v))
         .collect();
     // Share of leg `j` (from corner j to corner j + 1 of `pts`) given to
     // corner `i`; the first leg's start and the destination take none.
