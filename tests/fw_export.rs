@@ -653,7 +653,7 @@ fn a_curve_beyond_the_turn_rates_is_reported_and_warned_of() {
 /// shortcut and thinned: the polyline climbs slightly into waypoint 3, the
 /// first the start's arc reaches. The start used to join it because an
 /// R_min fillet would fit in the line before it, but a climbing corner
-/// needs more than R_min (there, 124 m): its fillet got 65 m and needed
+/// needs more than R_min (there, 125 m): its fillet got 65 m and needed
 /// 1.92 times the turn rates. The start now joins the first waypoint with
 /// room for the fillet its plane requires (waypoint 4), whose arc keeps
 /// within the rates.
