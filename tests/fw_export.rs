@@ -68,6 +68,15 @@ fn export(doc: &Path, format: &str) -> String {
     ok(export_output(doc, format))
 }
 
+/// `doc`'s WPL mission exports with nothing to warn of (no kept corner, no
+/// arc beyond the turn rates).
+fn exports_without_warning(doc: &Path) {
+    let o = export_output(doc, "mavlink-wpl");
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("warning"), "{err}");
+}
+
 fn scratch(tag: &str) -> ScratchDir {
     ScratchDir::new(&format!("fwx-{tag}"))
 }
@@ -584,10 +593,7 @@ fn a_start_turn_that_grazes_is_fitted_too() {
     assert!(m["index"].as_u64().unwrap() >= 1, "{m}");
     assert!(m["distance_m"].as_f64().unwrap() < 0.5, "{m}");
     assert!(m["clearance_before_m"].as_f64().unwrap() < 10.0, "{m}");
-    let o = export_output(&doc, "mavlink-wpl");
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("warning"), "{err}");
+    exports_without_warning(&doc);
 }
 
 /// RRT*'s scenario 1 path of seed 42, shortcut and thinned, turns at both
@@ -643,10 +649,7 @@ fn a_curve_beyond_the_turn_rates_is_reported_and_warned_of() {
         summary.contains("turn rates 1.000 of the limits"),
         "{summary}"
     );
-    let o = export_output(&doc, "mavlink-wpl");
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("warning"), "{err}");
+    exports_without_warning(&doc);
 }
 
 /// Scenario 1, seed 5091 (held out: beyond the shipped study's seeds),
