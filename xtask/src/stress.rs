@@ -5,13 +5,16 @@
 //! (`--seed` picks another)
 //! at its default count budgets, without the wall-clock limit (a safety net
 //! that would make the counts depend on the machine and its load), and
-//! every path found goes through the validator.
+//! every path found goes through the validator. Each path found is then
+//! shortcut and flown as a curve, as `planfw plan --simplify --thin 2
+//! --curve` flies it (`kinoplan_study::fw::fly`), and the report says how
+//! many curves keep within the turn rates and how many keep a corner.
 
 use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
-use kinoplan_study::fw::{FwPlanner, run};
+use kinoplan_study::fw::{FwPlanner, fly, run};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::median;
 use kinoplan_study::stress::{Family, scenario};
@@ -22,7 +25,13 @@ struct Row {
     ok: [bool; 2],
     ms: [f64; 2],
     why: [String; 2],
+    /// The curve through each planner's shortcut path: within the turn
+    /// rates, and whether it keeps a corner.
+    curve: [Option<(bool, bool)>; 2],
 }
+
+/// The thinning tolerance, m, of the curves (as in the Monte Carlo study).
+const CURVE_THIN_M: f64 = crate::fixedwing::CURVE_THIN_M;
 
 /// FPP settings the command line overrides.
 #[derive(Debug, Clone, Copy, Default)]
@@ -77,20 +86,38 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
             ok: [false; 2],
             ms: [f64::NAN; 2],
             why: [String::new(), String::new()],
+            curve: [None; 2],
         };
         for (k, planner) in [FwPlanner::Fpp, FwPlanner::RrtStar].into_iter().enumerate() {
             let t = std::time::Instant::now();
-            match run(&f, planner, over.seed.unwrap_or(1), false) {
+            // The planning's time alone (shortcutting follows in `run`).
+            let mut shortcut_s = 0.0;
+            match run(&f, planner, over.seed.unwrap_or(1), true) {
                 Ok(out) => {
                     let report = validate(&f.scenario, &out.plan.path);
                     row.ok[k] = report.flyable();
-                    if !report.flyable() {
-                        row.why[k] = format!("NOT FLYABLE: {}", report.violations[0]);
+                    let short = out.simplified.expect("shortcutting was requested");
+                    shortcut_s = short.elapsed.as_secs_f64();
+                    let srep = validate(&f.scenario, &short.path);
+                    if let Some(v) = report.violations.first().or(srep.violations.first()) {
+                        row.ok[k] = false;
+                        row.why[k] = format!("NOT FLYABLE: {v}");
+                    } else {
+                        match fly(&f.scenario, short.path, srep, Some(CURVE_THIN_M), true) {
+                            Ok(flown) => {
+                                let c = flown.fitted.expect("the curve was requested").curve;
+                                row.curve[k] = Some((c.rates_ok(), c.kept().count() > 0));
+                            }
+                            Err(e) => {
+                                row.ok[k] = false;
+                                row.why[k] = format!("NOT FLYABLE: {e}");
+                            }
+                        }
                     }
                 }
                 Err(e) => row.why[k] = e.to_string(),
             }
-            row.ms[k] = t.elapsed().as_secs_f64() * 1e3;
+            row.ms[k] = (t.elapsed().as_secs_f64() - shortcut_s) * 1e3;
         }
         row
     });
@@ -136,6 +163,29 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                 .map(|r| (r.index, r.why[0].clone()))
                 .collect();
         }
+    }
+    let _ = write!(
+        md,
+        "\nThe curve flown through each shortcut path (`planfw plan --simplify --thin {CURVE_THIN_M} --curve`): how many keep within the turn rates, how many keep a corner (a fillet that cannot clear).\n\n\
+         | family | FPP curves | within the rates | keeping a corner | RRT* curves | within the rates | keeping a corner |\n|---|---|---|---|---|---|---|\n"
+    );
+    for fam in Family::ALL.iter().copied().map(Some).chain([None]) {
+        let sel: Vec<&Row> = rows
+            .iter()
+            .filter(|r| fam.is_none_or(|f| r.family == f))
+            .collect();
+        let _ = write!(md, "| {} |", fam.map_or("all", |f| f.name()));
+        for k in 0..2 {
+            let curves: Vec<(bool, bool)> = sel.iter().filter_map(|r| r.curve[k]).collect();
+            let _ = write!(
+                md,
+                " {} | {} | {} |",
+                curves.len(),
+                curves.iter().filter(|c| c.0).count(),
+                curves.iter().filter(|c| c.1).count()
+            );
+        }
+        md.push('\n');
     }
     if !only_rrt.is_empty() {
         md += "\nScenarios RRT* solves and FPP does not (replay: `stress::scenario(i)`):\n\n";
