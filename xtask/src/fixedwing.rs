@@ -14,8 +14,8 @@ use std::path::Path;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
-use kinoplan_fixedwing::validate;
-use kinoplan_study::fw::{FwPlanner, FwScenario, fly, run};
+use kinoplan_fixedwing::{PathReport, Scenario, Vec3, validate};
+use kinoplan_study::fw::{FwPlanner, FwScenario, Rejected, fly, run};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::{mean, median, variance};
 
@@ -84,6 +84,32 @@ pub struct CurveRow {
     pub min_clearance_m: f64,
 }
 
+impl CurveRow {
+    /// The curve `planfw plan --simplify --thin 2 --curve` flies through the
+    /// flyable shortcut path `path` (its validator report `report`), by
+    /// `kinoplan_study::fw::fly`; the Monte Carlo and stress studies both
+    /// make their curves here.
+    pub fn of_shortcut(
+        s: &Scenario,
+        path: Vec<Vec3>,
+        report: PathReport,
+    ) -> Result<Self, Rejected> {
+        let f = fly(s, path, report, Some(CURVE_THIN_M), true)?
+            .fitted
+            .expect("the curve was requested");
+        let c = &f.curve;
+        Ok(Self {
+            length_m: c.length,
+            rates_ok: c.rates_ok(),
+            max_turn_rate_ratio: c.max_turn_rate_ratio(),
+            min_radius_m: c.min_radius,
+            kept_corners: c.kept().count(),
+            moved_waypoints: f.moved.len(),
+            min_clearance_m: c.min_clearance,
+        })
+    }
+}
+
 /// The CSV header shared by both suites; a row leaves the other suite's
 /// columns empty. `case` is the scenario (fixed wing) or `branch N` (arm);
 /// `valid` is "flyable" or "collision-free"; the timing columns are
@@ -131,20 +157,8 @@ fn one(file: &FwScenario, planner: FwPlanner, seed: u64) -> FwRow {
             row.shortcut_length_m = srep.length;
             row.shortcut_time_ms = short.elapsed.as_secs_f64() * 1e3;
             if row.flyable {
-                match fly(s, short.path, srep, Some(CURVE_THIN_M), true) {
-                    Ok(flown) => {
-                        let f = flown.fitted.expect("the curve was requested");
-                        let c = &f.curve;
-                        row.curve = Some(CurveRow {
-                            length_m: c.length,
-                            rates_ok: c.rates_ok(),
-                            max_turn_rate_ratio: c.max_turn_rate_ratio(),
-                            min_radius_m: c.min_radius,
-                            kept_corners: c.kept().count(),
-                            moved_waypoints: f.moved.len(),
-                            min_clearance_m: c.min_clearance,
-                        });
-                    }
+                match CurveRow::of_shortcut(s, short.path, srep) {
+                    Ok(c) => row.curve = Some(c),
                     Err(e) => {
                         row.flyable = false;
                         row.reason = e.to_string();

@@ -14,7 +14,9 @@ use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
 use kinoplan_fixedwing::validate;
-use kinoplan_study::fw::{FwPlanner, fly, run};
+use kinoplan_study::fw::{FwPlanner, run};
+
+use crate::fixedwing::{CURVE_THIN_M, CurveRow};
 use kinoplan_study::jobs::map_in_order;
 use kinoplan_study::stats::median;
 use kinoplan_study::stress::{Family, scenario};
@@ -25,13 +27,9 @@ struct Row {
     ok: [bool; 2],
     ms: [f64; 2],
     why: [String; 2],
-    /// The curve through each planner's shortcut path: within the turn
-    /// rates, and whether it keeps a corner.
-    curve: [Option<(bool, bool)>; 2],
+    /// The curve through each planner's shortcut path.
+    curve: [Option<CurveRow>; 2],
 }
-
-/// The thinning tolerance, m, of the curves (as in the Monte Carlo study).
-const CURVE_THIN_M: f64 = crate::fixedwing::CURVE_THIN_M;
 
 /// FPP settings the command line overrides.
 #[derive(Debug, Clone, Copy, Default)]
@@ -103,11 +101,8 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
                         row.ok[k] = false;
                         row.why[k] = format!("NOT FLYABLE: {v}");
                     } else {
-                        match fly(&f.scenario, short.path, srep, Some(CURVE_THIN_M), true) {
-                            Ok(flown) => {
-                                let c = flown.fitted.expect("the curve was requested").curve;
-                                row.curve[k] = Some((c.rates_ok(), c.kept().count() > 0));
-                            }
+                        match CurveRow::of_shortcut(&f.scenario, short.path, srep) {
+                            Ok(c) => row.curve[k] = Some(c),
                             Err(e) => {
                                 row.ok[k] = false;
                                 row.why[k] = format!("NOT FLYABLE: {e}");
@@ -176,13 +171,13 @@ pub fn stress(n: u64, first: u64, jobs: Option<usize>, over: Overrides) -> Resul
             .collect();
         let _ = write!(md, "| {} |", fam.map_or("all", |f| f.name()));
         for k in 0..2 {
-            let curves: Vec<(bool, bool)> = sel.iter().filter_map(|r| r.curve[k]).collect();
+            let curves: Vec<CurveRow> = sel.iter().filter_map(|r| r.curve[k]).collect();
             let _ = write!(
                 md,
                 " {} | {} | {} |",
                 curves.len(),
-                curves.iter().filter(|c| c.0).count(),
-                curves.iter().filter(|c| c.1).count()
+                curves.iter().filter(|c| c.rates_ok).count(),
+                curves.iter().filter(|c| c.kept_corners > 0).count()
             );
         }
         md.push('\n');
