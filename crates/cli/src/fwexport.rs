@@ -183,12 +183,7 @@ pub fn render(
         // An arc beyond the turn rates is flown wider than the curve, off
         // its certified clearance: say so too.
         if !c.rates_ok() {
-            let beyond: Vec<String> = c
-                .corners
-                .iter()
-                .filter(|k| k.turn_rate_ratio.is_some_and(|x| x > 1.0 + 1e-9))
-                .map(|k| k.index.to_string())
-                .collect();
+            let beyond: Vec<String> = c.beyond_rates().map(|k| k.index.to_string()).collect();
             crate::log::warn(
                 "planfw",
                 &format!(

@@ -187,10 +187,19 @@ impl Curve {
     }
 
     /// Does every arc keep within the vehicle's yaw and pitch rates (to
-    /// 1e-9)? Where two fillets' tangents do not both fit a leg, the radius
-    /// shrinks below what the rates require and this is false.
+    /// [`RATE_TOLERANCE`])? Where two fillets' tangents do not both fit a
+    /// leg, the radius shrinks below what the rates require and this is
+    /// false.
     pub fn rates_ok(&self) -> bool {
-        self.max_turn_rate_ratio() <= 1.0 + 1e-9
+        self.beyond_rates().next().is_none()
+    }
+
+    /// The corners whose arcs need more than the turn rates (a turn-rate
+    /// ratio above 1 + [`RATE_TOLERANCE`]).
+    pub fn beyond_rates(&self) -> impl Iterator<Item = &Corner> {
+        self.corners
+            .iter()
+            .filter(|c| c.turn_rate_ratio.is_some_and(|x| x > 1.0 + RATE_TOLERANCE))
     }
 
     /// Indices of the corners left as polyline corners.
@@ -349,6 +358,11 @@ fn tangent_need(p: &Vec3, din: &Vec3, dout: &Vec3, turn: f64, v: &crate::Vehicle
         _ => r_min * half,
     }
 }
+
+/// How far above 1 a turn-rate ratio may be and still count as within the
+/// rates ([`Curve::rates_ok`]): the start's arc is found to 1e-9 of its
+/// radius by fixed point.
+pub const RATE_TOLERANCE: f64 = 1e-9;
 
 /// Below this turn angle (radians) a corner needs no fillet.
 const STRAIGHT: f64 = 1e-9;
