@@ -753,14 +753,8 @@ pub fn search_pose(
         roll: requested.roll + droll,
         side: requested.side,
     };
-    let mut rolls = vec![0.0];
-    let mut k = 1;
-    while k as f64 * search.step <= search.max_roll + 1e-9 {
-        rolls.push(k as f64 * search.step);
-        rolls.push(-(k as f64) * search.step);
-        k += 1;
-    }
-    let levels = (PI / search.step).floor() as usize;
+    let rolls = search.rolls();
+    let levels = search.levels();
     for level in [Feasibility::AllMethods, Feasibility::Reachable] {
         if level == Feasibility::Reachable && first.meets(level) {
             let chosen = Some((level, first.clone()));
@@ -787,6 +781,10 @@ pub fn search_pose(
                         ((step - 1) as f64 * search.step, dphi, angles);
                     while hi - lo > search.tolerance {
                         let mid = 0.5 * (lo + hi);
+                        if !(lo < mid && mid < hi) {
+                            // Adjacent floats: nothing left to bisect.
+                            break;
+                        }
                         let m = at(sign * mid, droll);
                         if meets(m) {
                             hi = mid;

@@ -6,10 +6,11 @@
 //! [`Orchard::obstacles`] is the trunk, obstacle i (i ≥ 1) the i-th branch of
 //! the file.
 
+use std::f64::consts::PI;
 use std::path::Path;
 use std::time::Duration;
 
-use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml};
+use kinoplan_config::{Checker, ConfigError, load_toml, parse_toml, show};
 use kinoplan_geom::{Aabb, Cylinder, ObstacleSet, Shape, SignedDistance, Vec3};
 use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::{OptimizeSettings, Solver};
@@ -94,6 +95,44 @@ pub struct SearchSettings {
     pub max_roll: f64,
     /// The bisection at a feasibility boundary stops within this, rad.
     pub tolerance: f64,
+}
+
+/// The most poses a scan may try per feasibility level
+/// ([`SearchSettings::scan_poses`]); the shipped settings try at most 360.
+pub const MAX_SCAN_POSES: f64 = 1e6;
+
+/// The least bisection tolerance, degrees: angles near the ideal pose are
+/// resolved to ~1e-15° in f64, and below this the bisection would only
+/// stop on rounding.
+pub const MIN_TOLERANCE_DEG: f64 = 1e-9;
+
+impl SearchSettings {
+    /// The rolls tried at each elevation, rad: 0, then ±k·step while
+    /// k·step ≤ max_roll (to 1e-9 rad).
+    pub fn rolls(&self) -> Vec<f64> {
+        let mut rolls = vec![0.0];
+        let mut k = 1;
+        while k as f64 * self.step <= self.max_roll + 1e-9 {
+            rolls.push(k as f64 * self.step);
+            rolls.push(-(k as f64) * self.step);
+            k += 1;
+        }
+        rolls
+    }
+
+    /// The elevation levels scanned each way: ⌊π / step⌋.
+    pub fn levels(&self) -> usize {
+        (PI / self.step).floor() as usize
+    }
+
+    /// How many poses a scan tries at most per feasibility level, before
+    /// its bisections: levels × rolls × both signs, counted without
+    /// building the lists (so that a step too small to scan is refused, not
+    /// attempted).
+    pub fn scan_poses(&self) -> f64 {
+        let rolls = 1.0 + 2.0 * ((self.max_roll + 1e-9) / self.step).floor();
+        (PI / self.step).floor() * rolls * 2.0
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -529,6 +568,28 @@ impl Orchard {
             return Err(c.error(
                 "pose_search",
                 "step_deg and max_roll_deg must be at most 90",
+            ));
+        }
+        let poses = search.scan_poses();
+        if poses > MAX_SCAN_POSES {
+            return Err(c.error(
+                "pose_search.step_deg",
+                format!(
+                    "too fine: the scan could try {} poses, at most {MAX_SCAN_POSES:e} \
+                     are allowed (use a larger step_deg or a smaller max_roll_deg), got {}",
+                    show(poses.round()),
+                    show(ps.step_deg)
+                ),
+            ));
+        }
+        if ps.tolerance_deg < MIN_TOLERANCE_DEG {
+            return Err(c.error(
+                "pose_search.tolerance_deg",
+                format!(
+                    "must be at least {MIN_TOLERANCE_DEG:e} (the bisection cannot \
+                     resolve less), got {}",
+                    show(ps.tolerance_deg)
+                ),
             ));
         }
         let planner = PlannerConfig::from_table(&c, &raw.planner)?;
