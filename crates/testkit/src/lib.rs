@@ -28,12 +28,17 @@ pub const PROPTEST_SEED: u64 = 0x6b69_6e6f;
 
 /// A property-test configuration with `cases` cases drawn from the fixed
 /// [`PROPTEST_SEED`], so that a run is reproducible (regression files still
-/// replay their shrunk cases first).
+/// replay their shrunk cases first). Up to `cases` rejected cases are
+/// allowed (at least proptest's default, 1 024), so that a property that
+/// rejects a fixed share of its inputs keeps passing when it is run with
+/// more cases (a seed sweep at four times the cases found one that did not).
 pub fn proptest_config(cases: u32) -> Config {
+    let defaults = Config::default();
     Config {
         cases,
         rng_seed: RngSeed::Fixed(PROPTEST_SEED),
-        ..Config::default()
+        max_global_rejects: cases.max(defaults.max_global_rejects),
+        ..defaults
     }
 }
 
