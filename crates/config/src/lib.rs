@@ -384,6 +384,17 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// A count `v` must be in `min..=max`.
+    pub fn count(&self, key: &str, v: usize, min: usize, max: usize) -> Result<usize, ConfigError> {
+        if v < min {
+            Err(self.error(key, format!("must be ≥ {min}, got {v}")))
+        } else if v > max {
+            Err(self.error(key, format!("must be at most {max}, got {v}")))
+        } else {
+            Ok(v)
+        }
+    }
+
     /// Every component finite and of magnitude at most [`MAX_MAGNITUDE`];
     /// errors name the component (`key[i]`).
     pub fn finite_array<const N: usize>(

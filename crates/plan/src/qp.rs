@@ -31,6 +31,9 @@ pub enum QpError {
     /// The active-set iterations did not settle within their bound (a
     /// degenerate program cycling on round-off).
     NoConvergence,
+    /// The caller's stop condition held before the iterations settled
+    /// ([`solve_until`]).
+    Stopped,
 }
 
 impl fmt::Display for QpError {
@@ -39,6 +42,7 @@ impl fmt::Display for QpError {
             Self::NotPositiveDefinite => "the quadratic term is not positive definite",
             Self::Infeasible => "the constraints are inconsistent",
             Self::NoConvergence => "the active set did not settle",
+            Self::Stopped => "stopped before the active set settled",
         })
     }
 }
@@ -94,6 +98,19 @@ impl Inequality {
 /// Solve the program of the module documentation: `g` is G row-major
 /// (n × n), `a` the linear term (n), `constraints` the inequalities.
 pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolution, QpError> {
+    solve_until(g, a, constraints, &|| false)
+}
+
+/// [`solve`], asking `stop` before each constraint it adds (each such
+/// iteration scans every constraint, O(m·nonzeros + n²)) and ending with
+/// [`QpError::Stopped`] when it says so: how a planner's time limit reaches
+/// inside a large program.
+pub fn solve_until(
+    g: &[f64],
+    a: &[f64],
+    constraints: &[Inequality],
+    stop: &dyn Fn() -> bool,
+) -> Result<QpSolution, QpError> {
     let n = a.len();
     assert_eq!(g.len(), n * n, "G is n × n");
     let m = constraints.len();
@@ -160,6 +177,9 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
     let max_steps = 10 * (m + n) + 100;
     let mut steps = 0;
     loop {
+        if stop() {
+            return Err(QpError::Stopped);
+        }
         // Step 1: the most violated constraint (relative to its normal).
         let mut p = None;
         let mut worst = -tol;
@@ -365,6 +385,23 @@ mod tests {
         .unwrap();
         assert!((s.x[0] + 0.6).abs() < 1e-12 && (s.x[1] - 0.8).abs() < 1e-12);
         assert!((s.multipliers[0] - 0.4).abs() < 1e-12);
+    }
+
+    /// The stop condition is asked before each constraint is added: the
+    /// program of the test above (one constraint to add) stops when the
+    /// condition holds at the second question, and solves as [`solve`] when
+    /// it never does.
+    #[test]
+    fn solve_until_stops_when_asked() {
+        let (g, a, c) = ([1.0, 0.0, 0.0, 1.0], [1.0, 0.0], [ineq(&[1.0, 2.0], 1.0)]);
+        let asked = std::cell::Cell::new(0);
+        let second = || {
+            asked.set(asked.get() + 1);
+            asked.get() >= 2
+        };
+        assert_eq!(solve_until(&g, &a, &c, &second), Err(QpError::Stopped));
+        assert_eq!(asked.get(), 2);
+        assert_eq!(solve_until(&g, &a, &c, &|| false), solve(&g, &a, &c));
     }
 
     #[test]

@@ -92,18 +92,16 @@ impl FppConfig {
     }
 
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
-        check_count(
-            c,
+        c.count(
             "fpp.motion_points",
             self.motion_points,
             1,
             MAX_MOTION_POINTS,
         )?;
-        check_count(c, "fpp.max_nodes", self.max_nodes, 1, MAX_NODES)?;
-        check_count(c, "fpp.max_restarts", self.max_restarts, 0, MAX_RESTARTS)?;
-        check_count(c, "fpp.resample_closed", self.resample_closed, 0, 1000)?;
-        check_count(
-            c,
+        c.count("fpp.max_nodes", self.max_nodes, 1, MAX_NODES)?;
+        c.count("fpp.max_restarts", self.max_restarts, 0, MAX_RESTARTS)?;
+        c.count("fpp.resample_closed", self.resample_closed, 0, 1000)?;
+        c.count(
             "fpp.refine_merge_from",
             self.refine_merge_from,
             0,
@@ -169,10 +167,10 @@ impl RrtStarConfig {
     }
 
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
-        check_count(c, "rrtstar.max_nodes", self.max_nodes, 2, MAX_NODES)?;
-        check_count(c, "rrtstar.max_reruns", self.max_reruns, 0, MAX_RESTARTS)?;
+        c.count("rrtstar.max_nodes", self.max_nodes, 2, MAX_NODES)?;
+        c.count("rrtstar.max_reruns", self.max_reruns, 0, MAX_RESTARTS)?;
         if let Some(n) = self.max_samples {
-            check_count(c, "rrtstar.max_samples", n, 1, MAX_SAMPLES)?;
+            c.count("rrtstar.max_samples", n, 1, MAX_SAMPLES)?;
         }
         let b = c.finite("rrtstar.goal_bias", self.goal_bias)?;
         if !(0.0..=1.0).contains(&b) {
@@ -194,22 +192,6 @@ pub const MAX_NODES: usize = 10_000_000;
 pub const MAX_RESTARTS: usize = 1_000_000;
 /// The most samples per RRT* attempt (`rrtstar.max_samples`).
 pub const MAX_SAMPLES: usize = 200_000_000;
-
-fn check_count(
-    c: &Checker,
-    key: &str,
-    v: usize,
-    min: usize,
-    max: usize,
-) -> Result<(), ConfigError> {
-    if v < min {
-        Err(c.error(key, format!("must be ≥ {min}, got {v}")))
-    } else if v > max {
-        Err(c.error(key, format!("must be at most {max}, got {v}")))
-    } else {
-        Ok(())
-    }
-}
 
 fn check_time_limit(c: &Checker, key: &str, limit: Option<f64>) -> Result<(), ConfigError> {
     if let Some(t) = limit {

@@ -277,6 +277,23 @@ pub struct PlannerConfig {
     pub time_limit: Duration,
 }
 
+/// The most iterations, evaluations or attempts a `[planner]` budget may
+/// give (`max_iterations`, `optimize_max_evals`,
+/// `optimize_connect_iterations`, `shortcut_attempts`).
+pub const MAX_ITERATIONS: usize = 10_000_000;
+
+/// The most interior waypoints of the optimiser (`optimize_waypoints`): 601
+/// variables, whose dense quadratic term the SQP factorises once per
+/// program (uninterrupted, ~0.1 s at this size, cubic in it).
+pub const MAX_OPTIMIZE_WAYPOINTS: usize = 100;
+
+/// The most clearance samples per motion in the optimiser's constraints
+/// (`optimize_samples`): with [`MAX_OPTIMIZE_WAYPOINTS`], ~10⁵ rows.
+pub const MAX_OPTIMIZE_SAMPLES: usize = 1000;
+
+/// The most trials per method (`trials`, and `planarm prune --trials`).
+pub const MAX_TRIALS: usize = 1_000_000;
+
 impl PlannerConfig {
     fn from_table(c: &Checker, p: &PlannerTable) -> Result<Self, ConfigError> {
         for (key, v) in [
@@ -300,19 +317,46 @@ impl PlannerConfig {
                 format!("must be in [0, 1], got {}", p.goal_bias),
             ));
         }
-        for (key, v) in [
-            ("planner.max_iterations", p.max_iterations),
-            ("planner.optimize_waypoints", p.optimize_waypoints),
-            ("planner.optimize_max_evals", p.optimize_max_evals),
+        for (key, v, min, max) in [
+            (
+                "planner.max_iterations",
+                p.max_iterations,
+                1,
+                MAX_ITERATIONS,
+            ),
+            (
+                "planner.optimize_waypoints",
+                p.optimize_waypoints,
+                1,
+                MAX_OPTIMIZE_WAYPOINTS,
+            ),
+            (
+                "planner.optimize_samples",
+                p.optimize_samples,
+                1,
+                MAX_OPTIMIZE_SAMPLES,
+            ),
+            (
+                "planner.optimize_max_evals",
+                p.optimize_max_evals,
+                1,
+                MAX_ITERATIONS,
+            ),
             (
                 "planner.optimize_connect_iterations",
                 p.optimize_connect_iterations,
+                1,
+                MAX_ITERATIONS,
             ),
-            ("planner.trials", p.trials),
+            (
+                "planner.shortcut_attempts",
+                p.shortcut_attempts,
+                0,
+                MAX_ITERATIONS,
+            ),
+            ("planner.trials", p.trials, 1, MAX_TRIALS),
         ] {
-            if v == 0 {
-                return Err(c.error(key, "must be ≥ 1"));
-            }
+            c.count(key, v, min, max)?;
         }
         let rrt_orientation = Orientation::from_name(&p.rrt_orientation).ok_or_else(|| {
             c.error(
@@ -333,9 +377,6 @@ impl PlannerConfig {
         let optimize_aim = c.non_negative("planner.optimize_aim_mm", p.optimize_aim_mm)? / 1000.0;
         let optimize_tolerance =
             c.positive("planner.optimize_tolerance_mm", p.optimize_tolerance_mm)? / 1000.0;
-        if p.optimize_samples == 0 {
-            return Err(c.error("planner.optimize_samples", "must be ≥ 1"));
-        }
         if p.clearance_mm < p.contact_margin_mm {
             return Err(c.error(
                 "planner.clearance_mm",

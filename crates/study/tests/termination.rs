@@ -136,6 +136,29 @@ fn optimizer_stops_at_the_time_limit() {
     }
 }
 
+/// At the scene file's largest program (100 waypoints, 1 000 samples per
+/// motion: 601 variables and ~10⁵ rows), one quadratic program takes
+/// seconds: the SQP's solver stops inside it at the limit too.
+#[test]
+fn optimizer_stops_at_the_time_limit_inside_a_large_program() {
+    let w = World::new();
+    let space = w.space(8);
+    let path = w.connect(&space, 8, 1).unwrap();
+    let settings = OptimizeSettings {
+        waypoints: 100,
+        samples: 1000,
+        max_evals: 10_000_000,
+        ..OptimizeSettings::default()
+    };
+    let r = timed("optimize", |term| {
+        optimize(&w.clear_space(8), &path, &settings, term)
+    });
+    match r {
+        Err(OptimizeFailure::Budget(Budget::Time(d))) => assert_eq!(d, LIMIT),
+        other => panic!("optimize: expected the time limit, got {other:?}"),
+    }
+}
+
 #[test]
 fn an_expired_termination_stops_everything_at_once() {
     let w = World::new();

@@ -474,6 +474,12 @@ fn prune(a: PruneArgs) -> Result<ExitCode> {
     if trials == 0 {
         bail!("--trials: must be at least 1");
     }
+    if trials > kinoplan_study::orchard::MAX_TRIALS {
+        bail!(
+            "--trials: must be at most {}, got {trials}",
+            kinoplan_study::orchard::MAX_TRIALS
+        );
+    }
     let threads = worker_threads(a.jobs)?;
     check_outputs(a.json, &a.output, &a.svg)?;
     // On a terminal, a bar over the branches' pose searches and trials.

@@ -610,7 +610,7 @@ fn sqp_solve(
     term: &Termination,
     keep: &mut dyn FnMut(&Evaluation),
 ) -> Result<(Vec<f64>, usize), OptimizeFailure> {
-    use crate::qp::{Inequality, solve};
+    use crate::qp::{Inequality, QpError, solve_until};
     let space = problem.space;
     let nv = x0.len();
     if nv == 0 {
@@ -737,8 +737,9 @@ fn sqp_solve(
                 });
             }
         }
-        let sol = match solve(&gq, &a, &cons) {
+        let sol = match solve_until(&gq, &a, &cons, &|| term.expired()) {
             Ok(s) => s,
+            Err(QpError::Stopped) => return Err(OptimizeFailure::Budget(term.budget())),
             Err(_) => {
                 radius *= 0.25;
                 if radius < 1e-7 {
