@@ -111,6 +111,10 @@ fn bad_kinematics_input_is_one_line_exit_2() {
     expect_bad(&["fk", "--joints", "0,0,0,0,0"], "--joints: expected 6");
     expect_bad(&["fk", "--joints", "0,0,zero,0,0,0"], "--joints: value 3");
     expect_bad(&["fk", "--joints", "0,0,0,NaN,0,0"], "not a finite number");
+    expect_bad(
+        &["ik", "--pose", "1e300,0.1,0.3,0,0,0"],
+        "--pose: value 1 must be at most 1e9 in magnitude, got 1e300",
+    );
     expect_bad(&["ik", "--pose", "0.4,0.1,0.3,0,0"], "--pose: expected 6");
     expect_bad(
         &["ik", "--matrix", "1,0,0,0.4, 0,1,0,0.1, 0,0.5,1,0.5"],

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
-/// Parse `n` comma-separated finite numbers given to `flag`.
+/// Parse `n` comma-separated finite numbers given to `flag`, each at most
+/// [`kinoplan_config::MAX_MAGNITUDE`] in magnitude (as in the files: far
+/// beyond any pose or angle, and small enough for what is computed from
+/// them to stay finite).
 pub fn numbers(flag: &str, raw: &str, allowed: &[usize]) -> Result<Vec<f64>> {
     let parts: Vec<&str> = raw.split(',').map(str::trim).collect();
     if !allowed.contains(&parts.len()) {
@@ -22,7 +25,12 @@ pub fn numbers(flag: &str, raw: &str, allowed: &[usize]) -> Result<Vec<f64>> {
         .iter()
         .enumerate()
         .map(|(i, p)| match p.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
+            Ok(v) if v.abs() <= kinoplan_config::MAX_MAGNITUDE => Ok(v),
+            Ok(v) if v.is_finite() => bail!(
+                "{flag}: value {} must be at most 1e9 in magnitude, got {}",
+                i + 1,
+                kinoplan_config::show(v)
+            ),
             Ok(v) => bail!("{flag}: value {} is {v}, not a finite number", i + 1),
             Err(_) => bail!("{flag}: value {} ({p:?}) is not a number", i + 1),
         })

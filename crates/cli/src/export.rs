@@ -106,7 +106,10 @@ pub fn render(t: &TrajectoryDoc, what: &str, format: Format, rate: f64) -> Resul
         }
         Format::Csv => {
             if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
-                bail!("--rate: must be in (0, 10000] Hz, got {rate}");
+                bail!(
+                    "--rate: must be in (0, 10000] Hz, got {}",
+                    kinoplan_config::show(rate)
+                );
             }
             let names = &t.joint_names;
             let _ = writeln!(

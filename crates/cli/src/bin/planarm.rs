@@ -249,8 +249,8 @@ fn parse_target(pose: Option<String>, matrix: Option<String>) -> Result<(Pose, s
     let err = (r.transpose() * r - Matrix3::identity()).norm();
     if err > 1e-6 || r.determinant() < 0.0 {
         bail!(
-            "--matrix: the rotation is not orthonormal (‖RᵀR − I‖ = {err:.3e}, det = {:.6})",
-            r.determinant()
+            "--matrix: the rotation is not orthonormal (‖RᵀR − I‖ = {err:.3e}, det = {})",
+            kinoplan_config::show(r.determinant())
         );
     }
     let t = Pose::from_parts(

@@ -180,7 +180,10 @@ fn plan(a: PlanArgs) -> Result<ExitCode> {
     if let Some(t) = a.thin
         && !(t.is_finite() && (0.0..=kinoplan_config::MAX_MAGNITUDE).contains(&t))
     {
-        bail!("--thin: must be a distance in metres, 0 to 1e9, got {t}");
+        bail!(
+            "--thin: must be a distance in metres, 0 to 1e9, got {}",
+            kinoplan_config::show(t)
+        );
     }
     let mut doc = FwPlanDoc {
         schema: SCHEMA.into(),
@@ -546,7 +549,10 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
     if let Some(m) = a.curve_spacing
         && !(m.is_finite() && (0.01..=kinoplan_config::MAX_MAGNITUDE).contains(&m))
     {
-        bail!("--curve-spacing: must be a distance in metres, 0.01 to 1e9, got {m}");
+        bail!(
+            "--curve-spacing: must be a distance in metres, 0.01 to 1e9, got {}",
+            kinoplan_config::show(m)
+        );
     }
     kinoplan_cli::io::check_writable(&Some(output.clone()), "--output")?;
     let scenario = FwScenario::load(&a.config)?.scenario;
