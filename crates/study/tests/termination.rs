@@ -116,14 +116,16 @@ fn simplifiers_stop_at_the_time_limit() {
     assert_time_limit("shortcut", &r.unwrap_err());
 }
 
-#[test]
-fn optimizer_stops_at_the_time_limit() {
+/// The optimiser on branch 8's RRT-Connect path with `waypoints`
+/// interior waypoints, `samples` per motion and ten million evaluations
+/// stops at the 250 ms limit, with the time limit as its reason.
+fn optimizer_stops_with(waypoints: usize, samples: usize) {
     let w = World::new();
     let space = w.space(8);
     let path = w.connect(&space, 8, 1).unwrap();
-    // 40 waypoints (240 variables) and ten million evaluations.
     let settings = OptimizeSettings {
-        waypoints: 40,
+        waypoints,
+        samples,
         max_evals: 10_000_000,
         ..OptimizeSettings::default()
     };
@@ -136,27 +138,20 @@ fn optimizer_stops_at_the_time_limit() {
     }
 }
 
-/// At the scene file's largest program (100 waypoints, 1 000 samples per
-/// motion: 601 variables and ~10⁵ rows), one quadratic program takes
-/// seconds: the SQP's solver stops inside it at the limit too.
+/// 40 waypoints (240 variables), the default samples.
+#[test]
+fn optimizer_stops_at_the_time_limit() {
+    optimizer_stops_with(40, OptimizeSettings::default().samples);
+}
+
+/// A large program (100 waypoints, the scene file's most, and 400 samples
+/// per motion: 601 variables, ~4·10⁴ rows): one quadratic program runs
+/// past the limit (0.64–0.73 s in all when the SQP did not pass the
+/// termination into its solver), which now stops inside it. (At 1 000
+/// samples one evaluation of the path, ~0.25 s, is what overruns.)
 #[test]
 fn optimizer_stops_at_the_time_limit_inside_a_large_program() {
-    let w = World::new();
-    let space = w.space(8);
-    let path = w.connect(&space, 8, 1).unwrap();
-    let settings = OptimizeSettings {
-        waypoints: 100,
-        samples: 1000,
-        max_evals: 10_000_000,
-        ..OptimizeSettings::default()
-    };
-    let r = timed("optimize", |term| {
-        optimize(&w.clear_space(8), &path, &settings, term)
-    });
-    match r {
-        Err(OptimizeFailure::Budget(Budget::Time(d))) => assert_eq!(d, LIMIT),
-        other => panic!("optimize: expected the time limit, got {other:?}"),
-    }
+    optimizer_stops_with(100, 400);
 }
 
 #[test]
