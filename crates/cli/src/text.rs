@@ -333,6 +333,9 @@ pub enum CauseDoc {
         /// Its status.
         status: String,
     },
+    /// The path ends at a pre-cut pose turned by whole turns, and the
+    /// insertion turned alike leaves the joint limits.
+    InsertionOutsideLimits,
 }
 
 fn budget(b: &Budget) -> CauseDoc {
@@ -387,6 +390,9 @@ impl FailureDoc {
             MethodFailure::Rrt(e) => ("rrt", Some(plan_error(e))),
             MethodFailure::Smooth(e) => ("smooth", Some(plan_error(e))),
             MethodFailure::RrtConnect(e) => ("rrtconnect", Some(plan_error(e))),
+            MethodFailure::InsertionOutsideLimits(m) => {
+                (m.name(), Some(CauseDoc::InsertionOutsideLimits))
+            }
             MethodFailure::Optimize(o) => (
                 "optimize",
                 Some(match o {

@@ -150,6 +150,16 @@ pub enum MethodFailure {
     /// RRT-Connect (or its shortcutting) found no path.
     #[error("RRT-Connect: {0}")]
     RrtConnect(PlanError),
+    /// The path reaches a pre-cut pose with joints turned by whole turns
+    /// (the paper's RRT follows IK continuously from home), and the
+    /// insertion turned alike would leave the joint limits: that end is no
+    /// usable pre-cut pose.
+    #[error(
+        "{}: the path ends at a pre-cut pose turned by whole turns, and the insertion \
+         turned alike leaves the joint limits",
+        .0.name()
+    )]
+    InsertionOutsideLimits(Method),
 }
 
 /// One method's result in one trial.
@@ -499,8 +509,14 @@ pub fn run_trials(
 /// The approach whose pre-cut pose is `q`, turned by whole turns of its
 /// joints when `q` is one of its pre-cut pose's other representatives (the
 /// paper's RRT, which follows IK continuously, may arrive with a wrist
-/// turned by 2π).
-pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot) -> Approach {
+/// turned by 2π); `None` when the approach so turned leaves the joint
+/// limits (the planners end at a pre-cut pose or one of its
+/// representatives, so there is no other case).
+pub(crate) fn approach_ending(
+    approaches: &[Approach],
+    q: &Joints,
+    robot: &Robot,
+) -> Option<Approach> {
     approaches
         .iter()
         .find(|a| displacement(&a.pre_cut(), q) < 1e-12)
@@ -510,7 +526,6 @@ pub(crate) fn approach_ending(approaches: &[Approach], q: &Joints, robot: &Robot
                 .iter()
                 .find_map(|a| a.turned_to(q, &robot.limits))
         })
-        .expect("the planners end at a pre-cut pose of some approach")
 }
 
 /// The sampled clearance along each insertion a branch's reports have
@@ -585,7 +600,9 @@ fn run_methods(
     let approaches = &eval.approaches;
     let goals: Vec<Joints> = approaches.iter().map(Approach::pre_cut).collect();
     let finish = |m: Method, to_pre_cut: Vec<Joints>, spent: Spent| -> MethodOutcome {
-        let a = approach_ending(approaches, to_pre_cut.last().expect("a goal"), robot);
+        let Some(a) = approach_ending(approaches, to_pre_cut.last().expect("a goal"), robot) else {
+            return MethodOutcome::failed(m, MethodFailure::InsertionOutsideLimits(m), spent);
+        };
         let pre_cut_index = to_pre_cut.len() - 1;
         let insertion = a.line.insertion(a.pre_cut_index());
         let mut path = to_pre_cut.clone();

@@ -263,7 +263,9 @@ pub fn plan_tour(
                 continue;
             }
         };
-        let approach = approach_ending(&pose.approaches, out.last().expect("a path"), robot);
+        // RRT-Connect ends exactly at one of the goals, the pre-cut poses.
+        let approach = approach_ending(&pose.approaches, out.last().expect("a path"), robot)
+            .expect("RRT-Connect ends at a pre-cut pose");
         let t = orchard.obstacle_index(id).expect("a branch");
         let cut_space = ArmSpace::new(robot, orchard.obstacles(), Some(t), cfg.contact_margin);
         let insertion = approach.line.insertion(approach.pre_cut_index());

@@ -6,7 +6,9 @@
 mod common;
 
 use common::World;
-use kinoplan_study::prune::{Method, MethodOutcome, StudyOptions, prepare_branch, run_trials};
+use kinoplan_study::prune::{
+    Method, MethodFailure, MethodOutcome, StudyOptions, prepare_branch, run_trials,
+};
 
 /// What a trial's outcome says but its times.
 fn facts(o: &MethodOutcome) -> (Method, bool, Vec<[u64; 6]>, u64, u64, u64) {
@@ -93,4 +95,46 @@ fn trials_sharing_a_branch_report_what_they_report_alone() {
             insertions.len()
         );
     }
+}
+
+/// A robot whose fourth joint stops at −10° (the UR5e's at −360°): on
+/// branch 2 the paper's RRT reaches the pre-cut pose with that wrist turned
+/// by a whole turn, where the insertion turned alike would leave the limit.
+/// The trial reports that as the RRT's failure (and the chain's after it),
+/// instead of stopping the study; RRT-Connect, which ends at the pre-cut
+/// pose itself, still cuts.
+#[test]
+fn a_turned_pre_cut_pose_whose_insertion_leaves_the_limits_fails_the_method() {
+    let w = World::new();
+    let text = std::fs::read_to_string(kinoplan_testkit::config("ur5e.toml")).unwrap();
+    let stock = "lower_deg = [-360.0, -360.0, -360.0, -360.0, -360.0, -360.0]";
+    assert!(text.contains(stock));
+    let text = text.replace(
+        stock,
+        "lower_deg = [-360.0, -360.0, -360.0, -10.0, -360.0, -360.0]",
+    );
+    let robot = kinoplan_ur5::Robot::from_toml_str("limited.toml", &text).unwrap();
+    let options = StudyOptions::defaults(&w.scene, &robot);
+    let prepared = prepare_branch(&w.scene, &robot, 2, &options);
+    let study = run_trials(
+        &w.scene,
+        &robot,
+        &prepared,
+        &[Method::Rrt, Method::Smooth, Method::RrtConnect],
+        1,
+        1,
+        &options,
+    );
+    let outcomes = &study.trials[0];
+    for o in &outcomes[..2] {
+        assert!(!o.success, "{:?}", o.method);
+        assert_eq!(
+            o.failure,
+            Some(MethodFailure::InsertionOutsideLimits(o.method)),
+            "{:?}",
+            o.method
+        );
+    }
+    assert!(outcomes[2].success);
+    assert_eq!(outcomes[2].method, Method::RrtConnect);
 }

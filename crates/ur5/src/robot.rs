@@ -78,6 +78,37 @@ fn vec3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
     c.finite_array(key, v).map(Vec3::from)
 }
 
+/// The largest magnitude of any length in a robot file (the DH lengths,
+/// the tool's offset and box, the capsules' points and radii), m: several
+/// times the largest industrial arm's reach. Beyond it a part would sweep
+/// kilometres per radian, and proving a motion clear would bisect it to the
+/// validator's full depth on every edge.
+pub const MAX_ARM_LENGTH: f64 = 10.0;
+
+/// A length `v` of the robot file: finite and at most [`MAX_ARM_LENGTH`]
+/// in magnitude.
+fn length(c: &Checker, key: &str, v: f64) -> Result<f64, ConfigError> {
+    let v = c.finite(key, v)?;
+    if v.abs() > MAX_ARM_LENGTH {
+        return Err(c.error(
+            key,
+            format!(
+                "must be at most {MAX_ARM_LENGTH} m in magnitude (an arm's length), got {}",
+                kinoplan_config::show(v)
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// A point or extent of the robot file, each component a [`length`].
+fn lengths3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+    for (i, x) in v.iter().enumerate() {
+        length(c, &format!("{key}[{i}]"), *x)?;
+    }
+    Ok(Vec3::from(v))
+}
+
 /// A UR-structured 6R arm with its cutter: kinematics, limits, collision model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
@@ -139,8 +170,12 @@ impl Robot {
             }
             Ok(v)
         };
-        let d = six("dh.d", raw.dh.d)?;
-        let a = six("dh.a", raw.dh.a)?;
+        for (key, v) in [("dh.d", raw.dh.d), ("dh.a", raw.dh.a)] {
+            for (i, x) in v.iter().enumerate() {
+                length(&c, &format!("{key}[{i}]"), *x)?;
+            }
+        }
+        let (d, a) = (raw.dh.d, raw.dh.a);
         let alpha = six("dh.alpha_deg", raw.dh.alpha_deg)?.map(f64::to_radians);
         // The closed-form IK needs UR's structure.
         let zero = |key: String, v: f64| -> Result<(), ConfigError> {
@@ -207,7 +242,7 @@ impl Robot {
         let max_velocity = max_velocity.map(f64::to_radians);
 
         let t = &raw.tool;
-        let xyz = vec3(&c, "tool.flange_to_tcp_xyz", t.flange_to_tcp_xyz)?;
+        let xyz = lengths3(&c, "tool.flange_to_tcp_xyz", t.flange_to_tcp_xyz)?;
         let rpy = vec3(&c, "tool.flange_to_tcp_rpy_deg", t.flange_to_tcp_rpy_deg)?;
         let tcp = Pose::from_parts(
             Translation3::from(xyz),
@@ -218,11 +253,11 @@ impl Robot {
             ),
         );
         let max_tcp_speed = c.positive("tool.max_tcp_speed", t.max_tcp_speed)?;
-        let size = vec3(&c, "tool.box_size", t.box_size)?;
+        let size = lengths3(&c, "tool.box_size", t.box_size)?;
         for i in 0..3 {
             c.positive(&format!("tool.box_size[{i}]"), size[i])?;
         }
-        let center = vec3(&c, "tool.box_center", t.box_center)?;
+        let center = lengths3(&c, "tool.box_center", t.box_center)?;
         let jaw_depth = c.non_negative("tool.jaw_depth", t.jaw_depth)?;
         if jaw_depth > size.z {
             return Err(c.error("tool.jaw_depth", "must not exceed box_size[2]"));
@@ -264,9 +299,9 @@ impl Robot {
             capsules.push(LinkCapsule {
                 name: cap.name.clone(),
                 frame: cap.frame,
-                a: vec3(&c, &k("a"), cap.a)?,
-                b: vec3(&c, &k("b"), cap.b)?,
-                radius: c.positive(&k("radius"), cap.radius)?,
+                a: lengths3(&c, &k("a"), cap.a)?,
+                b: lengths3(&c, &k("b"), cap.b)?,
+                radius: length(&c, &k("radius"), c.positive(&k("radius"), cap.radius)?)?,
             });
         }
         let body = |key: String, name: &str| -> Result<Body, ConfigError> {
