@@ -101,9 +101,9 @@ pub struct SearchSettings {
 /// ([`SearchSettings::scan_poses`]); the shipped settings try at most 360.
 pub const MAX_SCAN_POSES: f64 = 1e6;
 
-/// The least bisection tolerance, degrees: angles near the ideal pose are
-/// resolved to ~1e-15° in f64, and below this the bisection would only
-/// stop on rounding.
+/// The least bisection tolerance, degrees: f64 resolves angles of a few
+/// radians to ~1e-14°, and far below this the bisection could only stop
+/// on rounding.
 pub const MIN_TOLERANCE_DEG: f64 = 1e-9;
 
 impl SearchSettings {
@@ -284,7 +284,7 @@ pub const MAX_ITERATIONS: usize = 10_000_000;
 
 /// The most interior waypoints of the optimiser (`optimize_waypoints`): 601
 /// variables, whose dense quadratic term the SQP factorises once per
-/// program (uninterrupted, ~0.1 s at this size, cubic in it).
+/// program, uninterrupted, at a cost cubic in their number.
 pub const MAX_OPTIMIZE_WAYPOINTS: usize = 100;
 
 /// The most clearance samples per motion in the optimiser's constraints
