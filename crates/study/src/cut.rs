@@ -448,6 +448,25 @@ impl Approach {
         Some(out)
     }
 
+    /// The limits, rad, within which a representative of the pre-cut pose
+    /// (the same configuration up to 2π per joint) can be
+    /// [`turned_to`](Self::turned_to): turned by k·2π, joint i of the cut
+    /// and of every line point stays within `limits[i]` exactly when the
+    /// representative lies within the i-th pair (up to rounding at its
+    /// ends). Each holds the pre-cut pose itself when the approach is
+    /// within `limits`.
+    pub fn representative_limits(&self, limits: &[(f64, f64); 6]) -> [(f64, f64); 6] {
+        let p = self.pre_cut();
+        std::array::from_fn(|i| {
+            let values =
+                std::iter::once(self.cut[i]).chain(self.line.points.iter().map(|x| x.1[i]));
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(v), h.max(v))
+            });
+            (limits[i].0 + (p[i] - lo), limits[i].1 + (p[i] - hi))
+        })
+    }
+
     /// The pre-cut configuration that keeps the optimiser's clearance.
     pub fn clear_pre_cut(&self) -> Option<Joints> {
         self.line.clear.map(|i| self.line.points[i].1)

@@ -153,7 +153,9 @@ pub enum MethodFailure {
     /// The path reaches a pre-cut pose with joints turned by whole turns
     /// (the paper's RRT follows IK continuously from home), and the
     /// insertion turned alike would leave the joint limits: that end is no
-    /// usable pre-cut pose.
+    /// usable pre-cut pose. The RRT meets a pre-cut pose only within the
+    /// limits its insertion allows ([`Approach::representative_limits`]), so
+    /// only rounding at a limit's end could lead here.
     #[error(
         "{}: the path ends at a pre-cut pose turned by whole turns, and the insertion \
          turned alike leaves the joint limits",
@@ -654,12 +656,19 @@ fn run_methods(
         let pre_cut_tcp = robot.tcp_pose(&aim.pre_cut());
         let target = pre_cut_tcp.translation.vector;
         let settings = cfg.rrt(&sp.approach.tcp(&home), &target);
-        let found = rrt::solve(
+        // Each pre-cut pose met only where its insertion, turned alike,
+        // stays within the joint limits.
+        let goal_limits: Vec<_> = approaches
+            .iter()
+            .map(|a| a.representative_limits(&robot.limits))
+            .collect();
+        let found = rrt::solve_within(
             &sp.approach,
             &home,
             &pre_cut_tcp.rotation,
             &target,
             &goals,
+            &goal_limits,
             &settings,
             &mut rng,
             &term,

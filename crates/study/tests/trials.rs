@@ -98,13 +98,15 @@ fn trials_sharing_a_branch_report_what_they_report_alone() {
 }
 
 /// A robot whose fourth joint stops at −10° (the UR5e's at −360°): on
-/// branch 2 the paper's RRT reaches the pre-cut pose with that wrist turned
-/// by a whole turn, where the insertion turned alike would leave the limit.
-/// The trial reports that as the RRT's failure (and the chain's after it),
-/// instead of stopping the study; RRT-Connect, which ends at the pre-cut
-/// pose itself, still cuts.
+/// branch 2 the paper's RRT, which follows IK continuously from home, would
+/// reach the pre-cut pose with that wrist turned by a whole turn, where the
+/// insertion turned alike leaves the limit (that panicked the study once).
+/// It now meets a pre-cut pose only within the limits its insertion allows
+/// (`Approach::representative_limits`): no method ends where its insertion
+/// cannot follow, every path found keeps the joint limits, and the
+/// optimiser (from its restoration) and RRT-Connect still cut.
 #[test]
-fn a_turned_pre_cut_pose_whose_insertion_leaves_the_limits_fails_the_method() {
+fn a_turned_pre_cut_pose_whose_insertion_leaves_the_limits_is_no_goal() {
     let w = World::new();
     let text = std::fs::read_to_string(kinoplan_testkit::config("ur5e.toml")).unwrap();
     let stock = "lower_deg = [-360.0, -360.0, -360.0, -360.0, -360.0, -360.0]";
@@ -116,25 +118,28 @@ fn a_turned_pre_cut_pose_whose_insertion_leaves_the_limits_fails_the_method() {
     let robot = kinoplan_ur5::Robot::from_toml_str("limited.toml", &text).unwrap();
     let options = StudyOptions::defaults(&w.scene, &robot);
     let prepared = prepare_branch(&w.scene, &robot, 2, &options);
-    let study = run_trials(
-        &w.scene,
-        &robot,
-        &prepared,
-        &[Method::Rrt, Method::Smooth, Method::RrtConnect],
-        1,
-        1,
-        &options,
-    );
-    let outcomes = &study.trials[0];
-    for o in &outcomes[..2] {
-        assert!(!o.success, "{:?}", o.method);
-        assert_eq!(
-            o.failure,
-            Some(MethodFailure::InsertionOutsideLimits(o.method)),
-            "{:?}",
-            o.method
-        );
+    let methods = [
+        Method::Rrt,
+        Method::Smooth,
+        Method::Optimize,
+        Method::RrtConnect,
+    ];
+    let study = run_trials(&w.scene, &robot, &prepared, &methods, 3, 1, &options);
+    for trial in &study.trials {
+        for o in trial {
+            assert!(
+                !matches!(o.failure, Some(MethodFailure::InsertionOutsideLimits(_))),
+                "{:?}",
+                o.method
+            );
+            assert!(
+                o.path.iter().all(|q| robot.within_limits(q)),
+                "{:?}",
+                o.method
+            );
+            if matches!(o.method, Method::Optimize | Method::RrtConnect) {
+                assert!(o.success, "{:?}: {:?}", o.method, o.failure);
+            }
+        }
     }
-    assert!(outcomes[2].success);
-    assert_eq!(outcomes[2].method, Method::RrtConnect);
 }

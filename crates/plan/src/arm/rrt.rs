@@ -103,6 +103,31 @@ pub fn solve<R: Rng + ?Sized>(
     rng: &mut R,
     term: &Termination,
 ) -> Result<(PlanResult<Joints>, MeasuredPath), PlanError> {
+    let limits = vec![space.robot.limits; goals.len()];
+    solve_within(
+        space, home, cutting, target, goals, &limits, settings, rng, term,
+    )
+}
+
+/// [`solve`], each goal's representatives kept within its own limits
+/// (`goal_limits[k]` for `goals[k]`, rad, within the robot's, and holding
+/// the goal itself): a caller that turns more than the goal along with it
+/// (the study turns a pre-cut pose's whole insertion by the same whole
+/// turns) narrows them so that what it turns stays within the robot's
+/// limits.
+#[allow(clippy::too_many_arguments)]
+pub fn solve_within<R: Rng + ?Sized>(
+    space: &ArmSpace,
+    home: &Joints,
+    cutting: &Rotation3<f64>,
+    target: &Vec3,
+    goals: &[Joints],
+    goal_limits: &[[(f64, f64); 6]],
+    settings: &RrtSettings,
+    rng: &mut R,
+    term: &Termination,
+) -> Result<(PlanResult<Joints>, MeasuredPath), PlanError> {
+    assert_eq!(goal_limits.len(), goals.len(), "one set of limits per goal");
     let robot = space.robot;
     let home_cert = space.check_query(home, goals)?;
     let mut nodes = vec![Node {
@@ -140,14 +165,15 @@ pub fn solve<R: Rng + ?Sized>(
         }
     };
     // A goal is met in whichever of its representatives (the same
-    // configuration up to 2π per joint, within the limits) is nearest the
+    // configuration up to 2π per joint, within its limits) is nearest the
     // node: IK followed continuously from home may arrive with a wrist
     // turned by a whole turn from the goal's own values.
     let try_goals = |nodes: &Vec<Node>, i: usize| -> Option<Joints> {
         let n = &nodes[i];
         let mut order: Vec<Joints> = goals
             .iter()
-            .map(|g| nearest_representative(g, &n.q, &robot.limits).unwrap_or(*g))
+            .zip(goal_limits)
+            .map(|(g, limits)| nearest_representative(g, &n.q, limits).unwrap_or(*g))
             .collect();
         order.sort_by(|x, y| displacement(x, &n.q).total_cmp(&displacement(y, &n.q)));
         order.into_iter().find(|g| space.edge_is_valid(&n.q, g))
