@@ -101,12 +101,18 @@ fn length(c: &Checker, key: &str, v: f64) -> Result<f64, ConfigError> {
     Ok(v)
 }
 
-/// A point or extent of the robot file, each component a [`length`].
-fn lengths3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+/// An array of lengths of the robot file (DH lengths, a point, an extent),
+/// each component a [`length`]; errors name the component (`key[i]`).
+fn lengths<const N: usize>(c: &Checker, key: &str, v: [f64; N]) -> Result<[f64; N], ConfigError> {
     for (i, x) in v.iter().enumerate() {
         length(c, &format!("{key}[{i}]"), *x)?;
     }
-    Ok(Vec3::from(v))
+    Ok(v)
+}
+
+/// A point or extent of the robot file: [`lengths`] as a vector.
+fn lengths3(c: &Checker, key: &str, v: [f64; 3]) -> Result<Vec3, ConfigError> {
+    lengths(c, key, v).map(Vec3::from)
 }
 
 /// A UR-structured 6R arm with its cutter: kinematics, limits, collision model.
@@ -170,12 +176,8 @@ impl Robot {
             }
             Ok(v)
         };
-        for (key, v) in [("dh.d", raw.dh.d), ("dh.a", raw.dh.a)] {
-            for (i, x) in v.iter().enumerate() {
-                length(&c, &format!("{key}[{i}]"), *x)?;
-            }
-        }
-        let (d, a) = (raw.dh.d, raw.dh.a);
+        let d = lengths(&c, "dh.d", raw.dh.d)?;
+        let a = lengths(&c, "dh.a", raw.dh.a)?;
         let alpha = six("dh.alpha_deg", raw.dh.alpha_deg)?.map(f64::to_radians);
         // The closed-form IK needs UR's structure.
         let zero = |key: String, v: f64| -> Result<(), ConfigError> {
