@@ -131,7 +131,7 @@ impl SearchSettings {
     /// attempted).
     pub fn scan_poses(&self) -> f64 {
         let rolls = 1.0 + 2.0 * ((self.max_roll + 1e-9) / self.step).floor();
-        (PI / self.step).floor() * rolls * 2.0
+        self.levels() as f64 * rolls * 2.0
     }
 }
 
