@@ -102,9 +102,10 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
 }
 
 /// [`solve`], asking `stop` before each constraint it adds (each such
-/// iteration scans every constraint, O(m·nonzeros + n²)) and ending with
-/// [`QpError::Stopped`] when it says so: how a planner's time limit reaches
-/// inside a large program.
+/// iteration scans every constraint, O(m·nonzeros + n²)), and every
+/// [`STOP_EVERY`] rows of the factorisations before them (O(n³) in all),
+/// and ending with [`QpError::Stopped`] when it says so: how a planner's
+/// time limit reaches inside a large program.
 pub fn solve_until(
     g: &[f64],
     a: &[f64],
@@ -122,7 +123,11 @@ pub fn solve_until(
         "terms ascending, below n"
     );
     // G = L Lᵀ; J = L⁻ᵀ (upper triangular), so that G⁻¹ = J Jᵀ.
-    let l = cholesky(g, n).ok_or(QpError::NotPositiveDefinite)?;
+    let l = match cholesky(g, n, stop) {
+        Factor::Done(l) => l,
+        Factor::NotPositiveDefinite => return Err(QpError::NotPositiveDefinite),
+        Factor::Stopped => return Err(QpError::Stopped),
+    };
     // Lᵀ row-major (row i is L's column i), so the substitution reads rows.
     let mut lt = vec![0.0; n * n];
     for r in 0..n {
@@ -132,6 +137,9 @@ pub fn solve_until(
     }
     let mut j = vec![0.0; n * n]; // column-major: column k at j[k*n..(k+1)*n]
     for k in 0..n {
+        if k % STOP_EVERY == STOP_EVERY - 1 && stop() {
+            return Err(QpError::Stopped);
+        }
         // Solve Lᵀ y = e_k (back substitution): column k of L⁻ᵀ, upper
         // triangular, so its entries below row k are zero and the
         // substitution starts at row k (the zero products it skips would
@@ -327,11 +335,29 @@ fn rotate_columns(j: &mut [f64], n: usize, i: usize, k: usize, c: f64, s: f64) {
     }
 }
 
-/// The lower triangular Cholesky factor of the row-major n × n `g`, or
-/// `None` when `g` is not positive definite.
-fn cholesky(g: &[f64], n: usize) -> Option<Vec<f64>> {
+/// The rows of a factorisation [`solve_until`] computes between two
+/// questions to its `stop` (~n²·64 multiplications: ~10 ms at the
+/// optimiser's largest programs, n = 601).
+pub const STOP_EVERY: usize = 64;
+
+/// What [`cholesky`] came to.
+enum Factor {
+    /// The lower triangular factor, row-major.
+    Done(Vec<f64>),
+    /// `g` is not positive definite.
+    NotPositiveDefinite,
+    /// `stop` said so.
+    Stopped,
+}
+
+/// The lower triangular Cholesky factor of the row-major n × n `g`, asking
+/// `stop` every [`STOP_EVERY`] rows.
+fn cholesky(g: &[f64], n: usize, stop: &dyn Fn() -> bool) -> Factor {
     let mut l = vec![0.0; n * n];
     for i in 0..n {
+        if i % STOP_EVERY == STOP_EVERY - 1 && stop() {
+            return Factor::Stopped;
+        }
         for k in 0..=i {
             let mut s = g[i * n + k];
             let (ri, rk) = (&l[i * n..i * n + k], &l[k * n..k * n + k]);
@@ -340,7 +366,7 @@ fn cholesky(g: &[f64], n: usize) -> Option<Vec<f64>> {
             }
             if i == k {
                 if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                    return None;
+                    return Factor::NotPositiveDefinite;
                 }
                 l[i * n + i] = s.sqrt();
             } else {
@@ -348,7 +374,7 @@ fn cholesky(g: &[f64], n: usize) -> Option<Vec<f64>> {
             }
         }
     }
-    Some(l)
+    Factor::Done(l)
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -402,6 +428,35 @@ mod tests {
         assert_eq!(solve_until(&g, &a, &c, &second), Err(QpError::Stopped));
         assert_eq!(asked.get(), 2);
         assert_eq!(solve_until(&g, &a, &c, &|| false), solve(&g, &a, &c));
+    }
+
+    /// A large program asks during its factorisations too, every
+    /// [`STOP_EVERY`] rows of each (the Cholesky factor and J), before the
+    /// first constraint; and stops there when told to.
+    #[test]
+    fn solve_until_asks_inside_the_factorisations() {
+        let n = 200;
+        let mut g = vec![0.0; n * n];
+        for i in 0..n {
+            g[i * n + i] = 1.0;
+        }
+        let a = vec![0.0; n];
+        let asked = std::cell::Cell::new(0);
+        let never = || {
+            asked.set(asked.get() + 1);
+            false
+        };
+        assert!(solve_until(&g, &a, &[], &never).is_ok());
+        // Rows 63, 127 and 191 of each factorisation, then the one question
+        // before the (empty) search for a violated constraint.
+        assert_eq!(asked.get(), 2 * (n / STOP_EVERY) + 1);
+        asked.set(0);
+        let first = || {
+            asked.set(asked.get() + 1);
+            true
+        };
+        assert_eq!(solve_until(&g, &a, &[], &first), Err(QpError::Stopped));
+        assert_eq!(asked.get(), 1);
     }
 
     #[test]

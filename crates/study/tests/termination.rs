@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 mod common;
 
 use common::World;
+use kinoplan_plan::arm::configurations_evaluated;
 use kinoplan_plan::arm::optimize::{OptimizeFailure, OptimizeSettings, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
@@ -147,11 +148,47 @@ fn optimizer_stops_at_the_time_limit() {
 /// A large program (100 waypoints, the scene file's most, and 400 samples
 /// per motion: 601 variables, ~4·10⁴ rows): one quadratic program runs
 /// past the limit (0.64–0.73 s in all when the SQP did not pass the
-/// termination into its solver), which now stops inside it. (At 1 000
-/// samples one evaluation of the path, ~0.25 s, is what overruns.)
+/// termination into its solver), which now stops inside it.
 #[test]
 fn optimizer_stops_at_the_time_limit_inside_a_large_program() {
     optimizer_stops_with(100, 400);
+}
+
+/// The scene file's largest counts (100 waypoints × 1 000 samples, ~10⁵
+/// certificates per evaluation of the path, ~0.2 s in a release build):
+/// the evaluations, the linearisations, the program's factorisations and
+/// the final proof's sampled clearance each ask the termination as they go
+/// (a 1 s limit ended at 1.29 s in `planarm prune` when only the steps
+/// between them asked).
+#[test]
+fn optimizer_stops_at_the_time_limit_at_the_largest_counts() {
+    optimizer_stops_with(100, 1000);
+}
+
+/// The same counts with the time already up, measured in work rather than
+/// time (so exactly): the optimiser stops within the first
+/// `TERM_EVERY` = 256 certificates of its first evaluation, which it used to
+/// finish (~10⁵ of them) before it first asked.
+#[test]
+fn an_expired_optimizer_stops_early_in_its_first_evaluation() {
+    let w = World::new();
+    let space = w.space(8);
+    let path = w.connect(&space, 8, 1).unwrap();
+    let settings = OptimizeSettings {
+        waypoints: 100,
+        samples: 1000,
+        ..OptimizeSettings::default()
+    };
+    let clear = w.clear_space(8);
+    let term = Termination::after(Duration::ZERO);
+    let before = configurations_evaluated();
+    let r = optimize(&clear, &path, &settings, &term);
+    let work = configurations_evaluated() - before;
+    assert!(
+        matches!(r, Err(OptimizeFailure::Budget(Budget::Time(_)))),
+        "{r:?}"
+    );
+    assert!(work <= 256, "{work} configurations after the limit");
 }
 
 #[test]

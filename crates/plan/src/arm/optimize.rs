@@ -244,6 +244,15 @@ impl Evaluation {
 /// constraint only needs to know that a sample is well clear.
 const CAP: f64 = 0.05;
 
+/// The loops over a path's samples (evaluating it, its length model,
+/// linearising, the final proof's sampled clearance) ask the termination
+/// once per this many samples (about a millisecond of certificates). At the
+/// scene file's largest counts (100 waypoints × 1 000 samples) a 1 s limit
+/// then ends the method at 1.00–1.05 s (`planarm prune` with those counts
+/// and `time_limit_s = 1`; 1.29 s when only the solver's steps asked): what
+/// is left between two questions is building the program's rows.
+const TERM_EVERY: usize = 256;
+
 /// The optimisation problem both solvers see: variables, objective and
 /// constraints (see the module documentation).
 struct Problem<'a> {
@@ -296,21 +305,25 @@ impl Problem<'_> {
 
     /// The objective and every constraint at `x`: the TCP polyline through
     /// [`Problem::points`], their constraints in order, then per motion the
-    /// joint-step bound.
-    fn evaluate(&self, x: &[f64]) -> Evaluation {
+    /// joint-step bound. `None` when `term` expires first (asked every
+    /// [`TERM_EVERY`] certificates: at the scene file's largest counts one
+    /// evaluation is ~10⁵ of them, ~0.2 s).
+    fn evaluate(&self, x: &[f64], term: &Termination) -> Option<Evaluation> {
         let space = self.space;
         let points = self.points(x);
         let tcp: Vec<Vec3> = points.iter().map(|p| space.tcp(&p.q)).collect();
         let objective = tcp.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         let steps = self.unpack(x);
-        let (values, terms): (Vec<f64>, Vec<Option<SlackTerm>>) = points
-            .iter()
-            .filter(|p| p.constraint.is_some())
-            .map(|p| {
-                let (v, t) = space.certificate_term(&p.q, CAP);
-                (v - p.aim, t)
-            })
-            .unzip();
+        let mut values: Vec<f64> = Vec::with_capacity(points.len());
+        let mut terms: Vec<Option<SlackTerm>> = Vec::with_capacity(points.len());
+        for p in points.iter().filter(|p| p.constraint.is_some()) {
+            if values.len() % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+                return None;
+            }
+            let (v, t) = space.certificate_term(&p.q, CAP);
+            values.push(v - p.aim);
+            terms.push(t);
+        }
         let constraints = values
             .into_iter()
             .chain(steps.windows(2).map(|w| {
@@ -320,13 +333,13 @@ impl Problem<'_> {
                         .fold(0.0, f64::max)
             }))
             .collect();
-        Evaluation {
+        Some(Evaluation {
             x: x.to_vec(),
             objective,
             constraints,
             tcp,
             terms,
-        }
+        })
     }
 
     /// The objective's polyline points at `x`, in order: the start, then per
@@ -421,18 +434,38 @@ pub fn optimize(
     // Candidates, shortest first: the solver's final point and the shortest
     // feasible evaluations; the first the validator proves valid wins.
     let mut candidates = feasible;
-    let fin = problem.evaluate(&final_x);
+    let expired = || OptimizeFailure::Budget(term.budget());
+    let fin = problem.evaluate(&final_x, term).ok_or_else(expired)?;
     candidates.push(fin.clone());
     candidates.sort_by(|a, b| a.objective.total_cmp(&b.objective));
+    // The smallest clearance to the other obstacles over the samples of
+    // each motion, in order (`None` once `term` has expired).
+    let sampled = |path: &[Joints]| -> Option<Vec<f64>> {
+        let mut measured = 0usize;
+        path.windows(2)
+            .map(|w| {
+                let mut worst = f64::INFINITY;
+                for k in 0..=ns + 1 {
+                    measured += 1;
+                    if measured.is_multiple_of(TERM_EVERY) && term.expired() {
+                        return None;
+                    }
+                    let q = lerp(&w[0], &w[1], k as f64 / (ns + 1) as f64);
+                    worst = worst.min(space.clearance_to_others(&q, f64::INFINITY));
+                }
+                Some(worst)
+            })
+            .collect()
+    };
     for c in &candidates {
+        if term.expired() {
+            return Err(expired());
+        }
         let path = problem.unpack(&c.x);
         if path.iter().all(|q| space.robot.within_limits(q)) && space.path_is_valid(&path) {
-            let min_sampled_clearance = path
-                .windows(2)
-                .flat_map(|w| {
-                    (0..=ns + 1).map(move |k| lerp(&w[0], &w[1], k as f64 / (ns + 1) as f64))
-                })
-                .map(|q| space.clearance_to_others(&q, f64::INFINITY))
+            let min_sampled_clearance = sampled(&path)
+                .ok_or_else(expired)?
+                .into_iter()
                 .fold(f64::INFINITY, f64::min);
             return Ok(Optimized {
                 path,
@@ -444,16 +477,10 @@ pub fn optimize(
     }
     // Nothing proved valid: where the solver's final path falls shortest.
     let path = problem.unpack(&fin.x);
-    let (motion, clearance) = path
-        .windows(2)
+    let (motion, clearance) = sampled(&path)
+        .ok_or_else(expired)?
+        .into_iter()
         .enumerate()
-        .map(|(i, w)| {
-            let worst = (0..=ns + 1)
-                .map(|k| lerp(&w[0], &w[1], k as f64 / (ns + 1) as f64))
-                .map(|q| space.clearance_to_others(&q, f64::INFINITY))
-                .fold(f64::INFINITY, f64::min);
-            (i, worst)
-        })
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .expect("a motion");
     Err(OptimizeFailure::ClearanceUnmet {
@@ -473,7 +500,11 @@ fn cobyla_solve(
 ) -> Result<(Vec<f64>, usize), OptimizeFailure> {
     let limits = &problem.space.robot.limits;
     let bounds: Vec<(f64, f64)> = (0..x0.len()).map(|k| limits[k % 6]).collect();
-    let m = problem.evaluate(x0).constraints.len();
+    let m = problem
+        .evaluate(x0, term)
+        .ok_or(OptimizeFailure::Budget(term.budget()))?
+        .constraints
+        .len();
     // COBYLA asks for the objective, then every constraint, at the same x:
     // evaluate once, serve the constraints from the cache.
     let last: RefCell<Option<Evaluation>> = RefCell::new(None);
@@ -484,7 +515,8 @@ fn cobyla_solve(
     let at = |x: &[f64], read: &mut dyn FnMut(&Evaluation)| {
         let mut cache = last.borrow_mut();
         if !cache.as_ref().is_some_and(|e| e.x.as_slice() == x) {
-            *cache = Some(problem.evaluate(x));
+            let e = problem.evaluate(x, term);
+            *cache = Some(e.unwrap_or_else(|| resume_unwind(Box::new(Expired))));
         }
         read(cache.as_ref().expect("evaluated"));
     };
@@ -621,7 +653,8 @@ fn sqp_solve(
     let nz = nv + 1;
     let mut mu = 100.0;
     let mut x = x0.to_vec();
-    let mut e = problem.evaluate(&x);
+    let expired = || OptimizeFailure::Budget(term.budget());
+    let mut e = problem.evaluate(&x, term).ok_or_else(expired)?;
     keep(&e);
     // Certificates computed, in units of one evaluation's.
     let per_eval = e.constraints.len().max(1);
@@ -635,9 +668,12 @@ fn sqp_solve(
         }
         let phi = e.objective + mu * violation(&e);
         if model.is_none() {
-            let m = sqp_model(problem, &x, &e.tcp);
+            let m = sqp_model(problem, &x, &e.tcp, term).ok_or_else(expired)?;
             // The samples' own linearisations at x.
             for (t, p) in m.points.iter().enumerate() {
+                if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+                    return Err(expired());
+                }
                 if let Some(ci) = p.constraint {
                     let value = e.constraints[ci] + p.aim;
                     if value < CAP {
@@ -778,7 +814,7 @@ fn sqp_solve(
             continue;
         }
         let trial: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + b).collect();
-        let et = problem.evaluate(&trial);
+        let et = problem.evaluate(&trial, term).ok_or_else(expired)?;
         certificates += per_eval;
         keep(&et);
         let actual = phi - (et.objective + mu * violation(&et));
@@ -794,6 +830,9 @@ fn sqp_solve(
             // smallest there).
             let trial_points = problem.points(&trial);
             for (t, tp) in trial_points.iter().enumerate() {
+                if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+                    return Err(expired());
+                }
                 let Some(ci) = tp.constraint else { continue };
                 let c = et.constraints[ci];
                 if c + tp.aim >= CAP {
@@ -884,20 +923,23 @@ fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTe
 
 /// The SQP's model of the length at `x`, whose evaluation found the TCP
 /// at `tcp` (see [`Model`]).
-fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3]) -> Model {
+fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> Option<Model> {
     let space = problem.space;
     let nv = x.len();
     let points = problem.points(x);
     // TCP Jacobians (3 × 6, by column) at the points that move.
-    let jac: Vec<Option<[Vec3; 6]>> = points
-        .iter()
-        .map(|p| {
+    let mut jac: Vec<Option<[Vec3; 6]>> = Vec::with_capacity(points.len());
+    for (t, p) in points.iter().enumerate() {
+        if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+            return None;
+        }
+        jac.push(
             p.blocks
                 .iter()
                 .any(Option::is_some)
-                .then(|| space.robot.tcp_jacobian(&p.q).1)
-        })
-        .collect();
+                .then(|| space.robot.tcp_jacobian(&p.q).1),
+        );
+    }
     let mut gradient = vec![0.0; nv];
     let mut hessian = vec![0.0; nv * nv];
     let moves = |t: usize| -> Vec<(usize, f64, &[Vec3; 6])> {
@@ -912,6 +954,9 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3]) -> Model {
         }
     };
     for k in 0..points.len() - 1 {
+        if k % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+            return None;
+        }
         let v = tcp[k + 1] - tcp[k];
         let len = v.norm();
         if len < 1e-9 {
@@ -943,11 +988,11 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3]) -> Model {
     for i in 0..nv {
         hessian[i * nv + i] += reg;
     }
-    Model {
+    Some(Model {
         hessian,
         gradient,
         points,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -1021,13 +1066,16 @@ mod tests {
             let end: Joints = std::array::from_fn(|j| home[j] + t[j]);
             let problem = Problem { space: &space, settings: &settings, start, end, n: 3, ns: 5 };
             let x: Vec<f64> = (0..18).map(|i| home[i % 6] + dx[i]).collect();
-            let model = sqp_model(&problem, &x, &problem.evaluate(&x).tcp);
+            let none = Termination::none();
+            let tcp = problem.evaluate(&x, &none).unwrap().tcp;
+            let model = sqp_model(&problem, &x, &tcp, &none).unwrap();
             let h = 1e-6;
             let mut up = x.clone();
             up[k] += h;
             let mut down = x.clone();
             down[k] -= h;
-            let fd = (problem.evaluate(&up).objective - problem.evaluate(&down).objective) / (2.0 * h);
+            let at = |x: &[f64]| problem.evaluate(x, &none).unwrap().objective;
+            let fd = (at(&up) - at(&down)) / (2.0 * h);
             prop_assert!((model.gradient[k] - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
                 "gradient {} against {}", model.gradient[k], fd);
             for i in 0..18 {
