@@ -157,9 +157,11 @@ fn optimizer_stops_at_the_time_limit_inside_a_large_program() {
 /// The scene file's largest counts (100 waypoints × 1 000 samples, ~10⁵
 /// certificates per evaluation of the path, ~0.2 s in a release build):
 /// the evaluations, the linearisations, the program's factorisations and
-/// the final proof's sampled clearance each ask the termination as they go
-/// (a 1 s limit ended at 1.29 s in `planarm prune` when only the steps
-/// between them asked).
+/// the final proof's sampled clearance each ask the termination as they go.
+/// Within twice the limit held here before they did too (the overrun, a
+/// 1 s limit ending at 1.29 s in `planarm prune`, is below this test's
+/// margin); the exact check of the first evaluation's questions is the
+/// next test, by work.
 #[test]
 fn optimizer_stops_at_the_time_limit_at_the_largest_counts() {
     optimizer_stops_with(100, 1000);
