@@ -381,6 +381,25 @@ fn export_needs_a_choice_when_the_document_has_several() {
         "csv",
     ]);
     assert_eq!(o.status.code(), Some(2));
+    // A negative rate is the program's own one-line error, not the
+    // argument parser's "unexpected argument '-1'".
+    let o = planarm(&[
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--method",
+        "optimize",
+        "--format",
+        "csv",
+        "--rate",
+        "-1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        e.trim_end(),
+        "planarm: error: --rate: must be in (0, 10000] Hz, got -1"
+    );
 }
 
 /// A document written before the methods reported their work (no

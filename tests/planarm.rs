@@ -117,6 +117,16 @@ fn bad_kinematics_input_is_one_line_exit_2() {
     );
     expect_bad(&["ik", "--pose", "0.4,0.1,0.3,0,0"], "--pose: expected 6");
     expect_bad(
+        &[
+            "ik",
+            "--pose",
+            "0.4,0.1,0.3,0,0,0",
+            "--prefer-theta6",
+            "-1e300",
+        ],
+        "--prefer-theta6: must be at most 1e9 in magnitude, got -1e300",
+    );
+    expect_bad(
         &["ik", "--matrix", "1,0,0,0.4, 0,1,0,0.1, 0,0.5,1,0.5"],
         "not orthonormal",
     );

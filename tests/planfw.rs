@@ -570,3 +570,34 @@ fn check_takes_another_tools_minimal_document_and_warns_on_another_scenario() {
     let o = check(&edited, &full);
     assert!(stderr(&o).contains("a different version"), "{}", stderr(&o));
 }
+
+/// A negative number given to a numeric flag is the program's own one-line
+/// error (exit 2), not the argument parser's "unexpected argument '-1'".
+#[test]
+fn negative_flag_values_get_the_programs_message() {
+    for (args, expected) in [
+        (
+            &["plan", "--config", "configs/scenario2.toml", "--thin", "-1"][..],
+            "planfw: error: --thin: must be a distance in metres, 0 to 1e9, got -1",
+        ),
+        (
+            &[
+                "export",
+                "--config",
+                "configs/scenario2.toml",
+                "--path",
+                "plan.json",
+                "--format",
+                "csv",
+                "--curve-spacing",
+                "-1",
+            ][..],
+            "planfw: error: --curve-spacing: must be a distance in metres, 0.01 to 1e9, got -1",
+        ),
+    ] {
+        let o = run(planfw().current_dir(root()).args(args));
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert_eq!(stderr(&o).trim_end(), expected, "{args:?}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+}

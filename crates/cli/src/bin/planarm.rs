@@ -274,6 +274,12 @@ fn ik(
     if !pref.is_finite() {
         bail!("--prefer-theta6: must be a finite number");
     }
+    if pref.abs() > kinoplan_config::MAX_MAGNITUDE {
+        bail!(
+            "--prefer-theta6: must be at most 1e9 in magnitude, got {}",
+            kinoplan_config::show(pref)
+        );
+    }
     let near: Option<[f64; 6]> = match &near {
         Some(raw) => {
             let q: [f64; 6] = numbers("--near", raw, &[6])?
@@ -688,7 +694,7 @@ struct ExportArgs {
     #[arg(long, value_parser = ["urscript", "csv", "ros-joint-trajectory", "json"])]
     format: String,
     /// CSV sampling rate, Hz (500: the UR5e controller's servo rate).
-    #[arg(long, default_value_t = 500.0)]
+    #[arg(long, default_value_t = 500.0, allow_hyphen_values = true)]
     rate: f64,
     /// Write here (default `-`: standard output).
     #[arg(long)]

@@ -90,7 +90,7 @@ struct PlanArgs {
     simplify: bool,
     /// Keep only the turning points: drop waypoints within TOL metres of the
     /// straight segment that replaces them, every new segment re-validated.
-    #[arg(long, value_name = "TOL")]
+    #[arg(long, value_name = "TOL", allow_hyphen_values = true)]
     thin: Option<f64>,
     /// Add the flyable curve to the document: circular fillets of R_min at
     /// the corners, their clearance certified, and the autopilot acceptance
@@ -539,7 +539,7 @@ struct ExportArgs {
     /// geojson, kml, csv: write the flyable curve (R_min fillets, clearance
     /// certified) sampled at most this many metres apart instead of the
     /// waypoints.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     curve_spacing: Option<f64>,
 }
 
