@@ -358,46 +358,30 @@ fn the_ros_trajectory_reads_back() {
 fn export_needs_a_choice_when_the_document_has_several() {
     let d = scratch("choice");
     let (doc, _) = prune_document(&d);
-    let o = planarm(&[
-        "export",
-        "--document",
-        doc.to_str().unwrap(),
-        "--format",
-        "csv",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("--method") && e.contains("optimize") && e.trim_end().lines().count() == 1,
-        "{e}"
-    );
-    let o = planarm(&[
-        "export",
-        "--document",
-        doc.to_str().unwrap(),
-        "--method",
-        "rrt",
-        "--format",
-        "csv",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    // A negative rate is the program's own one-line error, not the
-    // argument parser's "unexpected argument '-1'".
-    let o = planarm(&[
-        "export",
-        "--document",
-        doc.to_str().unwrap(),
-        "--method",
-        "optimize",
-        "--format",
-        "csv",
-        "--rate",
-        "-1",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
+    // `export --document doc --format csv` and `more`: exit 2, the one line
+    // of standard error.
+    let refused = |more: &[&str]| {
+        let mut args = vec![
+            "export",
+            "--document",
+            doc.to_str().unwrap(),
+            "--format",
+            "csv",
+        ];
+        args.extend_from_slice(more);
+        let o = planarm(&args);
+        assert_eq!(o.status.code(), Some(2), "{more:?}");
+        let e = String::from_utf8_lossy(&o.stderr).trim_end().to_owned();
+        assert_eq!(e.lines().count(), 1, "{more:?}: {e}");
+        e
+    };
+    let e = refused(&[]);
+    assert!(e.contains("--method") && e.contains("optimize"), "{e}");
+    refused(&["--method", "rrt"]);
+    // A negative rate is the program's own error, not the argument
+    // parser's "unexpected argument '-1'".
     assert_eq!(
-        e.trim_end(),
+        refused(&["--method", "optimize", "--rate", "-1"]),
         "planarm: error: --rate: must be in (0, 10000] Hz, got -1"
     );
 }
