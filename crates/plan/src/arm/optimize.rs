@@ -350,12 +350,13 @@ impl Problem<'_> {
         let (n, ns) = (self.n, self.ns);
         let p = self.unpack(x);
         let block = |k: usize, w: f64| (1..=n).contains(&k).then(|| (k - 1, w));
-        let mut out = vec![Point {
+        let mut out = Vec::with_capacity((n + 1) * (ns + 1) + 1);
+        out.push(Point {
             q: p[0],
             blocks: [None, None],
             constraint: None,
             aim: 0.0,
-        }];
+        });
         let mut c = 0;
         for (i, w) in p.windows(2).enumerate() {
             for k in 1..=ns {
@@ -712,10 +713,13 @@ fn sqp_solve(
                 let p = &m.points[c.point];
                 let mut blocks: Vec<(usize, f64)> = p.blocks.iter().flatten().copied().collect();
                 blocks.sort_by_key(|b| b.0);
-                let mut terms: Vec<(usize, f64)> = blocks
-                    .iter()
-                    .flat_map(|&(b, w)| (0..6).map(move |j| (6 * b + j, w * c.grad[j])))
-                    .collect();
+                // Six per block and ζ's, allocated once.
+                let mut terms: Vec<(usize, f64)> = Vec::with_capacity(6 * blocks.len() + 1);
+                terms.extend(
+                    blocks
+                        .iter()
+                        .flat_map(|&(b, w)| (0..6).map(move |j| (6 * b + j, w * c.grad[j]))),
+                );
                 terms.push((nv, 1.0));
                 let here = c.value + (0..6).map(|j| c.grad[j] * (p.q[j] - c.at[j])).sum::<f64>();
                 Inequality {
@@ -923,6 +927,9 @@ fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTe
 
 /// The SQP's model of the length at `x`, whose evaluation found the TCP
 /// at `tcp` (see [`Model`]).
+/// The filler of [`sqp_model`]'s fixed array of parts (never read).
+static ZERO_JACOBIAN: [Vec3; 6] = [Vec3::new(0.0, 0.0, 0.0); 6];
+
 fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> Option<Model> {
     let space = problem.space;
     let nv = x.len();
@@ -942,16 +949,17 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> 
     }
     let mut gradient = vec![0.0; nv];
     let mut hessian = vec![0.0; nv * nv];
-    let moves = |t: usize| -> Vec<(usize, f64, &[Vec3; 6])> {
-        match &jac[t] {
-            Some(jt) => points[t]
+    // The blocks point t moves with, each with its weight and the TCP
+    // Jacobian there (at most two; no allocation per point).
+    let (points_ref, jac_ref) = (&points, &jac);
+    let moves = move |t: usize| {
+        jac_ref[t].as_ref().into_iter().flat_map(move |jt| {
+            points_ref[t]
                 .blocks
                 .iter()
                 .flatten()
-                .map(|&(b, w)| (b, w, jt))
-                .collect(),
-            None => Vec::new(),
-        }
+                .map(move |&(b, w)| (b, w, jt))
+        })
     };
     for k in 0..points.len() - 1 {
         if k % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
@@ -964,17 +972,23 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> 
         }
         let u = v / len;
         // ∂|v|/∂p_{k+1} = û, ∂|v|/∂p_k = −û; ∂²|v| = (I − ûûᵀ)/|v|.
-        let mut parts: Vec<(usize, f64, &[Vec3; 6])> = moves(k + 1);
-        parts.extend(moves(k).into_iter().map(|(b, w, j)| (b, -w, j)));
+        // Point k + 1's blocks, then point k's (negated): at most four.
+        let mut parts: [(usize, f64, &[Vec3; 6]); 4] = [(0, 0.0, &ZERO_JACOBIAN); 4];
+        let mut np = 0;
+        for part in moves(k + 1).chain(moves(k).map(|(b, w, j)| (b, -w, j))) {
+            parts[np] = part;
+            np += 1;
+        }
+        let parts = &parts[..np];
         let m = (nalgebra::Matrix3::identity() - u * u.transpose()) / len;
-        for &(b, w, j) in &parts {
+        for &(b, w, j) in parts {
             for c in 0..6 {
                 gradient[6 * b + c] += w * u.dot(&j[c]);
             }
         }
-        for &(ba, wa, ja) in &parts {
+        for &(ba, wa, ja) in parts {
             let mj: [Vec3; 6] = std::array::from_fn(|c| m * ja[c]);
-            for &(bb, wb, jb) in &parts {
+            for &(bb, wb, jb) in parts {
                 for r in 0..6 {
                     for c in 0..6 {
                         hessian[(6 * ba + r) * nv + 6 * bb + c] += wa * wb * mj[r].dot(&jb[c]);
