@@ -102,10 +102,10 @@ pub fn solve(g: &[f64], a: &[f64], constraints: &[Inequality]) -> Result<QpSolut
 }
 
 /// [`solve`], asking `stop` before each constraint it adds (each such
-/// iteration scans every constraint, O(m·nonzeros + n²)), and every
-/// [`STOP_EVERY`] rows of the factorisations before them (O(n³) in all),
-/// and ending with [`QpError::Stopped`] when it says so: how a planner's
-/// time limit reaches inside a large program.
+/// iteration scans every constraint, O(m·nonzeros + n²)) and every
+/// [`STOP_EVERY`] rows of the two factorisations that come first (O(n³) in
+/// all); it ends with [`QpError::Stopped`] when `stop` says so: how a
+/// planner's time limit reaches inside a large program.
 pub fn solve_until(
     g: &[f64],
     a: &[f64],
@@ -336,7 +336,7 @@ fn rotate_columns(j: &mut [f64], n: usize, i: usize, k: usize, c: f64, s: f64) {
 }
 
 /// The rows of a factorisation [`solve_until`] computes between two
-/// questions to its `stop` (~n²·64 multiplications: ~10 ms at the
+/// questions to its `stop` (at most ~32·n² multiplications: ~10 ms at the
 /// optimiser's largest programs, n = 601).
 pub const STOP_EVERY: usize = 64;
 

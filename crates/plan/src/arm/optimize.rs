@@ -925,11 +925,12 @@ fn linearise(space: &ArmSpace, t: usize, p: &Point, c: f64, term: Option<SlackTe
     }
 }
 
-/// The SQP's model of the length at `x`, whose evaluation found the TCP
-/// at `tcp` (see [`Model`]).
 /// The filler of [`sqp_model`]'s fixed array of parts (never read).
 static ZERO_JACOBIAN: [Vec3; 6] = [Vec3::new(0.0, 0.0, 0.0); 6];
 
+/// The SQP's model of the length at `x`, whose evaluation found the TCP
+/// at `tcp` (see [`Model`]); `None` when `term` expires first (asked every
+/// [`TERM_EVERY`] points).
 fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> Option<Model> {
     let space = problem.space;
     let nv = x.len();
