@@ -48,6 +48,20 @@ fn prune_document(dir: &Path) -> (PathBuf, Value) {
     (doc, v)
 }
 
+/// A tour document of `branches`, and its path.
+fn tour_document(dir: &Path, branches: &str) -> (PathBuf, Value) {
+    let doc = dir.join("tour.json");
+    stdout(&planarm(&[
+        "tour",
+        "--branches",
+        branches,
+        "--output",
+        doc.to_str().unwrap(),
+    ]));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&doc).unwrap()).unwrap();
+    (doc, v)
+}
+
 fn timed(v: &Value) -> TimedPath {
     let pts = v["trajectory"]["points"].as_array().unwrap();
     TimedPath {
@@ -274,15 +288,7 @@ fn read_ros_yaml(text: &str) -> (Vec<String>, Points) {
 #[test]
 fn the_ros_trajectory_reads_back() {
     let d = scratch("ros");
-    let tour = d.join("tour.json");
-    stdout(&planarm(&[
-        "tour",
-        "--branches",
-        "8,3",
-        "--output",
-        tour.to_str().unwrap(),
-    ]));
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&tour).unwrap()).unwrap();
+    let (tour, v) = tour_document(&d, "8,3");
     let t = timed(&v);
     let yaml = d.join("tour.yaml");
     stdout(&planarm(&[
@@ -358,30 +364,16 @@ fn the_ros_trajectory_reads_back() {
 fn export_needs_a_choice_when_the_document_has_several() {
     let d = scratch("choice");
     let (doc, _) = prune_document(&d);
-    // `export --document doc --format csv` and `more`: exit 2, the one line
-    // of standard error.
-    let refused = |more: &[&str]| {
-        let mut args = vec![
-            "export",
-            "--document",
-            doc.to_str().unwrap(),
-            "--format",
-            "csv",
-        ];
-        args.extend_from_slice(more);
-        let o = planarm(&args);
-        assert_eq!(o.status.code(), Some(2), "{more:?}");
-        let e = String::from_utf8_lossy(&o.stderr).trim_end().to_owned();
-        assert_eq!(e.lines().count(), 1, "{more:?}: {e}");
-        e
-    };
-    let e = refused(&[]);
+    let e = refused(&doc, &["--format", "csv"]);
     assert!(e.contains("--method") && e.contains("optimize"), "{e}");
-    refused(&["--method", "rrt"]);
+    refused(&doc, &["--format", "csv", "--method", "rrt"]);
     // A negative rate is the program's own error, not the argument
     // parser's "unexpected argument '-1'".
     assert_eq!(
-        refused(&["--method", "optimize", "--rate", "-1"]),
+        refused(
+            &doc,
+            &["--format", "csv", "--method", "optimize", "--rate", "-1"]
+        ),
         "planarm: error: --rate: must be in (0, 10000] Hz, got -1"
     );
 }
@@ -417,4 +409,127 @@ fn a_document_without_the_work_counts_still_exports() {
     let body = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
     assert_eq!(body(&old), body(&new));
     assert!(body(&new).contains("movej"));
+}
+
+/// In `holder` (a prune document's method, or a tour document), the
+/// configurations `ks` of `joint_path`, and the trajectory's points at
+/// them, replaced by `q`: an edit that the re-check must judge as a path,
+/// not as a mismatch between the path and the trajectory.
+fn replace_configurations(holder: &mut Value, ks: &[usize], q: [f64; 6]) {
+    for &k in ks {
+        holder["joint_path"][k] = serde_json::json!(q);
+    }
+    // The trajectory lists the path's configurations in order, a stop
+    // twice: point i is configuration j, j advancing where it moves.
+    let mut j = 0;
+    let mut last = Value::Null;
+    for p in holder["trajectory"]["points"].as_array_mut().unwrap() {
+        if !last.is_null() && p["positions"] != last {
+            j += 1;
+        }
+        last = p["positions"].clone();
+        if ks.contains(&j) {
+            p["positions"] = serde_json::json!(q);
+        }
+    }
+}
+
+/// `export --document doc --output doc.out` and `args`: exit 2, one line of
+/// standard error, nothing written; the line.
+fn refused(doc: &Path, args: &[&str]) -> String {
+    let out = doc.with_extension("out");
+    let mut all = vec![
+        "export",
+        "--document",
+        doc.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    let o = planarm(&all);
+    let e = String::from_utf8_lossy(&o.stderr).trim_end().to_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    assert_eq!(e.lines().count(), 1, "{args:?}: {e}");
+    assert!(!out.exists(), "{args:?}: nothing written");
+    e
+}
+
+/// [`refused`] of the document `v`, written into `d` as `name`, as
+/// URScript.
+fn export_refused(d: &Path, name: &str, v: &Value, more: &[&str]) -> String {
+    let doc = d.join(name);
+    std::fs::write(&doc, serde_json::to_string(v).unwrap()).unwrap();
+    let mut args = vec!["--format", "urscript"];
+    args.extend_from_slice(more);
+    refused(&doc, &args)
+}
+
+/// The cut's configuration of `path` (a prune method's, out and back) with
+/// the wrist turned by 1.5 rad: the blades cross the branch.
+fn crossing(path: &[[f64; 6]], cut: usize) -> [f64; 6] {
+    let mut q = path[cut];
+    q[5] += 1.5;
+    q
+}
+
+/// What is written for a controller is first re-checked in the scene by the
+/// tests' own dense re-check: the documents the planners write pass (every
+/// other test here exports them); a path edited so that the cutter crosses
+/// the branch before the insertion, a trajectory that is not the path
+/// checked, a document of another scene, and a configuration outside the
+/// limits are each refused, naming what failed, with nothing written.
+#[test]
+fn export_refuses_a_path_that_fails_the_recheck() {
+    let d = scratch("recheck");
+    let (_, v) = prune_document(&d);
+    let m = &v["branches"][0]["methods"]["optimize"];
+    let path: Vec<[f64; 6]> = serde_json::from_value(m["joint_path"].clone()).unwrap();
+    let pre = m["pre_cut_index"].as_u64().unwrap() as usize;
+    let n = path.len();
+    // Just before the pre-cut pose, out and back.
+    let mut crossed = v.clone();
+    replace_configurations(
+        &mut crossed["branches"][0]["methods"]["optimize"],
+        &[pre - 1, n - pre],
+        crossing(&path, n / 2),
+    );
+    let e = export_refused(&d, "crossed.json", &crossed, &["--method", "optimize"]);
+    assert!(
+        e.contains("fails the re-check") && e.contains("collision"),
+        "{e}"
+    );
+    // The trajectory alone edited.
+    let mut moved = v.clone();
+    let p =
+        &mut moved["branches"][0]["methods"]["optimize"]["trajectory"]["points"][3]["positions"];
+    p[0] = serde_json::json!(p[0].as_f64().unwrap() + 0.01);
+    let e = export_refused(&d, "moved.json", &moved, &["--method", "optimize"]);
+    assert!(e.contains("not joint_path's"), "{e}");
+    // Another scene's document.
+    let mut other = v.clone();
+    other["scene"] = "another-tree".into();
+    let e = export_refused(&d, "other.json", &other, &["--method", "optimize"]);
+    assert!(
+        e.contains("\"another-tree\"") && e.contains("--scene"),
+        "{e}"
+    );
+    // Outside the joint limits (and far beyond any walk's reach).
+    let mut far = v.clone();
+    far["branches"][0]["methods"]["rrtconnect"]["joint_path"][1][0] = 1e300.into();
+    let e = export_refused(&d, "far.json", &far, &["--method", "rrtconnect"]);
+    assert!(e.contains("outside the robot's joint limits"), "{e}");
+}
+
+/// A tour is re-checked leg by leg and cut by cut: one whose way home is
+/// edited to cross the branch it cut is refused.
+#[test]
+fn export_refuses_a_tour_that_fails_the_recheck() {
+    let d = scratch("tour-recheck");
+    let (_, v) = tour_document(&d, "8");
+    let path: Vec<[f64; 6]> = serde_json::from_value(v["joint_path"].clone()).unwrap();
+    let cut = v["cuts"][0]["cut_index"].as_u64().unwrap() as usize;
+    let mut crossed = v.clone();
+    replace_configurations(&mut crossed, &[path.len() - 2], crossing(&path, cut));
+    let e = export_refused(&d, "tour-crossed.json", &crossed, &[]);
+    assert!(e.contains("(tour)") && e.contains("legs[1] (home)"), "{e}");
 }

@@ -15,6 +15,7 @@
 //! ```
 
 pub mod armargs;
+pub mod armcheck;
 pub mod armdoc;
 pub mod export;
 pub mod fwdoc;

@@ -57,8 +57,8 @@ enum Cmd {
     /// Prune a whole tree: one trajectory home → every reachable cut →
     /// home, in the order of least move time.
     Tour(TourArgs),
-    /// A planned trajectory (from a `prune` or `tour` document) as URScript,
-    /// CSV, a ROS JointTrajectory or JSON.
+    /// A planned trajectory (from a `prune` or `tour` document), re-checked
+    /// in the scene, as URScript, CSV, a ROS JointTrajectory or JSON.
     Export(ExportArgs),
     /// Forward kinematics: flange and TCP poses of a configuration.
     Fk {
@@ -699,6 +699,14 @@ struct ExportArgs {
     /// Write here (default `-`: standard output).
     #[arg(long)]
     output: Option<PathBuf>,
+    /// The orchard scene the path is re-checked in before it is written
+    /// (default configs/orchard.toml; the document's `scene` must name it).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// The robot it is re-checked for (default configs/ur5e.toml; the
+    /// document's `robot` must name it).
+    #[arg(long)]
+    robot: Option<PathBuf>,
 }
 
 fn export(a: ExportArgs) -> Result<ExitCode> {
@@ -714,6 +722,20 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
             kinoplan_config::plain_types(&e.to_string())
         )
     })?;
+    let orchard = config_path(a.scene.as_deref(), "orchard.toml")
+        .load(Orchard::load, Orchard::from_toml_str)?;
+    let robot = load_robot(a.robot.clone())?;
+    let scene = kinoplan_cli::armcheck::Scene {
+        robot: &robot,
+        orchard: &orchard,
+    };
+    // What is written for a controller is first proved safe in the scene.
+    let refused = |whose: &str, e: anyhow::Error| {
+        anyhow::anyhow!(
+            "{file}: {whose}: not exported, its path fails the re-check in {:?}: {e}",
+            orchard.name
+        )
+    };
     let trajectory = |v: &serde_json::Value, whose: &str| -> Result<TrajectoryDoc> {
         match v.get("trajectory") {
             Some(t) if !t.is_null() => serde_json::from_value(t.clone()).map_err(|e| {
@@ -762,8 +784,13 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
                 bail!("--method: branch {id} of {file} has no method {name:?}");
             };
             let whose = format!("branches[branch {id}].methods.{name}");
+            let traj = trajectory(m, &whose)?;
+            scene
+                .check_names(&doc)
+                .and_then(|()| scene.check_prune_method(b, m))
+                .map_err(|e| refused(&whose, e))?;
             (
-                trajectory(m, &whose)?,
+                traj,
                 format!(
                     "planarm export of {file}: branch {id}, {name}, {} {}",
                     doc["robot"].as_str().unwrap_or("?"),
@@ -775,8 +802,13 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
             if a.branch.is_some() || a.method.is_some() {
                 bail!("--branch/--method: {file} is a tour: it has one trajectory");
             }
+            let traj = trajectory(&doc, "(tour)")?;
+            scene
+                .check_names(&doc)
+                .and_then(|()| scene.check_tour(&doc))
+                .map_err(|e| refused("(tour)", e))?;
             (
-                trajectory(&doc, "(tour)")?,
+                traj,
                 format!(
                     "planarm export of {file}: the tour of {} cuts, {} {}",
                     doc["order"].as_array().map(|o| o.len()).unwrap_or(0),
