@@ -533,3 +533,112 @@ fn export_refuses_a_tour_that_fails_the_recheck() {
     let e = export_refused(&d, "tour-crossed.json", &crossed, &[]);
     assert!(e.contains("(tour)") && e.contains("legs[1] (home)"), "{e}");
 }
+
+/// Every leaf of a prune document and of a tour document, in turn (a fixed
+/// stride of them per case), set to an odd value or deleted: the re-check of
+/// `planarm export` answers (passes or names a problem) and never panics;
+/// the documents as written pass.
+#[test]
+fn the_recheck_answers_every_edited_document() {
+    use kinoplan_cli::armcheck::Scene;
+    let d = scratch("recheck-fuzz");
+    let (_, prune) = prune_document(&d);
+    let (_, tour) = tour_document(&d, "8");
+    let robot = Robot::load(&root().join("configs/ur5e.toml")).unwrap();
+    let orchard =
+        kinoplan_study::orchard::Orchard::load(&root().join("configs/orchard.toml")).unwrap();
+    let scene = Scene {
+        robot: &robot,
+        orchard: &orchard,
+    };
+    let check_prune = |v: &Value| {
+        scene.check_names(v)?;
+        let b = &v["branches"][0];
+        scene.check_prune_method(b, &b["methods"]["optimize"])
+    };
+    let check_tour = |v: &Value| scene.check_names(v).and_then(|()| scene.check_tour(v));
+    assert!(check_prune(&prune).is_ok() && check_tour(&tour).is_ok());
+    // The paths to every leaf (object keys, array indices).
+    fn leaves(v: &Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+        match v {
+            Value::Object(m) => m.iter().for_each(|(k, x)| {
+                at.push(k.clone());
+                leaves(x, at, out);
+                at.pop();
+            }),
+            Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| {
+                at.push(i.to_string());
+                leaves(x, at, out);
+                at.pop();
+            }),
+            _ => out.push(at.clone()),
+        }
+    }
+    fn edited(v: &Value, path: &[String], to: Option<&Value>) -> Value {
+        let mut v = v.clone();
+        let (last, parent) = path.split_last().unwrap();
+        let holder = parent.iter().fold(&mut v, |x, k| match x {
+            Value::Array(a) => &mut a[k.parse::<usize>().unwrap()],
+            x => &mut x[k.as_str()],
+        });
+        match (holder, to) {
+            (Value::Object(m), Some(t)) => {
+                m.insert(last.clone(), t.clone());
+            }
+            (Value::Object(m), None) => {
+                m.remove(last);
+            }
+            (Value::Array(a), to) => {
+                let i = last.parse::<usize>().unwrap();
+                match to {
+                    Some(t) => a[i] = t.clone(),
+                    None => {
+                        a.remove(i);
+                    }
+                }
+            }
+            _ => unreachable!("a leaf's parent is an object or an array"),
+        }
+        v
+    }
+    // A huge number, the largest index (whose successor overflowed in a
+    // first version of the tour's check), a value of another type.
+    let odd = [
+        serde_json::json!(1e300),
+        serde_json::json!(18446744073709551615u64),
+        serde_json::json!("x"),
+    ];
+    for (doc, check) in [
+        (
+            &prune,
+            &check_prune as &dyn Fn(&Value) -> anyhow::Result<()>,
+        ),
+        (&tour, &check_tour),
+    ] {
+        let mut all = Vec::new();
+        leaves(doc, &mut Vec::new(), &mut all);
+        // Every leaf outside the long lists (the joint paths, the TCP
+        // paths, the trajectories' points) and outside what the re-check
+        // does not read (the other method, the pose search's and the
+        // trials' reports), and every 50th inside the lists; each value and
+        // the deletion.
+        let long = ["joint_path", "tcp_path_mm", "points"];
+        let unread = [
+            "rrtconnect",
+            "goal_checks",
+            "trials",
+            "unreachable",
+            "requested",
+        ];
+        let (inside, outside): (Vec<_>, Vec<_>) = all
+            .iter()
+            .filter(|p| !p.iter().any(|k| unread.contains(&k.as_str())))
+            .partition(|p| p.iter().any(|k| long.contains(&k.as_str())));
+        for path in outside.into_iter().chain(inside.into_iter().step_by(50)) {
+            for to in odd.iter().map(Some).chain([None]) {
+                let v = edited(doc, path, to);
+                let _ = check(&v);
+            }
+        }
+    }
+}

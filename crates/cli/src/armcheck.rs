@@ -113,7 +113,9 @@ impl Scene<'_> {
                 bail!("legs[{k}].start_index: not where the path was (configuration {start})");
             }
             let Some(c) = cuts.get(k) else {
-                if index(leg, "end_index")? + 1 != path.len() || start >= path.len() {
+                if path.len().checked_sub(1) != Some(index(leg, "end_index")?)
+                    || start >= path.len()
+                {
                     bail!("legs[{k}]: the last leg does not end the path");
                 }
                 return check_transit(self.robot, self.orchard, &path[start..])
@@ -142,7 +144,7 @@ impl Scene<'_> {
             .map_err(|e| anyhow!("legs[{k}] and the cut of branch {id}: {e}"))?;
             start = 2 * cut - pre;
         }
-        unreachable!("the last leg returns")
+        bail!("legs: none (a tour has one to each cut and one home)")
     }
 
     /// The document's `joint_path`, each configuration within the robot's
