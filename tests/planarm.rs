@@ -146,7 +146,6 @@ fn bad_kinematics_input_is_one_line_exit_2() {
     );
 }
 
-use kinoplan_study::cut::{PoseAngles, Side};
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::verify::{check_cut, check_transit};
 
@@ -181,13 +180,7 @@ fn check_document(doc: &Value) -> usize {
             );
             continue;
         }
-        let used = &b["pose"]["used"];
-        let angles = PoseAngles {
-            elevation: used["elevation_deg"].as_f64().unwrap().to_radians(),
-            roll: used["roll_deg"].as_f64().unwrap().to_radians(),
-            side: Side::from_name(used["side"].as_str().unwrap()).unwrap(),
-        };
-        let pose = scene.cutting_pose_at(scene.branch(id).unwrap(), angles);
+        let pose = pose_used(&scene, id, &b["pose"]);
         for (name, m) in b["methods"].as_object().unwrap() {
             if !m["success"].as_bool().unwrap() {
                 assert!(m["reason"].is_string(), "{id} {name}: a failure says why");
@@ -436,13 +429,9 @@ fn bad_prune_input_is_one_line_exit_2() {
 
 /// The cutting pose a document entry says was used.
 fn pose_used(scene: &Orchard, id: u32, pose: &Value) -> kinoplan_study::cut::CutPose {
-    let used = &pose["used"];
-    let angles = PoseAngles {
-        elevation: used["elevation_deg"].as_f64().unwrap().to_radians(),
-        roll: used["roll_deg"].as_f64().unwrap().to_radians(),
-        side: Side::from_name(used["side"].as_str().unwrap()).unwrap(),
-    };
-    scene.cutting_pose_at(scene.branch(id).unwrap(), angles)
+    let used: kinoplan_cli::armdoc::AnglesDoc =
+        serde_json::from_value(pose["used"].clone()).unwrap();
+    scene.cutting_pose_at(scene.branch(id).unwrap(), used.angles().unwrap())
 }
 
 fn joint_path(v: &Value) -> Vec<[f64; 6]> {

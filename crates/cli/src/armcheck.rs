@@ -14,11 +14,13 @@
 //! absent) is checked, and every problem is named by its field.
 
 use anyhow::{Result, anyhow, bail};
-use kinoplan_study::cut::{CutPose, PoseAngles, Side};
+use kinoplan_study::cut::CutPose;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::verify::{check_cut, check_transit};
 use kinoplan_ur5::{Joints, Robot};
 use serde_json::Value;
+
+use crate::armdoc::AnglesDoc;
 
 /// The scene and robot a document is checked in.
 #[derive(Debug, Clone, Copy)]
@@ -161,19 +163,12 @@ impl Scene<'_> {
 
     /// The cutting pose `pose.used` names for branch `id`.
     fn pose_used(&self, id: u32, pose: &Value) -> Result<CutPose> {
-        let used = &pose["used"];
-        let angle = |key: &str| {
-            used[key]
-                .as_f64()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| anyhow!("pose.used.{key}: missing (not a number)"))
-        };
-        let side = used["side"].as_str().and_then(Side::from_name);
-        let angles = PoseAngles {
-            elevation: angle("elevation_deg")?.to_radians(),
-            roll: angle("roll_deg")?.to_radians(),
-            side: side.ok_or_else(|| anyhow!("pose.used.side: not \"away\" or \"towards\""))?,
-        };
+        let used: AnglesDoc = serde_json::from_value(pose["used"].clone()).map_err(|_| {
+            anyhow!("pose.used: not a pose's angles (elevation_deg, roll_deg, side)")
+        })?;
+        let angles = used
+            .angles()
+            .ok_or_else(|| anyhow!("pose.used.side: not \"away\" or \"towards\""))?;
         let branch = self
             .orchard
             .branch(id)

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use kinoplan_plan::arm::ArmSpace;
 use kinoplan_plan::arm::trajectory::{TimedPath, round_trip, time_with_stops};
-use kinoplan_study::cut::{Feasibility, PoseAngles, wrap};
+use kinoplan_study::cut::{Feasibility, PoseAngles, Side, wrap};
 use kinoplan_study::names::SceneNames;
 use kinoplan_study::paper::{Table4, table4};
 use kinoplan_study::prune::{BranchStudy, Method, MethodOutcome, StudyOptions};
@@ -186,6 +186,16 @@ impl AnglesDoc {
             roll_deg: a.roll.to_degrees(),
             side: a.side.name().into(),
         }
+    }
+
+    /// The angles recorded (the inverse of how a document records them);
+    /// `None` when `side` names no side.
+    pub fn angles(&self) -> Option<PoseAngles> {
+        Some(PoseAngles {
+            elevation: self.elevation_deg.to_radians(),
+            roll: self.roll_deg.to_radians(),
+            side: Side::from_name(&self.side)?,
+        })
     }
 }
 
