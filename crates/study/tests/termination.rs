@@ -13,6 +13,7 @@ use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
 use kinoplan_plan::arm::smooth::{densify, node_elimination, shortcut};
 use kinoplan_plan::{Budget, PlanError, Termination};
+use kinoplan_ur5::Joints;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -117,19 +118,25 @@ fn simplifiers_stop_at_the_time_limit() {
     assert_time_limit("shortcut", &r.unwrap_err());
 }
 
-/// The optimiser on branch 8's RRT-Connect path with `waypoints`
-/// interior waypoints, `samples` per motion and ten million evaluations
-/// stops at the 250 ms limit, with the time limit as its reason.
-fn optimizer_stops_with(waypoints: usize, samples: usize) {
+/// Branch 8's world, its RRT-Connect path and optimiser settings with
+/// `waypoints` interior waypoints, `samples` per motion and ten million
+/// evaluations (optimised in the world's `clear_space(8)`).
+fn branch_8_problem(waypoints: usize, samples: usize) -> (World, Vec<Joints>, OptimizeSettings) {
     let w = World::new();
-    let space = w.space(8);
-    let path = w.connect(&space, 8, 1).unwrap();
+    let path = w.connect(&w.space(8), 8, 1).unwrap();
     let settings = OptimizeSettings {
         waypoints,
         samples,
         max_evals: 10_000_000,
         ..OptimizeSettings::default()
     };
+    (w, path, settings)
+}
+
+/// The optimiser on [`branch_8_problem`] stops at the 250 ms limit, with
+/// the time limit as its reason.
+fn optimizer_stops_with(waypoints: usize, samples: usize) {
+    let (w, path, settings) = branch_8_problem(waypoints, samples);
     let r = timed("optimize", |term| {
         optimize(&w.clear_space(8), &path, &settings, term)
     });
@@ -173,14 +180,7 @@ fn optimizer_stops_at_the_time_limit_at_the_largest_counts() {
 /// finish (~10⁵ of them) before it first asked.
 #[test]
 fn an_expired_optimizer_stops_early_in_its_first_evaluation() {
-    let w = World::new();
-    let space = w.space(8);
-    let path = w.connect(&space, 8, 1).unwrap();
-    let settings = OptimizeSettings {
-        waypoints: 100,
-        samples: 1000,
-        ..OptimizeSettings::default()
-    };
+    let (w, path, settings) = branch_8_problem(100, 1000);
     let clear = w.clear_space(8);
     let term = Termination::after(Duration::ZERO);
     let before = configurations_evaluated();
