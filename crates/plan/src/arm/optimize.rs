@@ -253,6 +253,18 @@ const CAP: f64 = 0.05;
 /// is left between two questions is building the program's rows.
 const TERM_EVERY: usize = 256;
 
+/// Has `term` expired, asked at the `k`-th sample (0-based) of such a loop:
+/// once every [`TERM_EVERY`] samples, the first time at sample
+/// `TERM_EVERY − 1`.
+fn expired_at(term: &Termination, k: usize) -> bool {
+    k % TERM_EVERY == TERM_EVERY - 1 && term.expired()
+}
+
+/// The optimiser's failure when `term` has expired.
+fn out_of_time(term: &Termination) -> OptimizeFailure {
+    OptimizeFailure::Budget(term.budget())
+}
+
 /// The optimisation problem both solvers see: variables, objective and
 /// constraints (see the module documentation).
 struct Problem<'a> {
@@ -317,7 +329,7 @@ impl Problem<'_> {
         let mut values: Vec<f64> = Vec::with_capacity(points.len());
         let mut terms: Vec<Option<SlackTerm>> = Vec::with_capacity(points.len());
         for p in points.iter().filter(|p| p.constraint.is_some()) {
-            if values.len() % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+            if expired_at(term, values.len()) {
                 return None;
             }
             let (v, t) = space.certificate_term(&p.q, CAP);
@@ -435,8 +447,9 @@ pub fn optimize(
     // Candidates, shortest first: the solver's final point and the shortest
     // feasible evaluations; the first the validator proves valid wins.
     let mut candidates = feasible;
-    let expired = || OptimizeFailure::Budget(term.budget());
-    let fin = problem.evaluate(&final_x, term).ok_or_else(expired)?;
+    let fin = problem
+        .evaluate(&final_x, term)
+        .ok_or_else(|| out_of_time(term))?;
     candidates.push(fin.clone());
     candidates.sort_by(|a, b| a.objective.total_cmp(&b.objective));
     // The smallest clearance to the other obstacles over the samples of
@@ -447,10 +460,10 @@ pub fn optimize(
             .map(|w| {
                 let mut worst = f64::INFINITY;
                 for k in 0..=ns + 1 {
-                    measured += 1;
-                    if measured.is_multiple_of(TERM_EVERY) && term.expired() {
+                    if expired_at(term, measured) {
                         return None;
                     }
+                    measured += 1;
                     let q = lerp(&w[0], &w[1], k as f64 / (ns + 1) as f64);
                     worst = worst.min(space.clearance_to_others(&q, f64::INFINITY));
                 }
@@ -460,12 +473,12 @@ pub fn optimize(
     };
     for c in &candidates {
         if term.expired() {
-            return Err(expired());
+            return Err(out_of_time(term));
         }
         let path = problem.unpack(&c.x);
         if path.iter().all(|q| space.robot.within_limits(q)) && space.path_is_valid(&path) {
             let min_sampled_clearance = sampled(&path)
-                .ok_or_else(expired)?
+                .ok_or_else(|| out_of_time(term))?
                 .into_iter()
                 .fold(f64::INFINITY, f64::min);
             return Ok(Optimized {
@@ -479,7 +492,7 @@ pub fn optimize(
     // Nothing proved valid: where the solver's final path falls shortest.
     let path = problem.unpack(&fin.x);
     let (motion, clearance) = sampled(&path)
-        .ok_or_else(expired)?
+        .ok_or_else(|| out_of_time(term))?
         .into_iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -503,7 +516,7 @@ fn cobyla_solve(
     let bounds: Vec<(f64, f64)> = (0..x0.len()).map(|k| limits[k % 6]).collect();
     let m = problem
         .evaluate(x0, term)
-        .ok_or(OptimizeFailure::Budget(term.budget()))?
+        .ok_or_else(|| out_of_time(term))?
         .constraints
         .len();
     // COBYLA asks for the objective, then every constraint, at the same x:
@@ -562,7 +575,7 @@ fn cobyla_solve(
         )
     }));
     match run {
-        Err(payload) if payload.is::<Expired>() => Err(OptimizeFailure::Budget(term.budget())),
+        Err(payload) if payload.is::<Expired>() => Err(out_of_time(term)),
         Err(payload) => resume_unwind(payload),
         Ok(Ok((_, x, _))) => Ok((x, evals.get())),
         Ok(Err((cobyla::FailStatus::RoundoffLimited, x, _))) => Ok((x, evals.get())),
@@ -654,8 +667,9 @@ fn sqp_solve(
     let nz = nv + 1;
     let mut mu = 100.0;
     let mut x = x0.to_vec();
-    let expired = || OptimizeFailure::Budget(term.budget());
-    let mut e = problem.evaluate(&x, term).ok_or_else(expired)?;
+    let mut e = problem
+        .evaluate(&x, term)
+        .ok_or_else(|| out_of_time(term))?;
     keep(&e);
     // Certificates computed, in units of one evaluation's.
     let per_eval = e.constraints.len().max(1);
@@ -665,15 +679,15 @@ fn sqp_solve(
     let mut cuts: Vec<Cut> = Vec::new();
     while certificates / per_eval < problem.settings.max_evals {
         if term.expired() {
-            return Err(OptimizeFailure::Budget(term.budget()));
+            return Err(out_of_time(term));
         }
         let phi = e.objective + mu * violation(&e);
         if model.is_none() {
-            let m = sqp_model(problem, &x, &e.tcp, term).ok_or_else(expired)?;
+            let m = sqp_model(problem, &x, &e.tcp, term).ok_or_else(|| out_of_time(term))?;
             // The samples' own linearisations at x.
             for (t, p) in m.points.iter().enumerate() {
-                if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
-                    return Err(expired());
+                if expired_at(term, t) {
+                    return Err(out_of_time(term));
                 }
                 if let Some(ci) = p.constraint {
                     let value = e.constraints[ci] + p.aim;
@@ -779,7 +793,7 @@ fn sqp_solve(
         }
         let sol = match solve_until(&gq, &a, &cons, &|| term.expired()) {
             Ok(s) => s,
-            Err(QpError::Stopped) => return Err(OptimizeFailure::Budget(term.budget())),
+            Err(QpError::Stopped) => return Err(out_of_time(term)),
             Err(_) => {
                 radius *= 0.25;
                 if radius < 1e-7 {
@@ -818,7 +832,9 @@ fn sqp_solve(
             continue;
         }
         let trial: Vec<f64> = x.iter().zip(d).map(|(a, b)| a + b).collect();
-        let et = problem.evaluate(&trial, term).ok_or_else(expired)?;
+        let et = problem
+            .evaluate(&trial, term)
+            .ok_or_else(|| out_of_time(term))?;
         certificates += per_eval;
         keep(&et);
         let actual = phi - (et.objective + mu * violation(&et));
@@ -834,8 +850,8 @@ fn sqp_solve(
             // smallest there).
             let trial_points = problem.points(&trial);
             for (t, tp) in trial_points.iter().enumerate() {
-                if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
-                    return Err(expired());
+                if expired_at(term, t) {
+                    return Err(out_of_time(term));
                 }
                 let Some(ci) = tp.constraint else { continue };
                 let c = et.constraints[ci];
@@ -938,7 +954,7 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> 
     // TCP Jacobians (3 × 6, by column) at the points that move.
     let mut jac: Vec<Option<[Vec3; 6]>> = Vec::with_capacity(points.len());
     for (t, p) in points.iter().enumerate() {
-        if t % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+        if expired_at(term, t) {
             return None;
         }
         jac.push(
@@ -963,7 +979,7 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> 
         })
     };
     for k in 0..points.len() - 1 {
-        if k % TERM_EVERY == TERM_EVERY - 1 && term.expired() {
+        if expired_at(term, k) {
             return None;
         }
         let v = tcp[k + 1] - tcp[k];
