@@ -551,12 +551,19 @@ fn the_recheck_answers_every_edited_document() {
         robot: &robot,
         orchard: &orchard,
     };
+    // As `planarm export` reads them: the trajectory first, then the check.
+    let trajectory = |v: &Value| -> anyhow::Result<kinoplan_cli::armdoc::TrajectoryDoc> {
+        Ok(serde_json::from_value(v["trajectory"].clone())?)
+    };
     let check_prune = |v: &Value| {
         scene.check_names(v)?;
-        let b = &v["branches"][0];
-        scene.check_prune_method(b, &b["methods"]["optimize"])
+        let m = &v["branches"][0]["methods"]["optimize"];
+        scene.check_prune_method(&v["branches"][0], m, &trajectory(m)?)
     };
-    let check_tour = |v: &Value| scene.check_names(v).and_then(|()| scene.check_tour(v));
+    let check_tour = |v: &Value| {
+        scene.check_names(v)?;
+        scene.check_tour(v, &trajectory(v)?)
+    };
     assert!(check_prune(&prune).is_ok() && check_tour(&tour).is_ok());
     // The paths to every leaf (object keys, array indices).
     fn leaves(v: &Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {

@@ -20,7 +20,7 @@ use kinoplan_study::verify::{check_cut, check_transit};
 use kinoplan_ur5::{Joints, Robot};
 use serde_json::Value;
 
-use crate::armdoc::AnglesDoc;
+use crate::armdoc::{AnglesDoc, TrajectoryDoc};
 
 /// The scene and robot a document is checked in.
 #[derive(Debug, Clone, Copy)]
@@ -55,12 +55,18 @@ impl Scene<'_> {
     }
 
     /// Check one method's path of a prune document: `branch` is the
-    /// branch's entry, `method` the method's. Its `joint_path` runs home →
-    /// pre-cut pose (`pre_cut_index`) → cut and back the same way, and its
-    /// `trajectory` times exactly that path.
-    pub fn check_prune_method(&self, branch: &Value, method: &Value) -> Result<()> {
+    /// branch's entry, `method` the method's, `trajectory` its
+    /// `trajectory` as read. Its `joint_path` runs home → pre-cut pose
+    /// (`pre_cut_index`) → cut and back the same way, and the trajectory
+    /// times exactly that path.
+    pub fn check_prune_method(
+        &self,
+        branch: &Value,
+        method: &Value,
+        trajectory: &TrajectoryDoc,
+    ) -> Result<()> {
         let path = self.joint_path(method)?;
-        same_path(method, &path)?;
+        same_path(trajectory, &path)?;
         if path.len() < 3 || path.len() % 2 == 0 {
             bail!(
                 "joint_path: {} configurations, not out to the cut and back the same way",
@@ -92,10 +98,10 @@ impl Scene<'_> {
     /// to home; each leg with the insertion after it passes the cut's
     /// re-check, each retreat is its insertion reversed, the last leg
     /// (home) the transit re-check; and its `trajectory` times exactly that
-    /// path.
-    pub fn check_tour(&self, doc: &Value) -> Result<()> {
+    /// path (`trajectory`, the document's as read).
+    pub fn check_tour(&self, doc: &Value, trajectory: &TrajectoryDoc) -> Result<()> {
         let path = self.joint_path(doc)?;
-        same_path(doc, &path)?;
+        same_path(trajectory, &path)?;
         let list = |key: &str| {
             doc.get(key)
                 .and_then(Value::as_array)
@@ -179,19 +185,14 @@ impl Scene<'_> {
 
 /// The trajectory's positions, each stop (a point listed twice in a row)
 /// once, must be `path` exactly: what is exported is what is checked.
-fn same_path(v: &Value, path: &[Joints]) -> Result<()> {
-    let points = v["trajectory"]["points"]
-        .as_array()
-        .ok_or_else(|| anyhow!("trajectory.points: missing (not a list)"))?;
-    let mut positions: Vec<Joints> = Vec::with_capacity(points.len());
-    for (k, p) in points.iter().enumerate() {
-        let q: Joints = serde_json::from_value(p["positions"].clone())
-            .map_err(|_| anyhow!("trajectory.points[{k}].positions: not six numbers"))?;
-        if positions.last() != Some(&q) {
-            positions.push(q);
+fn same_path(trajectory: &TrajectoryDoc, path: &[Joints]) -> Result<()> {
+    let mut positions: Vec<&Joints> = Vec::with_capacity(trajectory.points.len());
+    for p in &trajectory.points {
+        if positions.last() != Some(&&p.positions) {
+            positions.push(&p.positions);
         }
     }
-    match positions.iter().zip(path).position(|(a, b)| a != b) {
+    match positions.iter().zip(path).position(|(a, b)| *a != b) {
         Some(k) => bail!(
             "trajectory: its configuration {k} is not joint_path's (the path checked is not \
              the one that would be exported)"

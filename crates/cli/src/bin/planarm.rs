@@ -787,7 +787,7 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
             let traj = trajectory(m, &whose)?;
             scene
                 .check_names(&doc)
-                .and_then(|()| scene.check_prune_method(b, m))
+                .and_then(|()| scene.check_prune_method(b, m, &traj))
                 .map_err(|e| refused(&whose, e))?;
             (
                 traj,
@@ -805,7 +805,7 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
             let traj = trajectory(&doc, "(tour)")?;
             scene
                 .check_names(&doc)
-                .and_then(|()| scene.check_tour(&doc))
+                .and_then(|()| scene.check_tour(&doc, &traj))
                 .map_err(|e| refused("(tour)", e))?;
             (
                 traj,
