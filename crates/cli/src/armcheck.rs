@@ -5,7 +5,9 @@
 //! millimetre of arm motion within the joint limits, free of self-collision,
 //! no part in any obstacle, the branch being cut touched only through the
 //! jaws' mouth during the straight insertion, and each retreat the insertion
-//! run backwards. A document edited by hand, written by another tool or
+//! run backwards. What is checked is the path the arm sweeps; the
+//! trajectory's times are the document's, not derived again from the speed
+//! limits. A document edited by hand, written by another tool or
 //! planned in another scene is refused before it reaches a controller (as
 //! `planfw export` refuses a plan that is not flyable).
 //!
