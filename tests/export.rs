@@ -534,6 +534,103 @@ fn export_refuses_a_tour_that_fails_the_recheck() {
     assert!(e.contains("(tour)") && e.contains("legs[1] (home)"), "{e}");
 }
 
+/// `holder`'s trajectory with every point from `from` on moved by `dt` s.
+fn shifted(holder: &mut Value, from: usize, dt: f64) {
+    for p in &mut holder["trajectory"]["points"].as_array_mut().unwrap()[from..] {
+        p["t_s"] = serde_json::json!(p["t_s"].as_f64().unwrap() + dt);
+    }
+}
+
+/// The optimize method of a prune document's first branch.
+fn optimize_of(v: &mut Value) -> &mut Value {
+    &mut v["branches"][0]["methods"]["optimize"]
+}
+
+/// The index of the first point of `holder`'s trajectory that ends a
+/// motion (its position differs from the point before), after point `after`.
+fn motion_end(holder: &Value, after: usize) -> usize {
+    let pts = holder["trajectory"]["points"].as_array().unwrap();
+    (after + 1..pts.len())
+        .find(|&i| pts[i]["positions"] != pts[i - 1]["positions"])
+        .unwrap()
+}
+
+/// The times are derived again from the robot's limits: a trajectory slowed
+/// down exports; one motion sped up, a velocity that is not zero, a cut's
+/// stop shorter than the scene's dwell, and times out of order are each
+/// refused, naming the point, with nothing written; so is a tour with one
+/// motion sped up.
+#[test]
+fn export_refuses_a_trajectory_faster_than_the_limits() {
+    let d = scratch("times");
+    let (_, v) = prune_document(&d);
+    let m = &v["branches"][0]["methods"]["optimize"];
+    let pts = m["trajectory"]["points"].as_array().unwrap().clone();
+    // Twice as slow throughout: within the limits.
+    let mut slow = v.clone();
+    for p in optimize_of(&mut slow)["trajectory"]["points"]
+        .as_array_mut()
+        .unwrap()
+    {
+        p["t_s"] = serde_json::json!(2.0 * p["t_s"].as_f64().unwrap());
+    }
+    let slow_doc = d.join("slow.json");
+    std::fs::write(&slow_doc, serde_json::to_string(&slow).unwrap()).unwrap();
+    let text = stdout(&planarm(&[
+        "export",
+        "--document",
+        slow_doc.to_str().unwrap(),
+        "--method",
+        "optimize",
+        "--format",
+        "urscript",
+    ]));
+    assert!(text.contains("movej"), "{text}");
+    // The motion ending at point 3 in half its time.
+    let k = motion_end(m, 2);
+    let half = 0.5 * (pts[k]["t_s"].as_f64().unwrap() - pts[k - 1]["t_s"].as_f64().unwrap());
+    let mut fast = v.clone();
+    shifted(optimize_of(&mut fast), k, -half);
+    let e = export_refused(&d, "fast.json", &fast, &["--method", "optimize"]);
+    assert!(
+        e.contains(&format!("trajectory.points[{k}].t_s"))
+            && e.contains("faster than the robot's joint and tool speed limits"),
+        "{e}"
+    );
+    // A velocity that is not zero.
+    let mut moving = v.clone();
+    optimize_of(&mut moving)["trajectory"]["points"][4]["velocities"][2] = 0.5.into();
+    let e = export_refused(&d, "moving.json", &moving, &["--method", "optimize"]);
+    assert!(
+        e.contains("trajectory.points[4].velocities: not zero"),
+        "{e}"
+    );
+    // The cut's stop a tenth of a second short.
+    let stop = (1..pts.len())
+        .find(|&i| pts[i]["positions"] == pts[i - 1]["positions"])
+        .unwrap();
+    let mut hasty = v.clone();
+    shifted(optimize_of(&mut hasty), stop, -0.1);
+    let e = export_refused(&d, "hasty.json", &hasty, &["--method", "optimize"]);
+    assert!(e.contains("shorter than the scene's dwell"), "{e}");
+    // A point before the one before it.
+    let mut back = v.clone();
+    shifted(optimize_of(&mut back), 5, -1e3);
+    let e = export_refused(&d, "back.json", &back, &["--method", "optimize"]);
+    assert!(
+        e.contains("trajectory.points[5].t_s") && e.contains("before the point before it"),
+        "{e}"
+    );
+    // A tour's motion home sped up.
+    let (_, tour) = tour_document(&d, "8");
+    let n = tour["trajectory"]["points"].as_array().unwrap().len();
+    let t = |i: usize| tour["trajectory"]["points"][i]["t_s"].as_f64().unwrap();
+    let mut fast = tour.clone();
+    shifted(&mut fast, n - 1, -0.5 * (t(n - 1) - t(n - 2)));
+    let e = export_refused(&d, "tour-fast.json", &fast, &[]);
+    assert!(e.contains("(tour)") && e.contains("faster than"), "{e}");
+}
+
 /// Every leaf of a prune document and of a tour document, in turn (a fixed
 /// stride of them per case), set to an odd value or deleted: the re-check of
 /// `planarm export` answers (passes or names a problem) and never panics;

@@ -5,9 +5,12 @@
 //! millimetre of arm motion within the joint limits, free of self-collision,
 //! no part in any obstacle, the branch being cut touched only through the
 //! jaws' mouth during the straight insertion, and each retreat the insertion
-//! run backwards. What is checked is the path the arm sweeps; the
-//! trajectory's times are the document's, not derived again from the speed
-//! limits. A document edited by hand, written by another tool or
+//! run backwards. The trajectory's times are derived again from the
+//! robot's limits: each motion takes at least the cubic's least time under
+//! the joint and tool speed limits ([`segment_time`]), every point is at
+//! rest (the cubic's contract, and what the ROS export writes as
+//! velocities), and each cut's stop lasts the scene's dwell. A document
+//! edited by hand, written by another tool or
 //! planned in another scene is refused before it reaches a controller (as
 //! `planfw export` refuses a plan that is not flyable).
 //!
@@ -16,6 +19,8 @@
 //! absent) is checked, and every problem is named by its field.
 
 use anyhow::{Result, anyhow, bail};
+use kinoplan_plan::arm::ArmSpace;
+use kinoplan_plan::arm::trajectory::segment_time;
 use kinoplan_study::cut::CutPose;
 use kinoplan_study::orchard::Orchard;
 use kinoplan_study::verify::{check_cut, check_transit};
@@ -59,8 +64,9 @@ impl Scene<'_> {
     /// Check one method's path of a prune document: `branch` is the
     /// branch's entry, `method` the method's, `trajectory` its
     /// `trajectory` as read. Its `joint_path` runs home → pre-cut pose
-    /// (`pre_cut_index`) → cut and back the same way, and the trajectory
-    /// times exactly that path.
+    /// (`pre_cut_index`) → cut and back the same way, the trajectory times
+    /// exactly that path, and its times are within the robot's limits
+    /// (checked after the path, so that an edited path is named as such).
     pub fn check_prune_method(
         &self,
         branch: &Value,
@@ -93,14 +99,15 @@ impl Scene<'_> {
             None,
         )
         .map_err(|e| anyhow!("branch {id}: {e}"))?;
-        Ok(())
+        self.check_times(trajectory, &[cut])
     }
 
     /// Check a tour document: its legs and cuts tile `joint_path` from home
     /// to home; each leg with the insertion after it passes the cut's
     /// re-check, each retreat is its insertion reversed, the last leg
     /// (home) the transit re-check; and its `trajectory` times exactly that
-    /// path (`trajectory`, the document's as read).
+    /// path within the robot's limits (`trajectory`, the document's as
+    /// read).
     pub fn check_tour(&self, doc: &Value, trajectory: &TrajectoryDoc) -> Result<()> {
         let path = self.joint_path(doc)?;
         same_path(trajectory, &path)?;
@@ -110,6 +117,18 @@ impl Scene<'_> {
                 .ok_or_else(|| anyhow!("{key}: missing (not a list)"))
         };
         let (cuts, legs) = (list("cuts")?, list("legs")?);
+        let stops = cuts
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                index(c, "cut_index")
+                    .ok()
+                    .filter(|&i| i < path.len())
+                    .ok_or_else(|| {
+                        anyhow!("cuts[{k}].cut_index: not a configuration of joint_path")
+                    })
+            })
+            .collect::<Result<Vec<_>>>()?;
         if legs.len() != cuts.len() + 1 {
             bail!(
                 "legs: {} for {} cuts (one to each cut and one home)",
@@ -128,9 +147,9 @@ impl Scene<'_> {
                 {
                     bail!("legs[{k}]: the last leg does not end the path");
                 }
-                return check_transit(self.robot, self.orchard, &path[start..])
-                    .map(|_| ())
-                    .map_err(|e| anyhow!("legs[{k}] (home): {e}"));
+                check_transit(self.robot, self.orchard, &path[start..])
+                    .map_err(|e| anyhow!("legs[{k}] (home): {e}"))?;
+                return self.check_times(trajectory, &stops);
             };
             let id = branch_id(c)?;
             let (pre, cut) = (index(c, "pre_cut_index")?, index(c, "cut_index")?);
@@ -155,6 +174,66 @@ impl Scene<'_> {
             start = 2 * cut - pre;
         }
         bail!("legs: none (a tour has one to each cut and one home)")
+    }
+
+    /// The trajectory's times, `trajectory` being the path already checked
+    /// by [`same_path`]: non-decreasing from a start at or after 0; each
+    /// motion at least as long as [`segment_time`] under this robot's
+    /// limits (less a nanosecond per second and a nanosecond for the
+    /// rounding of the cumulative times); every velocity zero; and the
+    /// arm at rest for at least the scene's dwell at each configuration of
+    /// `cuts` (indices into the path).
+    fn check_times(&self, trajectory: &TrajectoryDoc, cuts: &[usize]) -> Result<()> {
+        let points = &trajectory.points;
+        if let Some(k) = points.iter().position(|p| p.velocities != [0.0; 6]) {
+            bail!(
+                "trajectory.points[{k}].velocities: not zero (every motion is a cubic that \
+                 starts and ends at rest)"
+            );
+        }
+        match points.first() {
+            Some(p) if p.t_s >= 0.0 => {}
+            Some(_) => bail!("trajectory.points[0].t_s: before the start (negative)"),
+            None => bail!("trajectory: no points"),
+        }
+        let space = ArmSpace::new(self.robot, self.orchard.obstacles(), None, 0.0);
+        // Time at rest at each configuration of the path.
+        let mut rest = vec![0.0; points.len()];
+        let mut at = 0;
+        for (k, w) in points.windows(2).enumerate() {
+            let dt = w[1].t_s - w[0].t_s;
+            if dt.is_nan() || dt < 0.0 {
+                bail!(
+                    "trajectory.points[{}].t_s: {} s, before the point before it",
+                    k + 1,
+                    kinoplan_config::show(w[1].t_s)
+                );
+            }
+            if w[1].positions == w[0].positions {
+                rest[at] += dt;
+                continue;
+            }
+            let least = segment_time(&space, &w[0].positions, &w[1].positions);
+            if dt < least * (1.0 - 1e-9) - 1e-9 {
+                bail!(
+                    "trajectory.points[{}].t_s: motion {at} takes {dt:.6} s, faster than the \
+                     robot's joint and tool speed limits allow ({least:.6} s at least)",
+                    k + 1
+                );
+            }
+            at += 1;
+        }
+        let dwell = self.orchard.dwell;
+        for &c in cuts {
+            if rest[c] < dwell * (1.0 - 1e-9) {
+                bail!(
+                    "trajectory: the stop at the cut (configuration {c}) lasts {:.6} s, shorter \
+                     than the scene's dwell of {dwell:.6} s",
+                    rest[c]
+                );
+            }
+        }
+        Ok(())
     }
 
     /// The document's `joint_path`, each configuration within the robot's

@@ -732,7 +732,7 @@ fn export(a: ExportArgs) -> Result<ExitCode> {
     // What is written for a controller is first proved safe in the scene.
     let refused = |whose: &str, e: anyhow::Error| {
         anyhow::anyhow!(
-            "{file}: {whose}: not exported, its path fails the re-check in {:?}: {e}",
+            "{file}: {whose}: not exported, it fails the re-check in {:?}: {e}",
             orchard.name
         )
     };

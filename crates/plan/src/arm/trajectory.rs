@@ -29,8 +29,11 @@ pub struct Timing {
     pub total: f64,
 }
 
-/// Smallest cubic duration of the motion `a → b`, s.
-pub(crate) fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
+/// The smallest duration of the cubic motion `a → b` (rad) within the
+/// robot's joint speed limits and its tool speed limit, s: what
+/// [`time_path`] and [`time_with_stops`] give each motion, and so the
+/// least time a trajectory may spend on it.
+pub fn segment_time(space: &ArmSpace, a: &Joints, b: &Joints) -> f64 {
     let r = space.robot;
     let joint = (0..6)
         .map(|j| 1.5 * (b[j] - a[j]).abs() / r.max_velocity[j])
