@@ -145,6 +145,22 @@ fn urscript_has_one_movej_per_motion_and_the_documents_timing() {
             t[..t.find(',').unwrap()].parse().unwrap()
         })
         .collect();
+    // Each motion's time is its duration in the document rounded up to
+    // the microsecond: never less than the time the document allows.
+    let durations: Vec<f64> = t
+        .points
+        .windows(2)
+        .zip(t.times.windows(2))
+        .filter(|(w, _)| w[0] != w[1])
+        .map(|(_, d)| d[1] - d[0])
+        .collect();
+    assert_eq!(durations.len(), times.len());
+    for (written, d) in times.iter().zip(&durations) {
+        assert!(
+            *written >= d - 1e-12 && *written < d + 1e-6 + 1e-12,
+            "t={written} for a motion of {d} s"
+        );
+    }
     let sum: f64 = times.iter().sum::<f64>() + sleeps.iter().sum::<f64>();
     let total = m["move_time_s"].as_f64().unwrap();
     assert!((sum - total).abs() < 1e-4, "{sum} vs {total}");

@@ -2,7 +2,8 @@
 //! controller or ROS reads.
 //!
 //! * `urscript`: a URScript program of `movej`, one per motion, each with
-//!   `t` = the duration of kinoplan's cubic for that motion and blend `r = 0`
+//!   `t` = the duration of kinoplan's cubic for that motion (rounded up to
+//!   the microsecond) and blend `r = 0`
 //!   (the controller's own profile over the same time, stopping at every
 //!   configuration as the cubic does), the cut's stop as `sleep`. `movej`
 //!   rather than `servoj`: the path is a list of configurations joined by
@@ -77,8 +78,8 @@ pub fn render(t: &TrajectoryDoc, what: &str, format: Format, rate: f64) -> Resul
             let _ = writeln!(out, "# kinoplan: {what}");
             let _ = writeln!(
                 out,
-                "# One movej per motion, t = the duration of kinoplan's cubic for it, r = 0 \
-                 (stop at every configuration); sleep = the cut. {:.6} s in all after the first move.",
+                "# One movej per motion, t = the duration of kinoplan's cubic for it (rounded up to \
+                 the microsecond), r = 0 (stop at every configuration); sleep = the cut. {:.6} s in all after the first move.",
                 t.points.last().map_or(0.0, |p| p.t_s)
             );
             let _ = writeln!(out, "def kinoplan_path():");
@@ -95,9 +96,13 @@ pub fn render(t: &TrajectoryDoc, what: &str, format: Format, rate: f64) -> Resul
                         let _ = writeln!(out, "  sleep({dt:.6})");
                     }
                 } else {
+                    // Rounded up to the microsecond written, so that no
+                    // motion is given less than its time (to within a
+                    // picosecond per second, the rounding of the product).
+                    let t = (dt * 1e6 * (1.0 - 1e-12)).ceil() / 1e6;
                     let _ = writeln!(
                         out,
-                        "  movej([{}], a=1.4, v=1.05, t={dt:.6}, r=0)",
+                        "  movej([{}], a=1.4, v=1.05, t={t:.6}, r=0)",
                         list(&w[1].positions)
                     );
                 }
