@@ -16,6 +16,7 @@ use kinoplan_plan::Termination;
 use kinoplan_plan::arm::optimize::{OptimizeSettings, Solver};
 use kinoplan_plan::arm::rrt::{Orientation, RrtSettings};
 use kinoplan_plan::arm::rrtconnect::RrtConnectSettings;
+use kinoplan_plan::arm::smooth::Shortcutting;
 use kinoplan_plan::termination::MAX_TIME_LIMIT_S;
 use kinoplan_ur5::{Joints, Robot};
 use serde::Deserialize;
@@ -165,6 +166,9 @@ struct PlannerTable {
     approach_mm: f64,
     optimize_max_evals: usize,
     connect_step_rad: f64,
+    #[serde(default = "default_shortcut")]
+    shortcut: String,
+    #[serde(default = "default_shortcut_attempts")]
     shortcut_attempts: usize,
     trials: usize,
     #[serde(default = "default_time_limit_s")]
@@ -191,6 +195,14 @@ fn default_optimize_tolerance_mm() -> f64 {
 
 fn default_optimize_solver() -> String {
     OptimizeSettings::default().solver.name().into()
+}
+
+fn default_shortcut() -> String {
+    Shortcutting::Greedy.name().into()
+}
+
+fn default_shortcut_attempts() -> usize {
+    200
 }
 
 fn default_optimize_connect_iterations() -> usize {
@@ -268,8 +280,10 @@ pub struct PlannerConfig {
     pub optimize_tolerance: f64,
     /// RRT-Connect's joint-space step, rad.
     pub connect_step: f64,
-    /// Random shortcut attempts after RRT-Connect.
-    pub shortcut_attempts: usize,
+    /// How RRT-Connect's paths are shortened (the `rrtconnect` method, the
+    /// optimiser's restoration, the tour's transits): `shortcut`, with
+    /// `shortcut_attempts` for the random one.
+    pub shortcut: Shortcutting,
     /// Default number of trials.
     pub trials: usize,
     /// Wall-clock limit of each method in each trial (cumulative along the
@@ -367,6 +381,13 @@ impl PlannerConfig {
                 ),
             )
         })?;
+        let shortcut =
+            Shortcutting::from_name(&p.shortcut, p.shortcut_attempts).ok_or_else(|| {
+                c.error(
+                    "planner.shortcut",
+                    format!("must be \"greedy\" or \"random\", got {:?}", p.shortcut),
+                )
+            })?;
         let optimize_solver = Solver::from_name(&p.optimize_solver).ok_or_else(|| {
             c.error(
                 "planner.optimize_solver",
@@ -412,7 +433,7 @@ impl PlannerConfig {
             optimize_solver,
             optimize_tolerance,
             connect_step: p.connect_step_rad,
-            shortcut_attempts: p.shortcut_attempts,
+            shortcut,
             trials: p.trials,
             time_limit: Duration::from_secs_f64(limit),
         })

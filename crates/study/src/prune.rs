@@ -24,7 +24,7 @@ use kinoplan_geom::Vec3;
 use kinoplan_plan::arm::optimize::{MAX_WAYPOINTS, OptimizeFailure, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, Progress, RrtConnectSettings};
-use kinoplan_plan::arm::smooth::{densify, node_elimination_measured, shortcut};
+use kinoplan_plan::arm::smooth::{densify, node_elimination_measured};
 use kinoplan_plan::arm::space::{ArmSpace, Blocker, Contact};
 use kinoplan_plan::arm::trajectory::{Timing, time_path};
 use kinoplan_plan::{Budget, PlanError, PlanResult, PlanStats};
@@ -736,15 +736,7 @@ fn run_methods(
             &mut rng,
             &term,
         )
-        .and_then(|r| {
-            shortcut(
-                &sp.approach,
-                &r.path,
-                cfg.shortcut_attempts,
-                &mut rng,
-                &term,
-            )
-        });
+        .and_then(|r| cfg.shortcut.apply(&sp.approach, &r.path, &mut rng, &term));
         let spent = meter.spent();
         out.push(match res {
             Ok(path) => finish(Method::RrtConnect, path, spent),
@@ -1083,7 +1075,7 @@ fn run_optimize(
         &mut rng,
         &term,
     )
-    .and_then(|r| shortcut(&sp.clear, &r.path, cfg.shortcut_attempts, &mut rng, &term));
+    .and_then(|r| cfg.shortcut.apply(&sp.clear, &r.path, &mut rng, &term));
     let path = match planned {
         Ok(p) => p,
         Err(connect) => {

@@ -14,7 +14,6 @@
 
 use kinoplan_plan::PlanError;
 use kinoplan_plan::arm::ArmSpace;
-use kinoplan_plan::arm::smooth::shortcut;
 use kinoplan_plan::arm::trajectory::time_path;
 use kinoplan_ur5::{Joints, Robot};
 
@@ -202,15 +201,7 @@ pub fn plan_tour(
             &mut rng,
             &term,
         )
-        .and_then(|r| {
-            shortcut(
-                &transit_space,
-                &r.path,
-                cfg.shortcut_attempts,
-                &mut rng,
-                &term,
-            )
-        });
+        .and_then(|r| cfg.shortcut.apply(&transit_space, &r.path, &mut rng, &term));
         (path, meter.spent().configurations)
     };
     let mut configurations = 0;

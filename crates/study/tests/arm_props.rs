@@ -9,7 +9,8 @@ use common::World;
 use kinoplan_plan::arm::optimize::optimize;
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::smooth::{
-    MeasuredPath, densify, node_elimination, node_elimination_measured, shortcut,
+    GREEDY_PASSES, MeasuredPath, densify, greedy_shortcut, node_elimination,
+    node_elimination_measured, shortcut,
 };
 use kinoplan_plan::arm::space::Contact;
 use kinoplan_plan::arm::trajectory::{state_at, time_path};
@@ -352,7 +353,7 @@ fn motion_validator_is_sound_for_self_collision() {
     );
 }
 
-/// Node elimination and shortcutting never lengthen a path and never make
+/// Node elimination and both shortcutters never lengthen a path and never make
 /// it collide; their output starts and ends where the input does.
 #[test]
 fn simplifiers_never_lengthen_or_collide() {
@@ -377,7 +378,8 @@ fn simplifiers_never_lengthen_or_collide() {
             let smoothed = node_elimination(&space, &path, &term).unwrap();
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
             let short = shortcut(&space, &path, 100, &mut rng, &term).unwrap();
-            for p in [&smoothed, &short] {
+            let greedy = greedy_shortcut(&space, &path, &term).unwrap();
+            for p in [&smoothed, &short, &greedy] {
                 prop_assert_eq!(p.first(), path.first());
                 prop_assert_eq!(p.last(), path.last());
                 prop_assert!(
@@ -464,6 +466,59 @@ fn shortcut_agrees_with_the_plain_rule() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let short = shortcut(&space, &path, 200, &mut rng, &Termination::none()).unwrap();
             prop_assert_eq!(short, plain_shortcut(&space, &path, 200, seed));
+            Ok(true)
+        },
+    );
+    assert!(planned >= 6, "only {planned} of {cases} planned");
+}
+
+/// Greedy shortcutting written plainly (each span's length summed afresh,
+/// no early rejection): [`GREEDY_PASSES`] passes, each over the path
+/// densified to 0.1 rad, joining each waypoint i to the first of last,
+/// i + (last − i)/2, … that is shorter and valid; then the paper's node
+/// elimination. The reference [`greedy_shortcut`] must agree with.
+fn plain_greedy(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
+    let mut p = path.to_vec();
+    for _ in 0..GREEDY_PASSES {
+        p = densify(&p, 0.1);
+        let mut i = 0;
+        while i + 2 < p.len() {
+            let mut j = p.len() - 1;
+            while j >= i + 2 {
+                let before: f64 = p[i..=j]
+                    .windows(2)
+                    .map(|w| space.tcp_edge_length(&w[0], &w[1]))
+                    .sum();
+                if space.tcp_edge_length(&p[i], &p[j]) < before && space.edge_is_valid(&p[i], &p[j])
+                {
+                    p.drain(i + 1..j);
+                    break;
+                }
+                j = i + (j - i) / 2;
+            }
+            i += 1;
+        }
+    }
+    paper_node_elimination(space, &p)
+}
+
+/// Greedy shortcutting, with its cached measures and early rejections,
+/// shortens exactly as the plain version does.
+#[test]
+fn greedy_shortcut_agrees_with_the_plain_rule() {
+    let w = World::new();
+    let cases = 8;
+    let planned = check_counting(
+        file!(),
+        cases,
+        (0u64..10_000, prop::sample::select(vec![3u32, 6, 8])),
+        |(seed, id)| {
+            let space = w.space(id);
+            let Some(path) = w.connect(&space, id, seed) else {
+                return Ok(false);
+            };
+            let short = greedy_shortcut(&space, &path, &Termination::none()).unwrap();
+            prop_assert_eq!(short, plain_greedy(&space, &path));
             Ok(true)
         },
     );

@@ -78,15 +78,16 @@ fn sqp_is_as_short_as_cobyla_where_both_optimise_the_smoothed_path() {
 /// The restoration (RRT-Connect in the 60 mm space, then shortcuts) ends in
 /// a few long motions whose joint steps break the optimiser's
 /// `max_joint_step`, so the optimiser starts infeasible and shortens it by
-/// less than a third (9.34 → 6.60 m over branches 8 and 11, seeds 1–4). The
+/// about a third (9.56 → 6.24 m over branches 8 and 11, seeds 1–4, with the
+/// scene's greedy shortcutting; 9.34 → 6.60 m with random shortcuts). The
 /// study hands it the same motions through more waypoints (`densify`), a
-/// start that meets every constraint: by more than half (→ 4.32 m).
+/// start that meets every constraint: by more than half (→ 4.49 m; 4.32 m).
 #[test]
 fn the_restoration_path_is_shortened_once_densified() {
     use kinoplan_plan::Termination;
     use kinoplan_plan::arm::optimize::optimize;
     use kinoplan_plan::arm::rrtconnect;
-    use kinoplan_plan::arm::smooth::{densify, shortcut};
+    use kinoplan_plan::arm::smooth::densify;
     use kinoplan_study::cut::Approach;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
@@ -108,7 +109,7 @@ fn the_restoration_path_is_shortened_once_densified() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let r = rrtconnect::solve(&space, &w.home, &goals, &cfg.rrt_connect(), &mut rng, &term)
                 .expect("RRT-Connect at 60 mm");
-            let path = shortcut(&space, &r.path, cfg.shortcut_attempts, &mut rng, &term).unwrap();
+            let path = cfg.shortcut.apply(&space, &r.path, &mut rng, &term).unwrap();
             let length = space.tcp_length(&path);
             let optimised = |start: &[kinoplan_ur5::Joints]| {
                 optimize(&space, start, &settings, &term)

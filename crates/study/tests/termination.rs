@@ -11,7 +11,7 @@ use kinoplan_plan::arm::configurations_evaluated;
 use kinoplan_plan::arm::optimize::{OptimizeFailure, OptimizeSettings, optimize};
 use kinoplan_plan::arm::rrt;
 use kinoplan_plan::arm::rrtconnect::{self, RrtConnectSettings};
-use kinoplan_plan::arm::smooth::{densify, node_elimination, shortcut};
+use kinoplan_plan::arm::smooth::{densify, greedy_shortcut, node_elimination, shortcut};
 use kinoplan_plan::{Budget, PlanError, Termination};
 use kinoplan_ur5::Joints;
 use rand::SeedableRng;
@@ -109,6 +109,10 @@ fn simplifiers_stop_at_the_time_limit() {
         shortcut(&space, &long, 10, &mut rng, term)
     });
     assert_time_limit("shortcut of a long path", &r.unwrap_err());
+    let r = timed("greedy shortcut of a long path", |term| {
+        greedy_shortcut(&space, &long, term)
+    });
+    assert_time_limit("greedy shortcut of a long path", &r.unwrap_err());
     // A billion random shortcut attempts.
     let path = w.connect(&space, 8, 1).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2);
@@ -203,6 +207,7 @@ fn an_expired_termination_stops_everything_at_once() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     assert_time_limit_zero(node_elimination(&space, &path, &term).unwrap_err());
     assert_time_limit_zero(shortcut(&space, &path, 10, &mut rng, &term).unwrap_err());
+    assert_time_limit_zero(greedy_shortcut(&space, &path, &term).unwrap_err());
     let goals = w.goals(8);
     assert_time_limit_zero(
         rrtconnect::solve(

@@ -9,12 +9,15 @@
 //!   collision-free by [`ArmSpace::edge_is_valid`].
 //! * [`shortcut`]: OMPL-style random shortcutting (seeded): join two random
 //!   waypoints when that motion is valid and shortens the TCP path.
+//! * [`greedy_shortcut`]: the same test, deterministic: each waypoint in turn
+//!   joined to the farthest of a few candidates ahead of it, in two passes.
+//!   [`Shortcutting`] chooses between the two.
 //!
-//! Both measure a path once ([`MeasuredPath`]: each waypoint's TCP position
+//! Each measures a path once ([`MeasuredPath`]: each waypoint's TCP position
 //! and each motion's TCP length) and keep the measures in step with it; the
 //! paper's RRT hands its measured path to [`node_elimination_measured`].
 //!
-//! Neither lengthens the path's TCP curve. Both honour the caller's
+//! None lengthens the path's TCP curve. Each honours the caller's
 //! [`Termination`]: when it expires they stop and report the time limit (the
 //! study counts an unfinished simplification as a failure of its method).
 
@@ -180,9 +183,134 @@ pub fn node_elimination_measured(
     Ok(out)
 }
 
+/// The joint step, rad, the shortcutters first densify a path to (the new
+/// waypoints lie on its valid motions, so the path is unchanged): the
+/// points a shortcut may start or end at.
+pub const SHORTCUT_STEP: f64 = 0.1;
+
+/// Join waypoints `i` and `j` (> i + 1) of `m` by their direct motion when it
+/// is shorter in TCP length than the span it replaces and valid (asked in
+/// that order, after [`rejected_early`]); whether it did. The test of both
+/// shortcutters.
+fn join_if_shorter(space: &ArmSpace, m: &mut MeasuredPath, i: usize, j: usize) -> bool {
+    let before: f64 = m.lengths[i..j].iter().sum();
+    let (a, b, pa, pb) = (m.path[i], m.path[j], m.tcp[i], m.tcp[j]);
+    if rejected_early(space, &a, pa, &b, pb, before) {
+        return false;
+    }
+    let direct = space.tcp_edge_length_placed(&a, pa, &b, pb);
+    if direct < before && space.edge_is_valid(&a, &b) {
+        m.path.drain(i + 1..j);
+        m.tcp.drain(i + 1..j);
+        m.lengths.splice(i..j, [direct]);
+        return true;
+    }
+    false
+}
+
+/// How a path found by a search is shortened ([`Shortcutting::apply`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shortcutting {
+    /// [`greedy_shortcut`]: deterministic (the default).
+    Greedy,
+    /// [`shortcut`] with this many random attempts (OMPL's
+    /// `shortcutPath`).
+    Random(usize),
+}
+
+impl Shortcutting {
+    /// The name used in files: `greedy` or `random`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shortcutting::Greedy => "greedy",
+            Shortcutting::Random(_) => "random",
+        }
+    }
+
+    /// The way named `name` ([`Shortcutting::name`]), the random one with
+    /// `attempts`.
+    pub fn from_name(name: &str, attempts: usize) -> Option<Self> {
+        match name {
+            "greedy" => Some(Shortcutting::Greedy),
+            "random" => Some(Shortcutting::Random(attempts)),
+            _ => None,
+        }
+    }
+
+    /// Shorten `path` this way (`rng` is drawn from by [`shortcut`] only).
+    pub fn apply<R: Rng + ?Sized>(
+        self,
+        space: &ArmSpace,
+        path: &[Joints],
+        rng: &mut R,
+        term: &Termination,
+    ) -> Result<Vec<Joints>, PlanError> {
+        match self {
+            Shortcutting::Greedy => greedy_shortcut(space, path, term),
+            Shortcutting::Random(attempts) => shortcut(space, path, attempts, rng, term),
+        }
+    }
+}
+
+/// Passes of [`greedy_shortcut`]. A second pass over the path densified
+/// again cuts the corners the first leaves at its waypoints (over 50 trials
+/// of every branch, seeds 100 and 1000: rrtconnect's mean paths 2–6 %
+/// shorter than random shortcutting's on the branches beyond a shoulder or
+/// wrist flip, 0.5–3 % longer on 1 and 3, with 0–35 % fewer configurations
+/// checked); a third shortened them by 0–2 % more for 5–20 % more
+/// configurations.
+pub const GREEDY_PASSES: usize = 2;
+
+/// Greedy shortcutting, deterministic: the path is densified to
+/// [`SHORTCUT_STEP`]; then, from the first waypoint on, each waypoint i is
+/// joined to the first of the candidates last, i + (last − i)/2,
+/// i + (last − i)/4, … (integer halving, down to i + 2) whose direct motion
+/// is shorter in TCP length than the span it replaces and valid (the test of
+/// [`shortcut`]), and the pass moves on to the next waypoint. The result is
+/// densified again and passed over [`GREEDY_PASSES`] times in all; redundant
+/// waypoints left on straight runs are then removed by node elimination.
+/// Proving a motion is most of a shortcutter's cost: each accepted shortcut
+/// here spans as much of the path as the candidates allow, so fewer are
+/// proved than by random attempts, most of which are superseded.
+pub fn greedy_shortcut(
+    space: &ArmSpace,
+    path: &[Joints],
+    term: &Termination,
+) -> Result<Vec<Joints>, PlanError> {
+    let mut tried = 0;
+    let mut m: Option<MeasuredPath> = None;
+    for _ in 0..GREEDY_PASSES {
+        let dense = densify(m.as_ref().map_or(path, |m| m.path()), SHORTCUT_STEP);
+        let n = dense.len();
+        let Some(mut pass) = MeasuredPath::new_within(space, dense, term) else {
+            return Err(interrupted(term, tried, n));
+        };
+        let mut i = 0;
+        while i + 2 < pass.path.len() {
+            let mut j = pass.path.len() - 1;
+            while j >= i + 2 {
+                if term.expired() {
+                    return Err(interrupted(term, tried, pass.path.len()));
+                }
+                tried += 1;
+                if join_if_shorter(space, &mut pass, i, j) {
+                    break;
+                }
+                j = i + (j - i) / 2;
+            }
+            i += 1;
+        }
+        m = Some(pass);
+    }
+    match m {
+        Some(m) => node_elimination_measured(space, &m, term),
+        None => Ok(path.to_vec()),
+    }
+}
+
 /// Random shortcutting (OMPL's `shortcutPath` idea): the path is first
-/// densified so that no motion changes a joint by more than `0.1` rad (the new
-/// waypoints lie on the valid motions, so the path is unchanged), then
+/// densified to [`SHORTCUT_STEP`] (the new waypoints lie on the valid
+/// motions, so the path is unchanged), then
 /// `attempts` tries join two random waypoints i < j − 1 when that is valid and
 /// shortens the TCP path; redundant waypoints left on straight runs are then
 /// removed by [`node_elimination`].
@@ -197,7 +325,7 @@ pub fn shortcut<R: Rng + ?Sized>(
     // once (adaptive FK is the costly part) and kept in step with the path:
     // a span's length is then a sum of cached values, the same numbers in
     // the same order as measuring it.
-    let dense = densify(path, 0.1);
+    let dense = densify(path, SHORTCUT_STEP);
     let n = dense.len();
     let Some(mut m) = MeasuredPath::new_within(space, dense, term) else {
         return Err(interrupted(term, 0, n));
@@ -217,19 +345,7 @@ pub fn shortcut<R: Rng + ?Sized>(
         }
         let i = rng.random_range(0..len - 2);
         let j = rng.random_range(i + 2..len);
-        if !tried.insert((i, j)) {
-            continue;
-        }
-        let before: f64 = m.lengths[i..j].iter().sum();
-        let (a, b, pa, pb) = (m.path[i], m.path[j], m.tcp[i], m.tcp[j]);
-        if rejected_early(space, &a, pa, &b, pb, before) {
-            continue;
-        }
-        let direct = space.tcp_edge_length_placed(&a, pa, &b, pb);
-        if direct < before && space.edge_is_valid(&a, &b) {
-            m.path.drain(i + 1..j);
-            m.tcp.drain(i + 1..j);
-            m.lengths.splice(i..j, [direct]);
+        if tried.insert((i, j)) && join_if_shorter(space, &mut m, i, j) {
             tried.clear();
         }
     }
