@@ -109,7 +109,10 @@ fn the_restoration_path_is_shortened_once_densified() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let r = rrtconnect::solve(&space, &w.home, &goals, &cfg.rrt_connect(), &mut rng, &term)
                 .expect("RRT-Connect at 60 mm");
-            let path = cfg.shortcut.apply(&space, &r.path, &mut rng, &term).unwrap();
+            let path = cfg
+                .shortcut
+                .apply(&space, &r.path, &mut rng, &term)
+                .unwrap();
             let length = space.tcp_length(&path);
             let optimised = |start: &[kinoplan_ur5::Joints]| {
                 optimize(&space, start, &settings, &term)
