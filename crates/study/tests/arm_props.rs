@@ -436,40 +436,24 @@ fn plain_shortcut(space: &ArmSpace, path: &[Joints], attempts: usize, seed: u64)
         }
         let i = rng.random_range(0..p.len() - 2);
         let j = rng.random_range(i + 2..p.len());
-        let before: f64 = p[i..=j]
-            .windows(2)
-            .map(|w| space.tcp_edge_length(&w[0], &w[1]))
-            .sum();
-        let direct = space.tcp_edge_length(&p[i], &p[j]);
-        if direct < before && space.edge_is_valid(&p[i], &p[j]) {
-            p.drain(i + 1..j);
-        }
+        plain_join(space, &mut p, i, j);
     }
     paper_node_elimination(space, &p)
 }
 
-/// Shortcutting, with its cached measures, skipped repeats and early
-/// rejections, shortens exactly as the plain version does.
-#[test]
-fn shortcut_agrees_with_the_plain_rule() {
-    let w = World::new();
-    let cases = 8;
-    let planned = check_counting(
-        file!(),
-        cases,
-        (0u64..10_000, prop::sample::select(vec![3u32, 6, 8])),
-        |(seed, id)| {
-            let space = w.space(id);
-            let Some(path) = w.connect(&space, id, seed) else {
-                return Ok(false);
-            };
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let short = shortcut(&space, &path, 200, &mut rng, &Termination::none()).unwrap();
-            prop_assert_eq!(short, plain_shortcut(&space, &path, 200, seed));
-            Ok(true)
-        },
-    );
-    assert!(planned >= 6, "only {planned} of {cases} planned");
+/// The shortcutters' test written plainly: waypoints `i` and `j` of `p`
+/// joined directly when that motion is shorter in TCP length than the span
+/// (each length measured afresh) and valid; whether they were.
+fn plain_join(space: &ArmSpace, p: &mut Vec<Joints>, i: usize, j: usize) -> bool {
+    let before: f64 = p[i..=j]
+        .windows(2)
+        .map(|w| space.tcp_edge_length(&w[0], &w[1]))
+        .sum();
+    let joined = space.tcp_edge_length(&p[i], &p[j]) < before && space.edge_is_valid(&p[i], &p[j]);
+    if joined {
+        p.drain(i + 1..j);
+    }
+    joined
 }
 
 /// Greedy shortcutting written plainly (each span's length summed afresh,
@@ -485,13 +469,7 @@ fn plain_greedy(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
         while i + 2 < p.len() {
             let mut j = p.len() - 1;
             while j >= i + 2 {
-                let before: f64 = p[i..=j]
-                    .windows(2)
-                    .map(|w| space.tcp_edge_length(&w[0], &w[1]))
-                    .sum();
-                if space.tcp_edge_length(&p[i], &p[j]) < before && space.edge_is_valid(&p[i], &p[j])
-                {
-                    p.drain(i + 1..j);
+                if plain_join(space, &mut p, i, j) {
                     break;
                 }
                 j = i + (j - i) / 2;
@@ -502,10 +480,10 @@ fn plain_greedy(space: &ArmSpace, path: &[Joints]) -> Vec<Joints> {
     paper_node_elimination(space, &p)
 }
 
-/// Greedy shortcutting, with its cached measures and early rejections,
-/// shortens exactly as the plain version does.
+/// Both shortcutters, with their cached measures, skipped repeats and
+/// early rejections, shorten exactly as their plain versions do.
 #[test]
-fn greedy_shortcut_agrees_with_the_plain_rule() {
+fn shortcutters_agree_with_their_plain_rules() {
     let w = World::new();
     let cases = 8;
     let planned = check_counting(
@@ -517,8 +495,12 @@ fn greedy_shortcut_agrees_with_the_plain_rule() {
             let Some(path) = w.connect(&space, id, seed) else {
                 return Ok(false);
             };
-            let short = greedy_shortcut(&space, &path, &Termination::none()).unwrap();
-            prop_assert_eq!(short, plain_greedy(&space, &path));
+            let none = Termination::none();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let short = shortcut(&space, &path, 200, &mut rng, &none).unwrap();
+            prop_assert_eq!(short, plain_shortcut(&space, &path, 200, seed));
+            let greedy = greedy_shortcut(&space, &path, &none).unwrap();
+            prop_assert_eq!(greedy, plain_greedy(&space, &path));
             Ok(true)
         },
     );
