@@ -253,12 +253,13 @@ impl Shortcutting {
 }
 
 /// Passes of [`greedy_shortcut`]. A second pass over the path densified
-/// again cuts the corners the first leaves at its waypoints (over 50 trials
-/// of every branch, seeds 100 and 1000: rrtconnect's mean paths 2–6 %
-/// shorter than random shortcutting's on the branches beyond a shoulder or
-/// wrist flip, 0.5–3 % longer on 1 and 3, with 0–35 % fewer configurations
-/// checked); a third shortened them by 0–2 % more for 5–20 % more
-/// configurations.
+/// again cuts the corners the first leaves at its waypoints. Measured over
+/// 50 trials of every branch from seeds 100 and 1000: with two passes,
+/// rrtconnect's mean paths on branches 5, 6, 7, 8, 9 and 11 are from 0.2 %
+/// longer to 6 % shorter than with random shortcutting, on 1 and 3 0.5–3 %
+/// longer, for 0–35 % fewer configurations checked (1–5 % more on 5); a
+/// third pass shortened them by up to 3 % more (0.2 % longer on 3) for
+/// 6–31 % more configurations.
 pub const GREEDY_PASSES: usize = 2;
 
 /// Greedy shortcutting, deterministic: the path is densified to
