@@ -109,8 +109,14 @@ fn simplifiers_stop_at_the_time_limit() {
         shortcut(&space, &long, 10, &mut rng, term)
     });
     assert_time_limit("shortcut of a long path", &r.unwrap_err());
+    // Greedy shortcutting measures every waypoint too, then joins them in a
+    // few long motions: on `long` it finishes in about the limit (252 ms
+    // here, release build; in a first version of this test it finished
+    // inside it on CI), so it is given a path ten times as dense, whose
+    // measuring alone takes ten times the limit (2.58 s, release build).
+    let longer = densify(&w.connect(&space, 8, 1).unwrap(), 1e-6);
     let r = timed("greedy shortcut of a long path", |term| {
-        greedy_shortcut(&space, &long, term)
+        greedy_shortcut(&space, &longer, term)
     });
     assert_time_limit("greedy shortcut of a long path", &r.unwrap_err());
     // A billion random shortcut attempts.
