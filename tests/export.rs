@@ -164,7 +164,7 @@ fn urscript_has_one_movej_per_motion_and_the_documents_timing() {
     let sum: f64 = times.iter().sum::<f64>() + sleeps.iter().sum::<f64>();
     let total = m["move_time_s"].as_f64().unwrap();
     assert!((sum - total).abs() < 1e-4, "{sum} vs {total}");
-    // Each target is the document's configuration (to the 6 decimals written).
+    // Each target is the document's configuration, exactly.
     let targets: Vec<&[f64; 6]> = t
         .points
         .windows(2)
@@ -177,7 +177,7 @@ fn urscript_has_one_movej_per_motion_and_the_documents_timing() {
             .split(',')
             .map(|x| x.trim().parse().unwrap())
             .collect();
-        assert!(got.iter().zip(q).all(|(a, b)| (a - b).abs() <= 5e-7), "{l}");
+        assert_eq!(&got[..], &q[..], "{l}");
     }
 }
 
@@ -325,7 +325,7 @@ fn the_ros_trajectory_reads_back() {
         "time_from_start increases"
     );
     for ((p, vel, s), (q, ts)) in points.iter().zip(t.points.iter().zip(&t.times)) {
-        assert!(p.iter().zip(q).all(|(a, b)| (a - b).abs() <= 5e-7));
+        assert_eq!(p, q, "the positions written are the document's, exactly");
         assert!(vel.iter().all(|x| *x == 0.0));
         assert!((s - ts).abs() < 1e-9);
     }
@@ -337,7 +337,7 @@ fn the_ros_trajectory_reads_back() {
     // And by PyYAML, where the Python has it.
     let python = std::env::var("KINOPLAN_PYTHON").unwrap_or_else(|_| "python3".into());
     let check = format!(
-        "import sys, yaml\nd = yaml.safe_load(open(sys.argv[1]))\nassert d['joint_names'] == {:?}\nts = [p['time_from_start']['sec'] + p['time_from_start']['nanosec'] * 1e-9 for p in d['points']]\nassert all(b > a for a, b in zip(ts, ts[1:]))\nassert abs(ts[-1] - {total}) < 1e-6\nassert all(len(p['positions']) == 6 for p in d['points'])\nprint(len(d['points']))",
+        "import sys, yaml\nd = yaml.safe_load(open(sys.argv[1]))\nassert d['joint_names'] == {:?}\nts = [p['time_from_start']['sec'] + p['time_from_start']['nanosec'] * 1e-9 for p in d['points']]\nassert all(b > a for a, b in zip(ts, ts[1:]))\nassert abs(ts[-1] - {total}) < 1e-6\nassert all(len(p['positions']) == 6 for p in d['points'])\nassert all(isinstance(x, float) for p in d['points'] for x in p['positions'] + p['velocities'])\nprint(len(d['points']))",
         JOINT_NAMES
     );
     let has_yaml = Command::new(&python)

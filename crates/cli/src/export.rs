@@ -15,6 +15,9 @@
 //!   (`joint_names`, and per point `positions`, `velocities`,
 //!   `time_from_start` as `sec`/`nanosec`).
 //! * `json`: the document's own `trajectory`.
+//!
+//! The URScript and YAML positions are written exactly (see `list`), so what
+//! a controller receives is what `planarm export` re-checked.
 
 use std::fmt::Write as _;
 
@@ -50,9 +53,16 @@ impl Format {
     }
 }
 
+/// `q` as a comma-separated list, each number as the shortest decimal that
+/// reads back as the same `f64` (never an exponent, always a decimal point,
+/// which URScript and YAML both read as a float): the configurations
+/// written are exactly the ones the re-check proved.
 fn list(q: &[f64; 6]) -> String {
     q.iter()
-        .map(|v| format!("{v:.6}"))
+        .map(|v| {
+            let s = format!("{v}");
+            if s.contains('.') { s } else { s + ".0" }
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }
