@@ -117,18 +117,6 @@ impl Scene<'_> {
                 .ok_or_else(|| anyhow!("{key}: missing (not a list)"))
         };
         let (cuts, legs) = (list("cuts")?, list("legs")?);
-        let stops = cuts
-            .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                index(c, "cut_index")
-                    .ok()
-                    .filter(|&i| i < path.len())
-                    .ok_or_else(|| {
-                        anyhow!("cuts[{k}].cut_index: not a configuration of joint_path")
-                    })
-            })
-            .collect::<Result<Vec<_>>>()?;
         if legs.len() != cuts.len() + 1 {
             bail!(
                 "legs: {} for {} cuts (one to each cut and one home)",
@@ -137,6 +125,9 @@ impl Scene<'_> {
             );
         }
         let mut start = 0;
+        // The cuts' configurations, where the arm must stop (each checked
+        // to lie on the path as its leg is).
+        let mut stops = Vec::with_capacity(cuts.len());
         for (k, leg) in legs.iter().enumerate() {
             if index(leg, "start_index")? != start {
                 bail!("legs[{k}].start_index: not where the path was (configuration {start})");
@@ -171,6 +162,7 @@ impl Scene<'_> {
                 None,
             )
             .map_err(|e| anyhow!("legs[{k}] and the cut of branch {id}: {e}"))?;
+            stops.push(cut);
             start = 2 * cut - pre;
         }
         bail!("legs: none (a tour has one to each cut and one home)")
