@@ -279,34 +279,44 @@ pub fn greedy_shortcut(
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
     let mut tried = 0;
-    let mut m: Option<MeasuredPath> = None;
-    for _ in 0..GREEDY_PASSES {
-        let dense = densify(m.as_ref().map_or(path, |m| m.path()), SHORTCUT_STEP);
+    let measured = |path: &[Joints], tried: usize| {
+        let dense = densify(path, SHORTCUT_STEP);
         let n = dense.len();
-        let Some(mut pass) = MeasuredPath::new_within(space, dense, term) else {
-            return Err(interrupted(term, tried, n));
-        };
-        let mut i = 0;
-        while i + 2 < pass.path.len() {
-            let mut j = pass.path.len() - 1;
-            while j >= i + 2 {
-                if term.expired() {
-                    return Err(interrupted(term, tried, pass.path.len()));
-                }
-                tried += 1;
-                if join_if_shorter(space, &mut pass, i, j) {
-                    break;
-                }
-                j = i + (j - i) / 2;
+        MeasuredPath::new_within(space, dense, term).ok_or_else(|| interrupted(term, tried, n))
+    };
+    let mut m = measured(path, tried)?;
+    greedy_pass(space, &mut m, term, &mut tried)?;
+    for _ in 1..GREEDY_PASSES {
+        m = measured(m.path(), tried)?;
+        greedy_pass(space, &mut m, term, &mut tried)?;
+    }
+    node_elimination_measured(space, &m, term)
+}
+
+/// One pass of [`greedy_shortcut`] over `m`, counting the candidates it
+/// tries in `tried`.
+fn greedy_pass(
+    space: &ArmSpace,
+    m: &mut MeasuredPath,
+    term: &Termination,
+    tried: &mut usize,
+) -> Result<(), PlanError> {
+    let mut i = 0;
+    while i + 2 < m.path.len() {
+        let mut j = m.path.len() - 1;
+        while j >= i + 2 {
+            if term.expired() {
+                return Err(interrupted(term, *tried, m.path.len()));
             }
-            i += 1;
+            *tried += 1;
+            if join_if_shorter(space, m, i, j) {
+                break;
+            }
+            j = i + (j - i) / 2;
         }
-        m = Some(pass);
+        i += 1;
     }
-    match m {
-        Some(m) => node_elimination_measured(space, &m, term),
-        None => Ok(path.to_vec()),
-    }
+    Ok(())
 }
 
 /// Random shortcutting (OMPL's `shortcutPath` idea): the path is first
