@@ -792,6 +792,60 @@ fn certificate_terms_reproduce_the_certificate() {
     );
 }
 
+/// `ArmSpace::valid_certificate`, which stops measuring once a slack is
+/// negative, is the certificate itself where that is valid and `None`
+/// exactly where it is not, for configurations near the pre-cut poses (and,
+/// further out, beyond them) with and without the 60 mm clearance, at caps
+/// from 1 cm to none: configurations invalid by an obstacle, invalid by a
+/// self-collision pair only, and valid all occur.
+#[test]
+fn valid_certificates_are_the_certificates_of_valid_configurations() {
+    let w = World::new();
+    let ids = [2u32, 3, 6, 7, 8];
+    let pre_cuts: Vec<Joints> = ids
+        .iter()
+        .map(|&id| w.pose(id).approaches[0].pre_cut())
+        .collect();
+    let caps = [0.01, 0.05, 0.2, f64::INFINITY];
+    // Valid; invalid by an obstacle; invalid by a pair only.
+    let kinds = Cell::new([0u32; 3]);
+    check_counting(
+        file!(),
+        512,
+        (
+            0..ids.len(),
+            prop::array::uniform6(-1.0..1.0f64),
+            0..caps.len(),
+            any::<bool>(),
+        ),
+        |(i, d, c, clear)| {
+            let space = if clear {
+                w.clear_space(ids[i])
+            } else {
+                w.space(ids[i])
+            };
+            let q: Joints = std::array::from_fn(|j| pre_cuts[i][j] + d[j]);
+            let full = space.certificate(&q, caps[c]);
+            let valid = full.slack >= 0.0;
+            prop_assert_eq!(space.valid_certificate(&q, caps[c]), valid.then_some(full));
+            let kind = if valid {
+                0
+            } else if full.obstacles < 0.0 {
+                1
+            } else {
+                2
+            };
+            tally(&kinds, kind);
+            Ok(true)
+        },
+    );
+    let k = kinds.get();
+    assert!(
+        k.iter().all(|&n| n >= 5),
+        "valid, obstacle, pair {k:?}: some kind hardly occurred"
+    );
+}
+
 /// The terms' gradients from their nearest points
 /// (`ArmSpace::term_slack_gradient`, which the optimiser's linearisations
 /// use) equal central differences of the term's slack, for configurations

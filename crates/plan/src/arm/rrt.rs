@@ -215,8 +215,10 @@ pub fn solve_within<R: Rng + ?Sized>(
             continue;
         };
         let bound = robot.motion_bound(&parent_q, &q);
-        let c = space.certificate(&q, bound);
-        if c.slack < 0.0 || !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c) {
+        let Some(c) = space.valid_certificate(&q, bound) else {
+            continue;
+        };
+        if !space.edge_is_valid_from(&parent_q, &q, &nodes[near].cert, &c) {
             continue;
         }
         let i = nodes.len();

@@ -92,8 +92,10 @@ fn extend(space: &ArmSpace, t: &mut Tree, target: &Joints, step: f64) -> Step {
         (lerp(&from, target, step / d), false)
     };
     let bound = space.robot.motion_bound(&from, &q);
-    let c = space.certificate(&q, bound);
-    if c.slack < 0.0 || !space.edge_is_valid_from(&from, &q, &t.cert[near], &c) {
+    let Some(c) = space.valid_certificate(&q, bound) else {
+        return Step::Trapped;
+    };
+    if !space.edge_is_valid_from(&from, &q, &t.cert[near], &c) {
         return Step::Trapped;
     }
     let i = t.add(q, c, Some(near));

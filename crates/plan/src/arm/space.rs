@@ -503,22 +503,53 @@ impl<'a> ArmSpace<'a> {
     /// The certificate at `q` capped at `cap`, with the arm's reach there.
     /// Its `slack` is [`Self::certificate_value`]'s.
     pub fn certificate(&self, q: &Joints, cap: f64) -> Certificate {
+        self.certificate_unless(q, cap, false)
+            .expect("a certificate is always completed when not asked to stop")
+    }
+
+    /// [`Self::certificate`] when `q` is valid by it (its slack is at least
+    /// zero), otherwise `None`, found with less work: the self-collision
+    /// pairs are not measured once the obstacles' part of the slack is
+    /// negative, and the reach and joint axes not once the slack is. The
+    /// planners ask this of the configurations they would drop when
+    /// invalid (a new node, a motion's ends, a bisection midpoint), most of
+    /// which are invalid where a search is hemmed in; the same
+    /// certificate, bit for bit, when there is one.
+    pub fn valid_certificate(&self, q: &Joints, cap: f64) -> Option<Certificate> {
+        self.certificate_unless(q, cap, true)
+    }
+
+    /// The certificate at `q` capped at `cap`; `None` as soon as its slack is
+    /// known to be negative, when `stop_if_invalid`.
+    fn certificate_unless(
+        &self,
+        q: &Joints,
+        cap: f64,
+        stop_if_invalid: bool,
+    ) -> Option<Certificate> {
         let frames = self.robot.dh.frames(q);
         with_geometry(self.robot, &frames, |g| {
             let env = self.obstacle_slack(g, cap).0.min(cap);
+            if stop_if_invalid && env < 0.0 {
+                return None;
+            }
             let upper = 2.0 * (cap + self.margin);
             let by_frame = self.robot.collision.self_clearance_by_frame_below(g, upper);
             // The overall nearest pair, as `slack_of` measures it (below its
             // bound every distance is exact in both, above it both give it).
             let nearest = by_frame.iter().fold(upper, |m, &d| m.min(d));
             let own = nearest.min(2.0 * (env + self.margin)) / 2.0 - self.margin;
-            Certificate {
-                slack: env.min(own),
+            let slack = env.min(own);
+            if stop_if_invalid && slack < 0.0 {
+                return None;
+            }
+            Some(Certificate {
+                slack,
                 obstacles: env,
                 pairs: by_frame.map(|d| (d / 2.0 - self.margin).min(cap)),
                 reach: self.robot.reach_at(&frames, g),
                 axes: self.robot.axes_at(&frames),
-            }
+            })
         })
     }
 
@@ -666,8 +697,12 @@ impl<'a> ArmSpace<'a> {
     /// Both ends must be valid.
     pub fn edge_is_valid(&self, a: &Joints, b: &Joints) -> bool {
         let m = self.robot.motion_bound(a, b);
-        let ca = self.certificate(a, m);
-        let cb = self.certificate(b, m);
+        let Some(ca) = self.valid_certificate(a, m) else {
+            return false;
+        };
+        let Some(cb) = self.valid_certificate(b, m) else {
+            return false;
+        };
         self.edge_is_valid_from(a, b, &ca, &cb)
     }
 
@@ -679,8 +714,8 @@ impl<'a> ArmSpace<'a> {
     /// same proof; `cf` capped lower than that method's cap may need more
     /// bisection, and so could only meet [`MAX_EDGE_DEPTH`] sooner).
     pub fn certify_step(&self, from: &Joints, cf: &Certificate, q: &Joints) -> Option<Certificate> {
-        let c = self.certificate(q, self.robot.motion_bound(from, q));
-        (c.slack >= 0.0 && self.edge_is_valid_from(from, q, cf, &c)).then_some(c)
+        let c = self.valid_certificate(q, self.robot.motion_bound(from, q))?;
+        self.edge_is_valid_from(from, q, cf, &c).then_some(c)
     }
 
     /// [`Self::edge_is_valid`] with what is known at the ends (certificates no
@@ -743,10 +778,9 @@ impl<'a> ArmSpace<'a> {
                     return false;
                 }
                 let mid = lerp(p, q, 0.5);
-                let cm = self.certificate(&mid, m);
-                if cm.slack < 0.0 {
+                let Some(cm) = self.valid_certificate(&mid, m) else {
                     return false;
-                }
+                };
                 let im = buf.add(mid, cm);
                 buf.push(ip, im, depth + 1);
                 buf.push(im, iq, depth + 1);
