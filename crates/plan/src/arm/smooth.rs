@@ -167,7 +167,12 @@ pub fn node_elimination_measured(
         let (from, pn, pb) = (path[n], tcp[n], tcp[k + 1]);
         let direct = (!rejected_early(space, &from, pn, &b, pb, via))
             .then(|| space.tcp_edge_length_placed(&from, pn, &b, pb))
-            .filter(|&d| d < via && space.edge_is_valid(&from, &b));
+            .filter(|&d| {
+                // The path runs n → k → k + 1 here, on proved motions.
+                d < via
+                    && (on_the_motion(&from, std::slice::from_ref(&a), &b)
+                        || space.edge_is_valid(&from, &b))
+            });
         match direct {
             // Drop n+1: the next triple is n, n+2, n+3.
             Some(d) => to_next = d,
@@ -188,10 +193,52 @@ pub fn node_elimination_measured(
 /// points a shortcut may start or end at.
 pub const SHORTCUT_STEP: f64 = 0.1;
 
+/// How far, rad in any joint, a waypoint may lie from the straight motion
+/// between two others for [`on_the_motion`] to hold.
+///
+/// The waypoints a shortcutter sees on one straight run lie within about
+/// 1e-15 rad of it (RRT-Connect's connect steps towards one target and the
+/// densified points between, each computed in floating point); over
+/// branches 6 and 7 the next-nearest waypoints of the spans it tries lie
+/// 0.03 rad or more off the direct motion.
+pub const ON_THE_MOTION_TOLERANCE: f64 = 1e-12;
+
+/// Whether `mids` lie in order on the straight joint-space motion `a` → `b`,
+/// each within [`ON_THE_MOTION_TOLERANCE`] in every joint of the point of
+/// the motion its projection names (the projections non-decreasing, within
+/// the motion; `false` when `a` = `b`).
+///
+/// Then the motion `a` → `b` is the path's own motions `a` → mids → `b` to
+/// rounding: every configuration of it lies within the tolerance, per joint,
+/// of one of theirs (the two are piecewise linear with matching vertices),
+/// so every point of the arm within Σ reach × 1e-12 rad, a few 1e-12 m, of
+/// where those motions have it, three orders of magnitude inside the 1e-9 m
+/// to which the validator's distances are certified. A simplifier joining
+/// such a span keeps the proofs the path's motions already have (its input
+/// path must be valid, as every simplifier requires) instead of proving the
+/// same motion again: on a tight corridor that proof is the costliest a
+/// shortcutter makes, for a TCP length shorter only by the measure's
+/// rounding.
+pub fn on_the_motion(a: &Joints, mids: &[Joints], b: &Joints) -> bool {
+    let d: Joints = std::array::from_fn(|k| b[k] - a[k]);
+    let dd: f64 = d.iter().map(|x| x * x).sum();
+    if dd.is_nan() || dd <= 0.0 {
+        return false;
+    }
+    let mut last = 0.0;
+    mids.iter().all(|w| {
+        let s = (0..6).map(|k| (w[k] - a[k]) * d[k]).sum::<f64>() / dd;
+        let in_order = s >= last && s <= 1.0;
+        last = s;
+        in_order && (0..6).all(|k| (w[k] - (a[k] + s * d[k])).abs() <= ON_THE_MOTION_TOLERANCE)
+    })
+}
+
 /// Join waypoints `i` and `j` (> i + 1) of `m` by their direct motion when it
 /// is shorter in TCP length than the span it replaces and valid (asked in
 /// that order, after [`rejected_early`]); whether it did. The test of both
-/// shortcutters.
+/// shortcutters. A span whose waypoints lie on the direct motion
+/// ([`on_the_motion`]) is valid by the path's own proofs.
 fn join_if_shorter(space: &ArmSpace, m: &mut MeasuredPath, i: usize, j: usize) -> bool {
     let before: f64 = m.lengths[i..j].iter().sum();
     let (a, b, pa, pb) = (m.path[i], m.path[j], m.tcp[i], m.tcp[j]);
@@ -199,7 +246,8 @@ fn join_if_shorter(space: &ArmSpace, m: &mut MeasuredPath, i: usize, j: usize) -
         return false;
     }
     let direct = space.tcp_edge_length_placed(&a, pa, &b, pb);
-    if direct < before && space.edge_is_valid(&a, &b) {
+    if direct < before && (on_the_motion(&a, &m.path[i + 1..j], &b) || space.edge_is_valid(&a, &b))
+    {
         m.path.drain(i + 1..j);
         m.tcp.drain(i + 1..j);
         m.lengths.splice(i..j, [direct]);
