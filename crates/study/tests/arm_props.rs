@@ -792,6 +792,14 @@ fn certificate_terms_reproduce_the_certificate() {
     );
 }
 
+/// The pre-cut pose of each branch's first approach (its chosen pose), the
+/// configurations the certificate tests sample near.
+fn first_pre_cuts(w: &World, ids: &[u32]) -> Vec<Joints> {
+    ids.iter()
+        .map(|&id| w.pose(id).approaches[0].pre_cut())
+        .collect()
+}
+
 /// `ArmSpace::valid_certificate`, which stops measuring once a slack is
 /// negative, is the certificate itself where that is valid and `None`
 /// exactly where it is not, for configurations near the pre-cut poses (and,
@@ -802,10 +810,7 @@ fn certificate_terms_reproduce_the_certificate() {
 fn valid_certificates_are_the_certificates_of_valid_configurations() {
     let w = World::new();
     let ids = [2u32, 3, 6, 7, 8];
-    let pre_cuts: Vec<Joints> = ids
-        .iter()
-        .map(|&id| w.pose(id).approaches[0].pre_cut())
-        .collect();
+    let pre_cuts = first_pre_cuts(&w, &ids);
     let caps = [0.01, 0.05, 0.2, f64::INFINITY];
     // Valid; invalid by an obstacle; invalid by a pair only.
     let kinds = Cell::new([0u32; 3]);
@@ -856,10 +861,7 @@ fn valid_certificates_are_the_certificates_of_valid_configurations() {
 fn term_gradients_match_central_differences() {
     let w = World::new();
     let ids = [2u32, 3, 6, 7, 8];
-    let pre_cuts: Vec<Joints> = ids
-        .iter()
-        .map(|&id| w.pose(id).approaches[0].pre_cut())
-        .collect();
+    let pre_cuts = first_pre_cuts(&w, &ids);
     // Terms with a closed form by `term_kind`; terms without one.
     let kinds = Cell::new([0u32; 5]);
     check_counting(
