@@ -1,6 +1,7 @@
-//! Property tests of the simplifiers' test for a span that lies on its
-//! direct motion (`kinoplan_plan::arm::smooth::on_the_motion`), which lets a
-//! shortcut over it keep the path's own proofs. Its soundness in use is
+//! Property tests of the simplifiers' measure of how far a span lies from
+//! its direct motion (`kinoplan_plan::arm::smooth::on_the_motion`), which
+//! lets a shortcut over a span within `ON_THE_MOTION_TOLERANCE` of it keep
+//! the path's own proofs. Its soundness in use is
 //! checked where the simplifiers run on planned paths (`kinoplan-study`'s
 //! `arm_props`: every output motion proved and densely re-checked, and the
 //! same paths as the plain rules that prove every join).
@@ -25,19 +26,22 @@ fn params() -> impl Strategy<Value = Vec<f64>> {
 proptest! {
     #![proptest_config(kinoplan_testkit::proptest_config(512))]
 
-    /// Points placed on the motion in order are on it; the motion from a
-    /// configuration to itself never is.
+    /// Points placed on the motion in order lie on it to rounding (within
+    /// 1e-14 rad for joints within ±6 rad); the motion from a configuration
+    /// to itself has no deviation.
     #[test]
     fn points_of_the_motion_in_order_are_on_it(a in joints(), b in joints(), s in params()) {
         prop_assume!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-3));
         let mids: Vec<Joints> = s.iter().map(|&t| lerp(&a, &b, t)).collect();
-        prop_assert!(on_the_motion(&a, &mids, &b));
-        prop_assert!(!on_the_motion(&a, &mids, &a));
-        prop_assert!(!on_the_motion(&a, &[], &a));
+        let e = on_the_motion(&a, &mids, &b);
+        prop_assert!(e.is_some_and(|e| e <= 1e-2 * ON_THE_MOTION_TOLERANCE), "{e:?}");
+        prop_assert_eq!(on_the_motion(&a, &mids, &a), None);
+        prop_assert_eq!(on_the_motion(&a, &[], &a), None);
     }
 
     /// A point off the motion by a thousand times the tolerance, across it,
-    /// or beyond its end, or two points out of order, are not on it.
+    /// lies that far from it; a point beyond its end, or two points out of
+    /// order, have no deviation.
     #[test]
     fn points_off_the_motion_or_out_of_order_are_not(
         a in joints(),
@@ -60,16 +64,17 @@ proptest! {
         let moved: Joints = std::array::from_fn(|j| mids[k][j] + off[j] * (1e3 * ON_THE_MOTION_TOLERANCE / size));
         let mut off_mids = mids.clone();
         off_mids[k] = moved;
-        prop_assert!(!on_the_motion(&a, &off_mids, &b));
+        let e = on_the_motion(&a, &off_mids, &b).expect("in order");
+        prop_assert!((e / (1e3 * ON_THE_MOTION_TOLERANCE) - 1.0).abs() < 1e-3, "{e}");
         // Beyond the end.
         let mut beyond = mids.clone();
         beyond.push(lerp(&a, &b, 1.01));
-        prop_assert!(!on_the_motion(&a, &beyond, &b));
+        prop_assert_eq!(on_the_motion(&a, &beyond, &b), None);
         // Out of order: the first and last of points at least 0.01 apart.
         if s[s.len() - 1] - s[0] >= 0.01 {
             let last = mids.len() - 1;
             mids.swap(0, last);
-            prop_assert!(!on_the_motion(&a, &mids, &b));
+            prop_assert_eq!(on_the_motion(&a, &mids, &b), None);
         }
     }
 }

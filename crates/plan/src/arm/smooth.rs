@@ -1,4 +1,8 @@
 //! Path simplifiers for arm paths; each keeps every motion proved valid.
+//! Each takes a valid path (every motion proved, as the planners return
+//! them): the motions it keeps, and those it merges along a straight run
+//! ([`on_the_motion`]), stand on those proofs; every other motion it makes
+//! is proved by [`ArmSpace::edge_is_valid`].
 //!
 //! * [`node_elimination`]: the pruning paper's §3.2 (after Cao et al. 2019):
 //!   consider consecutive nodes n, n+1, n+2; when the direct motion n → n+2 is
@@ -58,6 +62,12 @@ pub struct MeasuredPath {
     path: Vec<Joints>,
     tcp: Vec<Vec3>,
     lengths: Vec<f64>,
+    /// Per motion, how far (rad, in any joint) it may lie from motions
+    /// proved valid: 0 for the measured path's own motions and for joins
+    /// proved by the motion validator; for a join kept on the proofs of the
+    /// motions it replaces ([`on_the_motion`]), its waypoints' deviation
+    /// plus the largest of theirs, never above [`ON_THE_MOTION_TOLERANCE`].
+    slop: Vec<f64>,
 }
 
 impl MeasuredPath {
@@ -82,7 +92,39 @@ impl MeasuredPath {
             }
             tcp.push(p);
         }
-        Some(Self { path, tcp, lengths })
+        let slop = vec![0.0; lengths.len()];
+        Some(Self {
+            path,
+            tcp,
+            lengths,
+            slop,
+        })
+    }
+
+    /// `path` densified to `max_step` ([`densify`]) and measured, under
+    /// `term`: `None` once it has expired.
+    fn dense_within(
+        space: &ArmSpace,
+        path: &[Joints],
+        max_step: f64,
+        term: &Termination,
+    ) -> Option<Self> {
+        let zeros = vec![0.0; path.len().saturating_sub(1)];
+        let (dense, _) = densify_carrying(path, &zeros, max_step, term)?;
+        Self::new_within(space, dense, term)
+    }
+
+    /// This path densified to `max_step` ([`densify`]) and measured under
+    /// `term` (`None` once it has expired), each new motion keeping the
+    /// slop of the motion it is part of.
+    fn densified_within(
+        &self,
+        space: &ArmSpace,
+        max_step: f64,
+        term: &Termination,
+    ) -> Option<Self> {
+        let (dense, slop) = densify_carrying(&self.path, &self.slop, max_step, term)?;
+        Self::new_within(space, dense, term).map(|m| Self { slop, ..m })
     }
 
     /// The waypoints.
@@ -146,7 +188,12 @@ pub fn node_elimination_measured(
     measured: &MeasuredPath,
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
-    let MeasuredPath { path, tcp, lengths } = measured;
+    let MeasuredPath {
+        path,
+        tcp,
+        lengths,
+        slop,
+    } = measured;
     if path.len() < 3 {
         return Ok(path.to_vec());
     }
@@ -154,8 +201,9 @@ pub fn node_elimination_measured(
     // The kept waypoint n the next triple starts from, by index.
     let mut n = 0;
     // The TCP length of n → n+1, known from the step before: the direct
-    // motion it accepted, or the n+1 → n+2 it measured.
+    // motion it accepted, or the n+1 → n+2 it measured; and its slop.
     let mut to_next = lengths[0];
+    let mut to_next_slop = slop[0];
     let mut k = 1;
     while k + 1 < path.len() {
         if term.expired() {
@@ -165,21 +213,29 @@ pub fn node_elimination_measured(
         let onward = lengths[k];
         let via = to_next + onward;
         let (from, pn, pb) = (path[n], tcp[n], tcp[k + 1]);
+        // The path runs n → k → k + 1 here, on proved motions (to their
+        // slop).
         let direct = (!rejected_early(space, &from, pn, &b, pb, via))
             .then(|| space.tcp_edge_length_placed(&from, pn, &b, pb))
-            .filter(|&d| {
-                // The path runs n → k → k + 1 here, on proved motions.
-                d < via
-                    && (on_the_motion(&from, std::slice::from_ref(&a), &b)
-                        || space.edge_is_valid(&from, &b))
+            .filter(|&d| d < via)
+            .and_then(|d| {
+                let merged = merged_slop(
+                    &from,
+                    std::slice::from_ref(&a),
+                    &b,
+                    &[to_next_slop, slop[k]],
+                );
+                merged
+                    .or_else(|| space.edge_is_valid(&from, &b).then_some(0.0))
+                    .map(|e| (d, e))
             });
         match direct {
             // Drop n+1: the next triple is n, n+2, n+3.
-            Some(d) => to_next = d,
+            Some((d, e)) => (to_next, to_next_slop) = (d, e),
             None => {
                 out.push(a);
                 n = k;
-                to_next = onward;
+                (to_next, to_next_slop) = (onward, slop[k]);
             }
         }
         k += 1;
@@ -193,8 +249,9 @@ pub fn node_elimination_measured(
 /// points a shortcut may start or end at.
 pub const SHORTCUT_STEP: f64 = 0.1;
 
-/// How far, rad in any joint, a waypoint may lie from the straight motion
-/// between two others for [`on_the_motion`] to hold.
+/// How far, rad in any joint, a motion a simplifier keeps on the proofs of
+/// the motions it replaces may lie from proved motions (its waypoints'
+/// deviation from it, [`on_the_motion`], plus how far those motions lay).
 ///
 /// The waypoints a shortcutter sees on one straight run lie within about
 /// 1e-15 rad of it (RRT-Connect's connect steps towards one target and the
@@ -203,35 +260,54 @@ pub const SHORTCUT_STEP: f64 = 0.1;
 /// 0.03 rad or more off the direct motion.
 pub const ON_THE_MOTION_TOLERANCE: f64 = 1e-12;
 
-/// Whether `mids` lie in order on the straight joint-space motion `a` → `b`,
-/// each within [`ON_THE_MOTION_TOLERANCE`] in every joint of the point of
-/// the motion its projection names (the projections non-decreasing, within
-/// the motion; `false` when `a` = `b`).
+/// How far `mids` lie from the straight joint-space motion `a` → `b`, rad:
+/// the largest difference, in any joint, between a waypoint and the point of
+/// the motion its projection names, when the projections are in order
+/// (non-decreasing) and within the motion; `None` when they are not, or when
+/// `a` = `b`.
 ///
-/// Then the motion `a` → `b` is the path's own motions `a` → mids → `b` to
-/// rounding: every configuration of it lies within the tolerance, per joint,
-/// of one of theirs (the two are piecewise linear with matching vertices),
-/// so every point of the arm within Σ reach × 1e-12 rad, a few 1e-12 m, of
-/// where those motions have it, three orders of magnitude inside the 1e-9 m
-/// to which the validator's distances are certified. A simplifier joining
-/// such a span keeps the proofs the path's motions already have (its input
-/// path must be valid, as every simplifier requires) instead of proving the
-/// same motion again: on a tight corridor that proof is the costliest a
-/// shortcutter makes, for a TCP length shorter only by the measure's
-/// rounding.
-pub fn on_the_motion(a: &Joints, mids: &[Joints], b: &Joints) -> bool {
+/// Within ε, the motion `a` → `b` is the motions `a` → mids → `b` to ε:
+/// every configuration of it lies within ε, per joint, of one of theirs
+/// (the two are piecewise linear with matching vertices), so every point of
+/// the arm within Σ reach × ε of where those motions have it. A simplifier
+/// whose span lies within [`ON_THE_MOTION_TOLERANCE`] of its direct motion,
+/// counting how far the span's own motions lay from proved ones (their
+/// slop, which [`MeasuredPath`] keeps), keeps the proofs the path's motions already have (its
+/// input path must be valid, as every simplifier requires) instead of
+/// proving the same motion again: every motion it returns then lies within
+/// 1e-12 rad of proved motions, the arm within a few 1e-12 m of where they
+/// have it, three orders of magnitude inside the 1e-9 m to which the
+/// validator's distances are certified. On a tight corridor that proof is
+/// the costliest a shortcutter makes, for a TCP length shorter only by the
+/// measure's rounding.
+pub fn on_the_motion(a: &Joints, mids: &[Joints], b: &Joints) -> Option<f64> {
     let d: Joints = std::array::from_fn(|k| b[k] - a[k]);
     let dd: f64 = d.iter().map(|x| x * x).sum();
     if dd.is_nan() || dd <= 0.0 {
-        return false;
+        return None;
     }
     let mut last = 0.0;
-    mids.iter().all(|w| {
+    let mut worst = 0.0f64;
+    for w in mids {
         let s = (0..6).map(|k| (w[k] - a[k]) * d[k]).sum::<f64>() / dd;
-        let in_order = s >= last && s <= 1.0;
+        if !(s >= last && s <= 1.0) {
+            return None;
+        }
         last = s;
-        in_order && (0..6).all(|k| (w[k] - (a[k] + s * d[k])).abs() <= ON_THE_MOTION_TOLERANCE)
-    })
+        for k in 0..6 {
+            worst = worst.max((w[k] - (a[k] + s * d[k])).abs());
+        }
+    }
+    Some(worst)
+}
+
+/// The slop of the motion `a` → `b` replacing the motions through `mids`
+/// whose slops are `slops`, when it may be kept on their proofs (within
+/// [`ON_THE_MOTION_TOLERANCE`] of proved motions, see [`on_the_motion`]).
+fn merged_slop(a: &Joints, mids: &[Joints], b: &Joints, slops: &[f64]) -> Option<f64> {
+    let own = on_the_motion(a, mids, b)?;
+    let e = own + slops.iter().fold(0.0f64, |m, &x| m.max(x));
+    (e <= ON_THE_MOTION_TOLERANCE).then_some(e)
 }
 
 /// Join waypoints `i` and `j` (> i + 1) of `m` by their direct motion when it
@@ -246,14 +322,19 @@ fn join_if_shorter(space: &ArmSpace, m: &mut MeasuredPath, i: usize, j: usize) -
         return false;
     }
     let direct = space.tcp_edge_length_placed(&a, pa, &b, pb);
-    if direct < before && (on_the_motion(&a, &m.path[i + 1..j], &b) || space.edge_is_valid(&a, &b))
-    {
-        m.path.drain(i + 1..j);
-        m.tcp.drain(i + 1..j);
-        m.lengths.splice(i..j, [direct]);
-        return true;
+    if direct >= before {
+        return false;
     }
-    false
+    let slop = merged_slop(&a, &m.path[i + 1..j], &b, &m.slop[i..j])
+        .or_else(|| space.edge_is_valid(&a, &b).then_some(0.0));
+    let Some(slop) = slop else {
+        return false;
+    };
+    m.path.drain(i + 1..j);
+    m.tcp.drain(i + 1..j);
+    m.lengths.splice(i..j, [direct]);
+    m.slop.splice(i..j, [slop]);
+    true
 }
 
 /// How a path found by a search is shortened ([`Shortcutting::apply`]).
@@ -327,15 +408,13 @@ pub fn greedy_shortcut(
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
     let mut tried = 0;
-    let measured = |path: &[Joints], tried: usize| {
-        let dense = densify(path, SHORTCUT_STEP);
-        let n = dense.len();
-        MeasuredPath::new_within(space, dense, term).ok_or_else(|| interrupted(term, tried, n))
-    };
-    let mut m = measured(path, tried)?;
+    let mut m = MeasuredPath::dense_within(space, path, SHORTCUT_STEP, term)
+        .ok_or_else(|| interrupted(term, tried, path.len()))?;
     greedy_pass(space, &mut m, term, &mut tried)?;
     for _ in 1..GREEDY_PASSES {
-        m = measured(m.path(), tried)?;
+        m = m
+            .densified_within(space, SHORTCUT_STEP, term)
+            .ok_or_else(|| interrupted(term, tried, m.path.len()))?;
         greedy_pass(space, &mut m, term, &mut tried)?;
     }
     node_elimination_measured(space, &m, term)
@@ -384,10 +463,8 @@ pub fn shortcut<R: Rng + ?Sized>(
     // once (adaptive FK is the costly part) and kept in step with the path:
     // a span's length is then a sum of cached values, the same numbers in
     // the same order as measuring it.
-    let dense = densify(path, SHORTCUT_STEP);
-    let n = dense.len();
-    let Some(mut m) = MeasuredPath::new_within(space, dense, term) else {
-        return Err(interrupted(term, 0, n));
+    let Some(mut m) = MeasuredPath::dense_within(space, path, SHORTCUT_STEP, term) else {
+        return Err(interrupted(term, 0, path.len()));
     };
     // The spans tried since the path last changed: trying one again would
     // decide the same (the same motion, the same proof), so it is skipped,
@@ -414,8 +491,27 @@ pub fn shortcut<R: Rng + ?Sized>(
 /// `path` with waypoints inserted on its motions so that no joint changes by
 /// more than `max_step` rad between consecutive ones.
 pub fn densify(path: &[Joints], max_step: f64) -> Vec<Joints> {
+    let zeros = vec![0.0; path.len().saturating_sub(1)];
+    densify_carrying(path, &zeros, max_step, &Termination::none())
+        .expect("no limit")
+        .0
+}
+
+/// [`densify`] under `term`, checked every 1024 motions (`None` once it has
+/// expired: a long path takes a while), and for each new motion the value
+/// `per_motion` gives the motion of `path` it is part of.
+fn densify_carrying(
+    path: &[Joints],
+    per_motion: &[f64],
+    max_step: f64,
+    term: &Termination,
+) -> Option<(Vec<Joints>, Vec<f64>)> {
     let mut out = vec![path[0]];
-    for w in path.windows(2) {
+    let mut carried = Vec::with_capacity(per_motion.len());
+    for (k, (w, &v)) in path.windows(2).zip(per_motion).enumerate() {
+        if k % 1024 == 1023 && term.expired() {
+            return None;
+        }
         let worst = (0..6)
             .map(|j| (w[1][j] - w[0][j]).abs())
             .fold(0.0, f64::max);
@@ -426,7 +522,51 @@ pub fn densify(path: &[Joints], max_step: f64) -> Vec<Joints> {
             } else {
                 lerp(&w[0], &w[1], k as f64 / n as f64)
             });
+            carried.push(v);
         }
     }
-    out
+    Some((out, carried))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A merged motion's slop is its waypoints' deviation plus the largest
+    /// slop of the motions it replaces, and it may be kept only within the
+    /// tolerance: slop adds up over merges instead of each merge being
+    /// measured against the tolerance alone.
+    #[test]
+    fn merged_slop_adds_up_and_stays_within_the_tolerance() {
+        let tol = ON_THE_MOTION_TOLERANCE;
+        let a = [0.0; 6];
+        let b = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mid = |off: f64| [0.5, off, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(merged_slop(&a, &[mid(0.0)], &b, &[0.0, 0.0]), Some(0.0));
+        assert_eq!(
+            merged_slop(&a, &[mid(0.4 * tol)], &b, &[0.5 * tol, 0.0]),
+            Some(0.9 * tol)
+        );
+        assert_eq!(
+            merged_slop(&a, &[mid(0.6 * tol)], &b, &[0.0, 0.5 * tol]),
+            None
+        );
+        assert_eq!(merged_slop(&a, &[mid(1.1 * tol)], &b, &[0.0, 0.0]), None);
+        assert_eq!(merged_slop(&a, &[mid(0.0)], &a, &[0.0, 0.0]), None);
+    }
+
+    /// Densifying carries each motion's value to every piece of it.
+    #[test]
+    fn densifying_carries_each_motions_value_to_its_pieces() {
+        let path = [
+            [0.0; 6],
+            [0.25, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.3, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ];
+        let (dense, carried) =
+            densify_carrying(&path, &[1.0, 2.0], 0.1, &Termination::none()).unwrap();
+        assert_eq!(dense.len(), 5);
+        assert_eq!(carried, vec![1.0, 1.0, 1.0, 2.0]);
+        assert_eq!(dense, densify(&path, 0.1));
+    }
 }
