@@ -272,9 +272,9 @@ pub const ON_THE_MOTION_TOLERANCE: f64 = 1e-12;
 /// the arm within Σ reach × ε of where those motions have it. A simplifier
 /// whose span lies within [`ON_THE_MOTION_TOLERANCE`] of its direct motion,
 /// counting how far the span's own motions lay from proved ones (their
-/// slop, which [`MeasuredPath`] keeps), keeps the proofs the path's motions already have (its
-/// input path must be valid, as every simplifier requires) instead of
-/// proving the same motion again: every motion it returns then lies within
+/// slop, which [`MeasuredPath`] keeps), keeps the proofs the path's motions
+/// already have (its input path must be valid, as every simplifier
+/// requires) instead of proving the same motion again: every motion it returns then lies within
 /// 1e-12 rad of proved motions, the arm within a few 1e-12 m of where they
 /// have it, three orders of magnitude inside the 1e-9 m to which the
 /// validator's distances are certified. On a tight corridor that proof is
