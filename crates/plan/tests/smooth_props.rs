@@ -1,13 +1,13 @@
 //! Property tests of the simplifiers' measure of how far a span lies from
-//! its direct motion (`kinoplan_plan::arm::smooth::on_the_motion`), which
-//! lets a shortcut over a span within `ON_THE_MOTION_TOLERANCE` of it keep
-//! the path's own proofs. Its soundness in use is
+//! its direct motion (`kinoplan_plan::arm::smooth::deviation_from_motion`),
+//! which lets a shortcut over a span within `ON_THE_MOTION_TOLERANCE` of it
+//! keep the path's own proofs. Its soundness in use is
 //! checked where the simplifiers run on planned paths (`kinoplan-study`'s
 //! `arm_props`: every output motion proved and densely re-checked, and the
 //! same paths as the plain rules that prove every join).
 
 use kinoplan_plan::arm::lerp;
-use kinoplan_plan::arm::smooth::{ON_THE_MOTION_TOLERANCE, on_the_motion};
+use kinoplan_plan::arm::smooth::{ON_THE_MOTION_TOLERANCE, deviation_from_motion};
 use kinoplan_ur5::Joints;
 use proptest::prelude::*;
 
@@ -33,10 +33,10 @@ proptest! {
     fn points_of_the_motion_in_order_are_on_it(a in joints(), b in joints(), s in params()) {
         prop_assume!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-3));
         let mids: Vec<Joints> = s.iter().map(|&t| lerp(&a, &b, t)).collect();
-        let e = on_the_motion(&a, &mids, &b);
+        let e = deviation_from_motion(&a, &mids, &b);
         prop_assert!(e.is_some_and(|e| e <= 1e-2 * ON_THE_MOTION_TOLERANCE), "{e:?}");
-        prop_assert_eq!(on_the_motion(&a, &mids, &a), None);
-        prop_assert_eq!(on_the_motion(&a, &[], &a), None);
+        prop_assert_eq!(deviation_from_motion(&a, &mids, &a), None);
+        prop_assert_eq!(deviation_from_motion(&a, &[], &a), None);
     }
 
     /// A point off the motion by a thousand times the tolerance, across it,
@@ -64,17 +64,17 @@ proptest! {
         let moved: Joints = std::array::from_fn(|j| mids[k][j] + off[j] * (1e3 * ON_THE_MOTION_TOLERANCE / size));
         let mut off_mids = mids.clone();
         off_mids[k] = moved;
-        let e = on_the_motion(&a, &off_mids, &b).expect("in order");
+        let e = deviation_from_motion(&a, &off_mids, &b).expect("in order");
         prop_assert!((e / (1e3 * ON_THE_MOTION_TOLERANCE) - 1.0).abs() < 1e-3, "{e}");
         // Beyond the end.
         let mut beyond = mids.clone();
         beyond.push(lerp(&a, &b, 1.01));
-        prop_assert_eq!(on_the_motion(&a, &beyond, &b), None);
+        prop_assert_eq!(deviation_from_motion(&a, &beyond, &b), None);
         // Out of order: the first and last of points at least 0.01 apart.
         if s[s.len() - 1] - s[0] >= 0.01 {
             let last = mids.len() - 1;
             mids.swap(0, last);
-            prop_assert_eq!(on_the_motion(&a, &mids, &b), None);
+            prop_assert_eq!(deviation_from_motion(&a, &mids, &b), None);
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Path simplifiers for arm paths; each keeps every motion proved valid.
 //! Each takes a valid path (every motion proved, as the planners return
 //! them): the motions it keeps, and those it merges along a straight run
-//! ([`on_the_motion`]), stand on those proofs; every other motion it makes
+//! ([`deviation_from_motion`]), stand on those proofs; every other motion it makes
 //! is proved by [`ArmSpace::edge_is_valid`].
 //!
 //! * [`node_elimination`]: the pruning paper's §3.2 (after Cao et al. 2019):
@@ -65,7 +65,7 @@ pub struct MeasuredPath {
     /// Per motion, how far (rad, in any joint) it may lie from motions
     /// proved valid: 0 for the measured path's own motions and for joins
     /// proved by the motion validator; for a join kept on the proofs of the
-    /// motions it replaces ([`on_the_motion`]), its waypoints' deviation
+    /// motions it replaces ([`deviation_from_motion`]), its waypoints' deviation
     /// plus the largest of theirs, never above [`ON_THE_MOTION_TOLERANCE`].
     slop: Vec<f64>,
 }
@@ -101,30 +101,31 @@ impl MeasuredPath {
         })
     }
 
-    /// `path` densified to `max_step` ([`densify`]) and measured, under
-    /// `term`: `None` once it has expired.
+    /// `path`, whose motions have slops `slop`, densified to `max_step`
+    /// ([`densify`]) and measured under `term` (`None` once it has
+    /// expired), each new motion keeping the slop of the motion it is part
+    /// of.
     fn dense_within(
+        space: &ArmSpace,
+        path: &[Joints],
+        slop: &[f64],
+        max_step: f64,
+        term: &Termination,
+    ) -> Option<Self> {
+        let (dense, slop) = densify_carrying(path, slop, max_step, term)?;
+        Self::new_within(space, dense, term).map(|m| Self { slop, ..m })
+    }
+
+    /// A planner's path, every motion proved (slop 0), densified and
+    /// measured as [`Self::dense_within`] does.
+    fn dense_proved_within(
         space: &ArmSpace,
         path: &[Joints],
         max_step: f64,
         term: &Termination,
     ) -> Option<Self> {
-        let zeros = vec![0.0; path.len().saturating_sub(1)];
-        let (dense, _) = densify_carrying(path, &zeros, max_step, term)?;
-        Self::new_within(space, dense, term)
-    }
-
-    /// This path densified to `max_step` ([`densify`]) and measured under
-    /// `term` (`None` once it has expired), each new motion keeping the
-    /// slop of the motion it is part of.
-    fn densified_within(
-        &self,
-        space: &ArmSpace,
-        max_step: f64,
-        term: &Termination,
-    ) -> Option<Self> {
-        let (dense, slop) = densify_carrying(&self.path, &self.slop, max_step, term)?;
-        Self::new_within(space, dense, term).map(|m| Self { slop, ..m })
+        let proved = vec![0.0; path.len().saturating_sub(1)];
+        Self::dense_within(space, path, &proved, max_step, term)
     }
 
     /// The waypoints.
@@ -251,7 +252,7 @@ pub const SHORTCUT_STEP: f64 = 0.1;
 
 /// How far, rad in any joint, a motion a simplifier keeps on the proofs of
 /// the motions it replaces may lie from proved motions (its waypoints'
-/// deviation from it, [`on_the_motion`], plus how far those motions lay).
+/// deviation from it, [`deviation_from_motion`], plus how far those motions lay).
 ///
 /// The waypoints a shortcutter sees on one straight run lie within about
 /// 1e-15 rad of it (RRT-Connect's connect steps towards one target and the
@@ -274,13 +275,13 @@ pub const ON_THE_MOTION_TOLERANCE: f64 = 1e-12;
 /// counting how far the span's own motions lay from proved ones (their
 /// slop, which [`MeasuredPath`] keeps), keeps the proofs the path's motions
 /// already have (its input path must be valid, as every simplifier
-/// requires) instead of proving the same motion again: every motion it returns then lies within
-/// 1e-12 rad of proved motions, the arm within a few 1e-12 m of where they
-/// have it, three orders of magnitude inside the 1e-9 m to which the
-/// validator's distances are certified. On a tight corridor that proof is
+/// requires) instead of proving the same motion again: every motion it
+/// returns then lies within 1e-12 rad of proved motions, the arm within a
+/// few 1e-12 m of where they have it, three orders of magnitude inside the
+/// 1e-9 m to which the validator's distances are certified. On a tight corridor that proof is
 /// the costliest a shortcutter makes, for a TCP length shorter only by the
 /// measure's rounding.
-pub fn on_the_motion(a: &Joints, mids: &[Joints], b: &Joints) -> Option<f64> {
+pub fn deviation_from_motion(a: &Joints, mids: &[Joints], b: &Joints) -> Option<f64> {
     let d: Joints = std::array::from_fn(|k| b[k] - a[k]);
     let dd: f64 = d.iter().map(|x| x * x).sum();
     if dd.is_nan() || dd <= 0.0 {
@@ -303,9 +304,9 @@ pub fn on_the_motion(a: &Joints, mids: &[Joints], b: &Joints) -> Option<f64> {
 
 /// The slop of the motion `a` → `b` replacing the motions through `mids`
 /// whose slops are `slops`, when it may be kept on their proofs (within
-/// [`ON_THE_MOTION_TOLERANCE`] of proved motions, see [`on_the_motion`]).
+/// [`ON_THE_MOTION_TOLERANCE`] of proved motions, see [`deviation_from_motion`]).
 fn merged_slop(a: &Joints, mids: &[Joints], b: &Joints, slops: &[f64]) -> Option<f64> {
-    let own = on_the_motion(a, mids, b)?;
+    let own = deviation_from_motion(a, mids, b)?;
     let e = own + slops.iter().fold(0.0f64, |m, &x| m.max(x));
     (e <= ON_THE_MOTION_TOLERANCE).then_some(e)
 }
@@ -314,7 +315,7 @@ fn merged_slop(a: &Joints, mids: &[Joints], b: &Joints, slops: &[f64]) -> Option
 /// is shorter in TCP length than the span it replaces and valid (asked in
 /// that order, after [`rejected_early`]); whether it did. The test of both
 /// shortcutters. A span whose waypoints lie on the direct motion
-/// ([`on_the_motion`]) is valid by the path's own proofs.
+/// ([`deviation_from_motion`]) is valid by the path's own proofs.
 fn join_if_shorter(space: &ArmSpace, m: &mut MeasuredPath, i: usize, j: usize) -> bool {
     let before: f64 = m.lengths[i..j].iter().sum();
     let (a, b, pa, pb) = (m.path[i], m.path[j], m.tcp[i], m.tcp[j]);
@@ -408,12 +409,11 @@ pub fn greedy_shortcut(
     term: &Termination,
 ) -> Result<Vec<Joints>, PlanError> {
     let mut tried = 0;
-    let mut m = MeasuredPath::dense_within(space, path, SHORTCUT_STEP, term)
+    let mut m = MeasuredPath::dense_proved_within(space, path, SHORTCUT_STEP, term)
         .ok_or_else(|| interrupted(term, tried, path.len()))?;
     greedy_pass(space, &mut m, term, &mut tried)?;
     for _ in 1..GREEDY_PASSES {
-        m = m
-            .densified_within(space, SHORTCUT_STEP, term)
+        m = MeasuredPath::dense_within(space, &m.path, &m.slop, SHORTCUT_STEP, term)
             .ok_or_else(|| interrupted(term, tried, m.path.len()))?;
         greedy_pass(space, &mut m, term, &mut tried)?;
     }
@@ -463,7 +463,7 @@ pub fn shortcut<R: Rng + ?Sized>(
     // once (adaptive FK is the costly part) and kept in step with the path:
     // a span's length is then a sum of cached values, the same numbers in
     // the same order as measuring it.
-    let Some(mut m) = MeasuredPath::dense_within(space, path, SHORTCUT_STEP, term) else {
+    let Some(mut m) = MeasuredPath::dense_proved_within(space, path, SHORTCUT_STEP, term) else {
         return Err(interrupted(term, 0, path.len()));
     };
     // The spans tried since the path last changed: trying one again would
@@ -508,8 +508,8 @@ fn densify_carrying(
 ) -> Option<(Vec<Joints>, Vec<f64>)> {
     let mut out = vec![path[0]];
     let mut carried = Vec::with_capacity(per_motion.len());
-    for (k, (w, &v)) in path.windows(2).zip(per_motion).enumerate() {
-        if k % 1024 == 1023 && term.expired() {
+    for (motion, (w, &v)) in path.windows(2).zip(per_motion).enumerate() {
+        if motion % 1024 == 1023 && term.expired() {
             return None;
         }
         let worst = (0..6)
