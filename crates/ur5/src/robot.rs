@@ -721,6 +721,20 @@ impl Robot {
     /// [`Robot::motion_bounds_at`] with its second-order part `change`
     /// ([`Robot::speed_change_bounds`]`(dq)`) already computed.
     pub fn motion_bounds_with(&self, axes: &Axes, dq: &[f64; 6], change: &[f64; 7]) -> [f64; 7] {
+        Self::with_speed_change(&self.first_order_bounds(axes, dq), change)
+    }
+
+    /// The first-order part of [`Robot::motion_bounds_at`]: for each frame f
+    /// the largest |v| + |ω|·R at the start of the motion by `dq` over the
+    /// parts' spheres that move with frame f or later, relative to frame f
+    /// (before the second-order part is added and the bounds are made
+    /// non-increasing; `out[6]` is 0), m per unit of the motion's
+    /// parameter. It is positively homogeneous of degree one in `dq` and
+    /// even: λ·`dq` gives |λ| times it, exactly when λ is ±2^k (barring
+    /// under- and overflow), which is what lets a bisection's halves take
+    /// half of their whole's ([`Robot::first_order_step_sensitivity`]
+    /// bounds the rest).
+    pub fn first_order_bounds(&self, axes: &Axes, dq: &[f64; 6]) -> [f64; 7] {
         let mut out = [0.0f64; 7];
         // Each joint's angular velocity, the same for every sphere.
         let zs: [Vec3; 6] = std::array::from_fn(|j| axes.axis[j] * dq[j]);
@@ -739,16 +753,41 @@ impl Robot {
                 out[j] = out[j].max(v.norm() + w.norm() * radius);
             }
         }
-        for (bound, a) in out.iter_mut().zip(change) {
-            *bound += a;
-        }
-        // A frame's bound covers the later frames' points too: keep the
-        // bounds non-increasing (cancelling joints can make an earlier
-        // frame's first-order sum the smaller).
+        out
+    }
+
+    /// The motion bounds of [`Robot::motion_bounds_at`] from their
+    /// first-order part `first` ([`Robot::first_order_bounds`]) and their
+    /// second-order part `change` ([`Robot::speed_change_bounds`]): their
+    /// sum, made non-increasing from the base out (a frame's bound covers
+    /// the later frames' points too; cancelling joints can make an earlier
+    /// frame's first-order sum the smaller).
+    pub fn with_speed_change(first: &[f64; 7], change: &[f64; 7]) -> [f64; 7] {
+        let mut out: [f64; 7] = std::array::from_fn(|f| first[f] + change[f]);
         for f in (0..6).rev() {
             out[f] = out[f].max(out[f + 1]);
         }
         out
+    }
+
+    /// How much [`Robot::first_order_bounds`] can change, in any frame, when
+    /// each joint's step changes by at most `delta[j]` (rad), m: Σ_j
+    /// delta_j·(ρ_j + 2·R), with ρ_j the arm's reach from joint j's axis and
+    /// R the largest sphere radius. A change δ_j of joint j's step moves v
+    /// by δ_j·z_j × (c − o_j), at most δ_j times the distance of the sphere's
+    /// centre c from axis j, which is at most ρ_j + R (the sphere holds
+    /// parts that move with joint j, each within ρ_j of its axis), and ω by
+    /// δ_j, so |v| + |ω|·R by at most δ_j·(ρ_j + 2·R) for every sphere: the
+    /// largest over the spheres changes by no more.
+    pub fn first_order_step_sensitivity(&self, delta: &[f64; 6]) -> f64 {
+        let radius = self
+            .spheres
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, &(_, r)| m.max(r));
+        (0..6)
+            .map(|j| delta[j] * (self.reach[j] + 2.0 * radius))
+            .sum()
     }
 
     /// [`Robot::motion_bound_from`] relative to every frame: `out[f]` bounds

@@ -587,6 +587,39 @@ proptest! {
         prop_assert!(bound <= integral * (1.0 + 1e-6) + rule, "{} > {}", bound, integral);
     }
 
+    /// What lets a motion proof's halves take half of their whole's
+    /// first-order bounds: `first_order_bounds` is even in the step and
+    /// halving the step halves it exactly, and changing each joint's step by
+    /// at most δ_j changes it, in every frame, by at most
+    /// `first_order_step_sensitivity(δ)` (changes from 1e-12 to 0.3 rad, on
+    /// steps from 0.002 to 3 rad). The sensitivity check fails with the
+    /// bound scaled by 1/4 (checked; it passes at 1/2: the reach from an
+    /// axis bounds the spheres' distances from it loosely).
+    #[test]
+    fn first_order_bounds_halve_and_move_within_their_sensitivity(
+        a in prop::array::uniform6(-PI..PI),
+        dir in prop::array::uniform6(-1.0..1.0f64),
+        scale in prop::sample::select(vec![0.002, 0.02, 0.2, 1.0, 3.0]),
+        change in prop::array::uniform6(-1.0..1.0f64),
+        size in prop::sample::select(vec![1e-12, 1e-6, 1e-3, 0.3]),
+    ) {
+        let r = robot();
+        let axes = r.axes_at(&r.dh.frames(&a));
+        let dq: Joints = std::array::from_fn(|i| dir[i] * scale);
+        let first = r.first_order_bounds(&axes, &dq);
+        prop_assert_eq!(first, r.first_order_bounds(&axes, &dq.map(|v| -v)));
+        prop_assert_eq!(first.map(|v| 0.5 * v), r.first_order_bounds(&axes, &dq.map(|v| 0.5 * v)));
+        let moved: Joints = std::array::from_fn(|i| dq[i] + change[i] * size);
+        let delta: Joints = std::array::from_fn(|i| (moved[i] - dq[i]).abs());
+        let bound = r.first_order_step_sensitivity(&delta);
+        let other = r.first_order_bounds(&axes, &moved);
+        for f in 0..7 {
+            // The two values' own rounding, far below the smallest change.
+            let noise = 1e-15 * first[f].max(other[f]);
+            prop_assert!((other[f] - first[f]).abs() <= bound + noise, "frame {}: {} → {}, bound {}", f, first[f], other[f], bound);
+        }
+    }
+
     /// What the motion validator's travel bound rests on, in every frame:
     /// along a straight joint-space motion a → b (small steps as a proof
     /// bisects to, and whole motions), every followed point's speed over

@@ -32,7 +32,11 @@
 //! ([`kinoplan_ur5::robot::travel_bound`]; about 3A/4 below M when the ends'
 //! V agree): the slacks cover the motion when s_a + s_b is at least that
 //! whole travel, in the world and in each pair's frame alike. Where a bound
-//! is not met the motion is bisected, down to [`MAX_EDGE_DEPTH`] levels.
+//! is not met the motion is bisected, down to [`MAX_EDGE_DEPTH`] levels. The
+//! first-order speeds V are homogeneous in the step, so a half takes half of
+//! its whole's V at their common end (plus a bound on what the midpoint's
+//! rounding can add, `half_step_rounding`) and the two halves share the one
+//! at the midpoint: one V computed per bisection instead of four.
 //!
 //! The branch being cut (the *target*) is met according to [`Contact`]: as an
 //! ordinary obstacle for every part (the approach), or through the jaws' slot
@@ -127,13 +131,47 @@ fn count_evaluation() {
 /// Bounds on how the arm's points move along a motion (parameter s ∈ [0,
 /// 1]), m: `frames[f]` bounds the speed (per unit s, so also the travel over
 /// any part, times its length) of every point that moves with frame f or a
-/// later one, relative to frame f (`frames[0]` in the world); `travel[f]`
-/// bounds the same points' whole travel over the motion (at most
-/// `frames[f]`).
+/// later one, relative to frame f (`frames[0]` in the world);
+/// [`Bounds::travel`] bounds the same points' whole travel over the motion
+/// (at most `frames[f]`).
 #[derive(Debug, Clone, Copy)]
 struct Bounds {
     frames: [f64; 7],
-    travel: [f64; 7],
+    /// What a travel tighter than `frames` is integrated from, if any.
+    speeds: Option<Speeds>,
+}
+
+/// The parts of the speed bounds a travel is integrated from
+/// ([`kinoplan_ur5::robot::travel_bound`]), per frame: the reach sums', the
+/// first-order parts at the two ends and the second-order part.
+#[derive(Debug, Clone, Copy)]
+struct Speeds {
+    reach: [f64; 7],
+    from_a: [f64; 7],
+    from_b: [f64; 7],
+    change: [f64; 7],
+}
+
+impl Bounds {
+    /// Uniform bounds: the travel is the speed bound.
+    fn uniform(frames: [f64; 7]) -> Self {
+        Self {
+            frames,
+            speeds: None,
+        }
+    }
+
+    /// The bound on the whole travel in frame `f`, m: computed on demand,
+    /// since a test the speed bound `frames[f]` passes needs none.
+    fn travel(&self, f: usize) -> f64 {
+        match &self.speeds {
+            None => self.frames[f],
+            Some(s) => {
+                kinoplan_ur5::robot::travel_bound(s.reach[f], s.from_a[f], s.from_b[f], s.change[f])
+                    .min(self.frames[f])
+            }
+        }
+    }
 }
 
 /// A motion's joint steps both ways (b − a and a − b), formed once for the
@@ -156,46 +194,110 @@ impl Steps {
 /// to prove, each with its certificate (~0.6 kB) stored once and counted by
 /// the pieces that end at it, a slot reused once none does (so the memory
 /// stays bounded by the queue, as when each piece carried copies); the
-/// free slots; the pieces as (start, end, depth), their ends by slot.
+/// free slots; the pieces, their ends by slot.
 #[derive(Default)]
 struct ProofBuffers {
-    ends: Vec<(Joints, Certificate, u32)>,
+    ends: Vec<End>,
     free: Vec<u32>,
-    pieces: VecDeque<(u32, u32, u32)>,
+    pieces: VecDeque<Piece>,
+}
+
+/// One end of the pieces of a motion proof.
+struct End {
+    q: Joints,
+    cert: Certificate,
+    /// The pieces that end here.
+    refs: u32,
+    /// For a bisection's midpoint: the first-order part of the joint axes'
+    /// bounds here ([`Robot::first_order_bounds`]) along the step of the
+    /// half that needed it first, shared with the other half.
+    first: std::cell::Cell<Option<[f64; 7]>>,
+    /// How much the two halves' steps from here can differ in that part, m
+    /// (what the other half adds to it).
+    rounding: f64,
+}
+
+/// A piece of a motion still to prove: its ends by slot, its bisection
+/// depth, and what is known of the first-order parts of the joint axes'
+/// bounds at each end along its step.
+#[derive(Clone, Copy)]
+struct Piece {
+    a: u32,
+    b: u32,
+    depth: u32,
+    first: [Known; 2],
+}
+
+/// What a piece knows of the first-order part of the joint axes' bounds at
+/// one of its ends ([`Robot::first_order_bounds`]).
+#[derive(Clone, Copy)]
+enum Known {
+    /// Nothing: computed when needed.
+    Fresh,
+    /// A bound on it: half its whole's at that end, which is exact for the
+    /// exact half step, plus what the midpoint's rounding can add.
+    Inherited([f64; 7]),
+    /// The midpoint's, shared by the two halves ([`End::first`]).
+    Shared,
 }
 
 impl ProofBuffers {
-    /// A new end, referenced by no piece yet.
-    fn add(&mut self, q: Joints, c: Certificate) -> u32 {
+    /// A new end, referenced by no piece yet; `rounding` as [`End::rounding`].
+    fn add(&mut self, q: Joints, cert: Certificate, rounding: f64) -> u32 {
+        let end = End {
+            q,
+            cert,
+            refs: 0,
+            first: std::cell::Cell::new(None),
+            rounding,
+        };
         match self.free.pop() {
             Some(i) => {
-                self.ends[i as usize] = (q, c, 0);
+                self.ends[i as usize] = end;
                 i
             }
             None => {
-                self.ends.push((q, c, 0));
+                self.ends.push(end);
                 (self.ends.len() - 1) as u32
             }
         }
     }
 
-    /// Queue the piece from end `i` to end `j`.
-    fn push(&mut self, i: u32, j: u32, depth: u32) {
-        self.ends[i as usize].2 += 1;
-        self.ends[j as usize].2 += 1;
-        self.pieces.push_back((i, j, depth));
+    /// Queue `piece`.
+    fn push(&mut self, piece: Piece) {
+        self.ends[piece.a as usize].refs += 1;
+        self.ends[piece.b as usize].refs += 1;
+        self.pieces.push_back(piece);
     }
 
     /// A popped piece is done with its ends.
     fn release(&mut self, i: u32, j: u32) {
         for k in [i, j] {
-            let refs = &mut self.ends[k as usize].2;
+            let refs = &mut self.ends[k as usize].refs;
             *refs -= 1;
             if *refs == 0 {
                 self.free.push(k);
             }
         }
     }
+}
+
+/// How far the first-order part of the joint axes' bounds
+/// ([`Robot::first_order_bounds`]) along a half of the motion p → q, split
+/// at its computed midpoint `mid` (`lerp(p, q, 0.5)`), can exceed half of
+/// the whole's at the same end, m; the two halves' parts at the midpoint
+/// differ by at most twice it. The part is even and homogeneous in the step,
+/// so the exact half step would give exactly half; each half's computed
+/// step (mid − p, q − mid) differs from half of the computed q − p by the
+/// rounding of the midpoint and of the subtractions, at most 2^-52 of
+/// |q_j − p_j| + |mid_j| in joint j, which
+/// [`Robot::first_order_step_sensitivity`] turns into metres. It lets a
+/// proof's halves take half of their whole's parts instead of computing
+/// them again (a bound no smaller than what they would compute).
+fn half_step_rounding(robot: &Robot, p: &Joints, q: &Joints, mid: &Joints) -> f64 {
+    let delta: [f64; 6] =
+        std::array::from_fn(|j| f64::EPSILON * ((q[j] - p[j]).abs() + mid[j].abs()));
+    robot.first_order_step_sensitivity(&delta)
 }
 
 /// One sampled minimum's walk back along a motion ([`ArmSpace::min_along`]):
@@ -568,11 +670,7 @@ impl<'a> ArmSpace<'a> {
         let Steps { ab, ba } = steps;
         let from_a = self.robot.motion_bounds_from(&ca.reach, ab);
         let from_b = self.robot.motion_bounds_from(&cb.reach, ba);
-        let frames: [f64; 7] = std::array::from_fn(|f| from_a[f].min(from_b[f]));
-        Bounds {
-            frames,
-            travel: frames,
-        }
+        Bounds::uniform(std::array::from_fn(|f| from_a[f].min(from_b[f])))
     }
 
     /// The motion bounds from their reach part `reach`
@@ -585,18 +683,37 @@ impl<'a> ArmSpace<'a> {
         cb: &Certificate,
         reach: Bounds,
     ) -> Bounds {
-        let Steps { ab, ba } = steps;
+        self.tighter_bounds_from(steps, reach, || {
+            [
+                self.robot.first_order_bounds(&ca.axes, &steps.ab),
+                self.robot.first_order_bounds(&cb.axes, &steps.ba),
+            ]
+        })
+        .0
+    }
+
+    /// [`Self::tighter_bounds`] with the first-order parts of the joint
+    /// axes' bounds at the two ends ([`Robot::first_order_bounds`] along
+    /// `steps.ab` at a, `steps.ba` at b, or bounds on them) from `first`,
+    /// called only when they are needed; returns them too when it is.
+    fn tighter_bounds_from(
+        &self,
+        steps: &Steps,
+        reach: Bounds,
+        first: impl FnOnce() -> [[f64; 7]; 2],
+    ) -> (Bounds, Option<[[f64; 7]; 2]>) {
         // The axes' bounds are at least their second-order part: on long
         // motions, where that alone reaches the reach sums', they are not
         // computed (the same speed bounds; their travel could be a little
         // lower, which on the shipped studies proves no more pieces: the
         // configurations counted are the same with them always computed).
-        let change = self.robot.speed_change_bounds(ab);
+        let change = self.robot.speed_change_bounds(&steps.ab);
         if change.iter().zip(&reach.frames).all(|(a, r)| a >= r) {
-            return reach;
+            return (reach, None);
         }
-        let axes_a = self.robot.motion_bounds_with(&ca.axes, ab, &change);
-        let axes_b = self.robot.motion_bounds_with(&cb.axes, ba, &change);
+        let firsts = first();
+        let axes_a = Robot::with_speed_change(&firsts[0], &change);
+        let axes_b = Robot::with_speed_change(&firsts[1], &change);
         let frames: [f64; 7] =
             std::array::from_fn(|f| reach.frames[f].min(axes_a[f]).min(axes_b[f]));
         // In each frame the speed bound from an end grows from its
@@ -604,12 +721,34 @@ impl<'a> ArmSpace<'a> {
         // parameter, so the speed at s is at most
         // min(R, V_a + A·s, V_b + A·(1 − s)); its integral bounds every
         // point's whole travel.
-        let travel = std::array::from_fn(|f| {
-            let a = change[f];
-            kinoplan_ur5::robot::travel_bound(reach.frames[f], axes_a[f] - a, axes_b[f] - a, a)
-                .min(frames[f])
-        });
-        Bounds { frames, travel }
+        let speeds = Speeds {
+            reach: reach.frames,
+            from_a: std::array::from_fn(|f| axes_a[f] - change[f]),
+            from_b: std::array::from_fn(|f| axes_b[f] - change[f]),
+            change,
+        };
+        let bounds = Bounds {
+            frames,
+            speeds: Some(speeds),
+        };
+        (bounds, Some(firsts))
+    }
+
+    /// The first-order part of the joint axes' bounds at `end` along `step`
+    /// (the piece's step from there), from what the piece knows of it.
+    fn first_order_at(&self, known: Known, end: &End, step: &Joints) -> [f64; 7] {
+        match known {
+            Known::Fresh => self.robot.first_order_bounds(&end.cert.axes, step),
+            Known::Inherited(f) => f,
+            Known::Shared => match end.first.get() {
+                Some(f) => f.map(|v| v + end.rounding),
+                None => {
+                    let f = self.robot.first_order_bounds(&end.cert.axes, step);
+                    end.first.set(Some(f));
+                    f
+                }
+            },
+        }
     }
 
     /// Is the motion between two configurations with certificates `cp`,
@@ -624,8 +763,13 @@ impl<'a> ArmSpace<'a> {
     /// Whatever the uniform bounds prove this proves (each travel is at
     /// most its uniform bound), so only the number of bisections changes.
     fn proved(cp: &Certificate, cq: &Certificate, m: &Bounds) -> bool {
-        cp.obstacles + cq.obstacles >= m.travel[0]
-            && (0..7).all(|f| cp.pairs[f] + cq.pairs[f] >= m.travel[f] / 2.0)
+        // A sum that covers the speed bound covers the travel (never
+        // larger), which is then not integrated.
+        let covers = |sum: f64, f: usize, share: f64| {
+            sum >= m.frames[f] * share || sum >= m.travel(f) * share
+        };
+        covers(cp.obstacles + cq.obstacles, 0, 1.0)
+            && (0..7).all(|f| covers(cp.pairs[f] + cq.pairs[f], f, 0.5))
     }
 
     /// Distance from the arm at `q` to the obstacles, the target met as
@@ -748,15 +892,21 @@ impl<'a> ArmSpace<'a> {
             buf.ends.clear();
             buf.free.clear();
             buf.pieces.clear();
-            let (ia, ib) = (buf.add(*a, *ca), buf.add(*b, *cb));
-            buf.push(ia, ib, 0);
-            while let Some((ip, iq, depth)) = if buf.pieces.len() > BREADTH_FIRST {
+            let (ia, ib) = (buf.add(*a, *ca, 0.0), buf.add(*b, *cb, 0.0));
+            buf.push(Piece {
+                a: ia,
+                b: ib,
+                depth: 0,
+                first: [Known::Fresh; 2],
+            });
+            while let Some(piece) = if buf.pieces.len() > BREADTH_FIRST {
                 buf.pieces.pop_back()
             } else {
                 buf.pieces.pop_front()
             } {
-                let (p, cp, _) = &buf.ends[ip as usize];
-                let (q, cq, _) = &buf.ends[iq as usize];
+                let (ip, iq) = (piece.a, piece.b);
+                let (ep, eq) = (&buf.ends[ip as usize], &buf.ends[iq as usize]);
+                let (p, cp, q, cq) = (&ep.q, &ep.cert, &eq.q, &eq.cert);
                 // Each slack along the motion is at least max(sp − M·s, sq − M·(1 − s))
                 // with M its bound. The reach sums' bounds are never below
                 // the full ones, so a piece they prove is proved, and the
@@ -768,22 +918,47 @@ impl<'a> ArmSpace<'a> {
                     buf.release(ip, iq);
                     continue;
                 }
-                let bounds = self.tighter_bounds(&steps, cp, cq, reach);
+                let (bounds, firsts) = self.tighter_bounds_from(&steps, reach, || {
+                    [
+                        self.first_order_at(piece.first[0], ep, &steps.ab),
+                        self.first_order_at(piece.first[1], eq, &steps.ba),
+                    ]
+                });
                 let m = bounds.frames[0];
                 if Self::proved(cp, cq, &bounds) {
                     buf.release(ip, iq);
                     continue;
                 }
-                if depth as usize >= MAX_EDGE_DEPTH {
+                if piece.depth as usize >= MAX_EDGE_DEPTH {
                     return false;
                 }
                 let mid = lerp(p, q, 0.5);
+                // The halves' first-order parts at this piece's ends are
+                // half of its own but for the midpoint's rounding, and the
+                // two halves' parts at the midpoint agree but for twice it.
+                let rounding = half_step_rounding(self.robot, p, q, &mid);
+                let halves = firsts.map(|f| f.map(|f| f.map(|v| 0.5 * v + rounding)));
                 let Some(cm) = self.valid_certificate(&mid, m) else {
                     return false;
                 };
-                let im = buf.add(mid, cm);
-                buf.push(ip, im, depth + 1);
-                buf.push(im, iq, depth + 1);
+                let im = buf.add(mid, cm, 2.0 * rounding);
+                let (to_p, to_q) = match halves {
+                    Some([hp, hq]) => (Known::Inherited(hp), Known::Inherited(hq)),
+                    None => (Known::Fresh, Known::Fresh),
+                };
+                let depth = piece.depth + 1;
+                buf.push(Piece {
+                    a: ip,
+                    b: im,
+                    depth,
+                    first: [to_p, Known::Shared],
+                });
+                buf.push(Piece {
+                    a: im,
+                    b: iq,
+                    depth,
+                    first: [Known::Shared, to_q],
+                });
                 buf.release(ip, iq);
                 // The queue holds at most `BREADTH_FIRST` pieces plus one
                 // per level beyond, each with two ends.
@@ -1264,5 +1439,66 @@ mod sync_tests {
     fn arm_space_is_sync_and_send() {
         fn shared<T: Sync + Send>() {}
         shared::<super::ArmSpace<'static>>();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::f64::consts::TAU;
+
+    fn robot() -> Robot {
+        Robot::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/ur5e.toml"),
+        )
+        .unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(kinoplan_testkit::proptest_config(512))]
+
+        /// What the motion proof takes for its halves' first-order bounds
+        /// is no smaller than what it would compute for them: at each end
+        /// of a motion, the half's (along the half's own computed step) is
+        /// at most half the whole's plus [`half_step_rounding`], and at the
+        /// midpoint the two halves' differ by at most twice that; for steps
+        /// from 1e-9 to 1 rad at joint values up to a turn either way (a
+        /// tiny step far from zero is where the midpoint's rounding is
+        /// largest against the step). Fails with the rounding left out
+        /// (checked: the tiny steps).
+        #[test]
+        fn halves_take_at_least_their_first_order_bounds(
+            p in prop::array::uniform6(-TAU..TAU),
+            dir in prop::array::uniform6(-1.0..1.0f64),
+            scale in prop::sample::select(vec![1e-9, 1e-6, 1e-3, 1.0]),
+        ) {
+            let r = robot();
+            let q: Joints = std::array::from_fn(|j| p[j] + dir[j] * scale);
+            let mid = lerp(&p, &q, 0.5);
+            let rounding = half_step_rounding(&r, &p, &q, &mid);
+            let axes = |x: &Joints| r.axes_at(&r.dh.frames(x));
+            let (whole, left, right) =
+                (Steps::between(&p, &q), Steps::between(&p, &mid), Steps::between(&mid, &q));
+            let (at_p, at_q, at_mid) = (axes(&p), axes(&q), axes(&mid));
+            let halved = |f: [f64; 7]| f.map(|v| 0.5 * v + rounding);
+            let pairs = [
+                (r.first_order_bounds(&at_p, &left.ab), halved(r.first_order_bounds(&at_p, &whole.ab))),
+                (r.first_order_bounds(&at_q, &right.ba), halved(r.first_order_bounds(&at_q, &whole.ba))),
+                (
+                    r.first_order_bounds(&at_mid, &right.ab),
+                    r.first_order_bounds(&at_mid, &left.ba).map(|v| v + 2.0 * rounding),
+                ),
+                (
+                    r.first_order_bounds(&at_mid, &left.ba),
+                    r.first_order_bounds(&at_mid, &right.ab).map(|v| v + 2.0 * rounding),
+                ),
+            ];
+            for (k, (needed, taken)) in pairs.iter().enumerate() {
+                for f in 0..7 {
+                    prop_assert!(needed[f] <= taken[f], "case {} frame {}: {} > {}", k, f, needed[f], taken[f]);
+                }
+            }
+        }
     }
 }
