@@ -605,6 +605,9 @@ impl Robot {
     /// a point's distance from axis j changes only through the joints after j,
     /// by at most Σ_{i>j} ρ_i·|dq_i|; so every point moves at most
     /// Σ_j |dq_j|·(R_j + Σ_{i>j} ρ_i·|dq_i|) — see [`Robot::motion_bound_from`].
+    /// (The arm's motion validator uses the reach over all configurations
+    /// instead, [`Robot::reach`]: beside the joint axes' bounds this one
+    /// proves almost nothing more for its cost.)
     pub fn reach_at(&self, frames: &[Pose; 7], g: &ArmGeometry) -> [f64; 6] {
         // The boxes move with the flange, after every joint. The tool body
         // and the jaws together make the cutter box, and a distance from an

@@ -19,12 +19,13 @@
 //! the joints after f moving, [`Robot::motion_bounds_from`]), so a pair's
 //! half-distance slack changes at most M_f/2 — for the forearm and the
 //! cutter, which the folded UR5e keeps a few centimetres apart, only the
-//! wrist joints count. M is the smallest of four bounds on how fast any point
-//! moves along the motion, each valid over all of it: the sums of each
-//! joint's reach times its step ([`Robot::motion_bounds_from`]) and the
-//! parts' velocities through the joint axes plus a second-order term
+//! wrist joints count. M is the smallest of three bounds on how fast any
+//! point moves along the motion, each valid over all of it: the sums of
+//! each joint's reach (over all configurations) times its step
+//! ([`Robot::motion_bounds_from`] with [`Robot::reach`]) and the parts'
+//! velocities through the joint axes plus a second-order term
 //! ([`Robot::motion_bounds_at`], where the joints' motions partly cancel;
-//! about half the former on the short pieces a proof bisects to), each from
+//! about half the former on the short pieces a proof bisects to) from
 //! either end. The latter is a first-order speed at its end that grows by
 //! at most a second-order A per unit of the motion's parameter away from
 //! it, so what the proof uses in place of M is the integral over the motion
@@ -354,8 +355,8 @@ fn with_geometry<R>(robot: &Robot, frames: &[Pose; 7], f: impl FnOnce(&ArmGeomet
 }
 
 /// What the motion validator knows about one configuration: its certificate
-/// (the validity slack, see the module documentation) and the arm's reach
-/// from each joint axis there (see [`Robot::reach_at`]).
+/// (the validity slack, see the module documentation) and the joint axes
+/// there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Certificate {
     /// How far every point of the arm may move before the configuration
@@ -369,8 +370,6 @@ pub struct Certificate {
     /// body moves with (see [`kinoplan_ur5::CollisionModel::self_clearance_by_frame_below`]):
     /// half the nearest approach less the margin (capped), m.
     pub pairs: [f64; 7],
-    /// Reach from each joint axis, m.
-    pub reach: [f64; 6],
     /// The joint axes and the parts' sphere centres (see
     /// [`Robot::motion_bounds_at`]).
     pub axes: Axes,
@@ -602,7 +601,7 @@ impl<'a> ArmSpace<'a> {
         Ok(cert)
     }
 
-    /// The certificate at `q` capped at `cap`, with the arm's reach there.
+    /// The certificate at `q` capped at `cap`, with the joint axes there.
     /// Its `slack` is [`Self::certificate_value`]'s.
     pub fn certificate(&self, q: &Joints, cap: f64) -> Certificate {
         self.certificate_unless(q, cap, false)
@@ -649,7 +648,6 @@ impl<'a> ArmSpace<'a> {
                 slack,
                 obstacles: env,
                 pairs: by_frame.map(|d| (d / 2.0 - self.margin).min(cap)),
-                reach: self.robot.reach_at(&frames, g),
                 axes: self.robot.axes_at(&frames),
             })
         })
@@ -659,18 +657,24 @@ impl<'a> ArmSpace<'a> {
     /// a → b, from what is known at both ends.
     pub fn motion_bound(&self, a: &Joints, b: &Joints, ca: &Certificate, cb: &Certificate) -> f64 {
         let steps = Steps::between(a, b);
-        let reach = self.reach_bounds(&steps, ca, cb);
+        let reach = self.reach_bounds(&steps);
         self.tighter_bounds(&steps, ca, cb, reach).frames[0]
     }
 
     /// The reach sums' part of the motion bounds: uniform speed bounds (see
-    /// [`Bounds`]) no smaller than the full ones, from either end (the
-    /// cheaper part).
-    fn reach_bounds(&self, steps: &Steps, ca: &Certificate, cb: &Certificate) -> Bounds {
-        let Steps { ab, ba } = steps;
-        let from_a = self.robot.motion_bounds_from(&ca.reach, ab);
-        let from_b = self.robot.motion_bounds_from(&cb.reach, ba);
-        Bounds::uniform(std::array::from_fn(|f| from_a[f].min(from_b[f])))
+    /// [`Bounds`]) no smaller than the full ones, the cheaper part. They are
+    /// the robot's reach from each joint axis over all configurations times
+    /// the joint's step ([`Robot::motion_bounds_from`] with
+    /// [`Robot::reach`]), the same from either end. A configuration's own
+    /// reach ([`Robot::reach_at`], which the certificates carried before the
+    /// joint axes' bounds took over the short pieces) proved 0.02–0.3% fewer
+    /// configurations on the shipped studies, for 11% of a proof's
+    /// instructions.
+    fn reach_bounds(&self, steps: &Steps) -> Bounds {
+        Bounds::uniform(
+            self.robot
+                .motion_bounds_from(&self.robot.reach(), &steps.ab),
+        )
     }
 
     /// The motion bounds from their reach part `reach`
@@ -913,7 +917,7 @@ impl<'a> ArmSpace<'a> {
                 // axes' bounds (the costlier part) are only computed for
                 // the pieces left: the same verdicts.
                 let steps = Steps::between(p, q);
-                let reach = self.reach_bounds(&steps, cp, cq);
+                let reach = self.reach_bounds(&steps);
                 if Self::proved(cp, cq, &reach) {
                     buf.release(ip, iq);
                     continue;
