@@ -30,3 +30,10 @@ pub use space::{ArmSpace, Certificate, configurations_evaluated};
 pub fn lerp(a: &Joints, b: &Joints, s: f64) -> Joints {
     std::array::from_fn(|i| a[i] + s * (b[i] - a[i]))
 }
+
+/// The shipped UR5e robot file (`configs/ur5e.toml`), loaded: the arm of
+/// this module's unit tests.
+#[cfg(test)]
+pub(crate) fn test_robot() -> kinoplan_ur5::Robot {
+    kinoplan_ur5::Robot::load(&kinoplan_testkit::config("ur5e.toml")).unwrap()
+}

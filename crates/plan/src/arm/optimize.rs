@@ -1030,12 +1030,9 @@ fn sqp_model(problem: &Problem, x: &[f64], tcp: &[Vec3], term: &Termination) -> 
 mod tests {
     use super::*;
     use kinoplan_geom::{ObstacleSet, Shape, Sphere};
-    use kinoplan_ur5::Robot;
     use proptest::prelude::*;
 
-    fn robot() -> Robot {
-        Robot::from_toml_str("ur5e.toml", include_str!("../../../../configs/ur5e.toml")).unwrap()
-    }
+    use crate::arm::test_robot as robot;
 
     /// A start, an end and three waypoints within ±0.5 rad of the robot's
     /// home, and a finite-difference direction.

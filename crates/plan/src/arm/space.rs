@@ -1452,12 +1452,7 @@ mod tests {
     use proptest::prelude::*;
     use std::f64::consts::TAU;
 
-    fn robot() -> Robot {
-        Robot::load(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/ur5e.toml"),
-        )
-        .unwrap()
-    }
+    use crate::arm::test_robot as robot;
 
     proptest! {
         #![proptest_config(kinoplan_testkit::proptest_config(512))]

@@ -263,14 +263,8 @@ pub fn time_with_stops(space: &ArmSpace, path: &[Joints], stops: &[(usize, f64)]
 mod tests {
     use super::*;
     use kinoplan_geom::ObstacleSet;
-    use kinoplan_ur5::Robot;
 
-    fn robot() -> Robot {
-        Robot::load(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/ur5e.toml"),
-        )
-        .unwrap()
-    }
+    use crate::arm::test_robot as robot;
 
     /// The last joint turning about its axis, which passes through the
     /// UR5e's TCP: the TCP stands still (its speed is rounding noise) and
