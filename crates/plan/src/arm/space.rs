@@ -937,19 +937,19 @@ impl<'a> ArmSpace<'a> {
                     return false;
                 }
                 let mid = lerp(p, q, 0.5);
+                let Some(cm) = self.valid_certificate(&mid, m) else {
+                    return false;
+                };
                 // The halves' first-order parts at this piece's ends are
                 // half of its own but for the midpoint's rounding, and the
                 // two halves' parts at the midpoint agree but for twice it.
                 let rounding = half_step_rounding(self.robot, p, q, &mid);
-                let halves = firsts.map(|f| f.map(|f| f.map(|v| 0.5 * v + rounding)));
-                let Some(cm) = self.valid_certificate(&mid, m) else {
-                    return false;
-                };
-                let im = buf.add(mid, cm, 2.0 * rounding);
-                let (to_p, to_q) = match halves {
-                    Some([hp, hq]) => (Known::Inherited(hp), Known::Inherited(hq)),
+                let half = |f: [f64; 7]| Known::Inherited(f.map(|v| 0.5 * v + rounding));
+                let (to_p, to_q) = match firsts {
+                    Some([fp, fq]) => (half(fp), half(fq)),
                     None => (Known::Fresh, Known::Fresh),
                 };
+                let im = buf.add(mid, cm, 2.0 * rounding);
                 let depth = piece.depth + 1;
                 buf.push(Piece {
                     a: ip,
